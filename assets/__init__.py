@@ -1,0 +1,1 @@
+"""Package data: MJCF assets (installed as ``robosubtask_env.assets``)."""
