@@ -1,5 +1,39 @@
-"""RoboSubtask simulated world: Kinova Gen3 in MuJoCo, task scenes, predicates and Gymnasium envs."""
+"""RoboSubtask simulated world: Kinova Gen3 in MuJoCo, task scenes, predicates and Gymnasium envs.
 
-from robosubtask_env.subtasks import ALIASES, SUBTASKS, TASK_NAMES, TASK_SEQUENCES, canonical_label
+Importing the package registers ``RoboSubtask/PickPlace-v0``, ``PickPour-v0``, ``PickGive-v0`` and
+``Cleaning-v0``. Rendering defaults to headless EGL unless ``MUJOCO_GL`` is already set.
+"""
 
-__all__ = ["ALIASES", "SUBTASKS", "TASK_NAMES", "TASK_SEQUENCES", "canonical_label"]
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from robosubtask_env.env import RoboSubtaskEnv  # noqa: E402
+from robosubtask_env.registration import ENV_IDS, register_envs  # noqa: E402
+from robosubtask_env.subtasks import (  # noqa: E402
+    ALIASES,
+    SUBTASKS,
+    TASK_NAMES,
+    TASK_SEQUENCES,
+    canonical_label,
+)
+from robosubtask_env.task import Layout, Region, TaskSpec, sample_layout  # noqa: E402
+from robosubtask_env.tasks import TASKS, get_task  # noqa: E402
+
+register_envs()
+
+__all__ = [
+    "ALIASES",
+    "ENV_IDS",
+    "SUBTASKS",
+    "TASKS",
+    "TASK_NAMES",
+    "TASK_SEQUENCES",
+    "Layout",
+    "Region",
+    "RoboSubtaskEnv",
+    "TaskSpec",
+    "canonical_label",
+    "get_task",
+    "sample_layout",
+]

@@ -1,0 +1,310 @@
+"""Segmenter commands: synth-data, train, segment, evaluate, benchmark-segmenter.
+
+This module joins the segmenter (pure PyTorch) to the task grammar of ``robosubtask_env.subtasks``: the
+dataset's label names are mapped through ``canonical_label`` and the allowed transitions become the mask
+stored in each checkpoint. torch and the segmenter are imported inside the commands.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import tempfile
+from pathlib import Path
+
+
+def _write_json(path: str | Path, data: object) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    with os.fdopen(fd, "w") as fh:
+        json.dump(data, fh, indent=2)
+    os.replace(tmp, path)
+
+
+def grammar_mask(classes: list[str]):
+    """Forbidden-transition mask over the dataset's ``classes`` from the project's task grammar.
+
+    Labels outside the sub-task vocabulary (e.g. ``background``) may follow and precede anything.
+    """
+    import numpy as np
+
+    from robosubtask_env.subtasks import allowed_transitions, canonical_label
+    from segmenter.grammar import transition_mask
+
+    canon: dict[str, str | None] = {}
+    for c in classes:
+        try:
+            canon[c] = canonical_label(c)
+        except ValueError:
+            canon[c] = None
+    allowed_canon = allowed_transitions()
+    pairs = [
+        (a, b)
+        for a in classes
+        for b in classes
+        if canon[a] is None or canon[b] is None or (canon[a], canon[b]) in allowed_canon
+    ]
+    return transition_mask(classes, pairs).astype(np.float32)
+
+
+def _load_splits(data: str, split_id: int, seed: int):
+    """Train and validation videos (validation from ``val`` if present, else held out of ``train``)."""
+    from segmenter.batching import hold_out
+    from segmenter.data import has_split, load_split, read_mapping
+
+    classes = read_mapping(Path(data) / "mapping.txt")
+    train = load_split(data, "train", classes, split_id)
+    if has_split(data, "val", split_id):
+        val = load_split(data, "val", classes, split_id)
+    else:
+        train, val = hold_out(train, 0.15, seed)
+    return classes, train, val
+
+
+def _device(name: str) -> str:
+    import torch
+
+    if name == "auto":
+        return "cuda" if torch.cuda.is_available() else "cpu"
+    return name
+
+
+def _train_config(args: argparse.Namespace):
+    from segmenter.train import TrainConfig
+
+    return TrainConfig(
+        epochs=args.epochs,
+        batch_size=args.batch_size,
+        lr=args.lr,
+        patience=args.patience,
+        sample_rate=args.sample_rate,
+        seed=args.seed,
+        device=_device(args.device),
+        progress=not args.quiet,
+    )
+
+
+def _model_overrides(args: argparse.Namespace) -> dict:
+    return {
+        "stages": args.stages,
+        "layers": args.layers,
+        "channels": args.channels,
+        "dilations": args.dilations,
+    }
+
+
+def cmd_synth_data(args: argparse.Namespace) -> int:
+    from robosubtask_env.subtasks import SUBTASKS, TASK_SEQUENCES
+    from segmenter.synthetic import SynthConfig, write_synthetic_dataset
+
+    counts = write_synthetic_dataset(
+        args.out,
+        SUBTASKS,
+        TASK_SEQUENCES,
+        args.per_task,
+        args.seed,
+        config=SynthConfig(fps=args.fps),
+        two_stream=args.two_stream,
+    )
+    print(
+        f"wrote {sum(counts.values())} videos to {args.out}: "
+        + ", ".join(f"{k} {v}" for k, v in counts.items())
+    )
+    return 0
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    import dataclasses
+
+    from segmenter.checkpoint import save_checkpoint
+    from segmenter.losses import LOSS_PRESETS
+    from segmenter.models import ModelConfig
+    from segmenter.train import train_segmenter
+
+    classes, train, val = _load_splits(args.data, args.split, args.seed)
+    loss = LOSS_PRESETS[args.loss or ("full" if args.model == "robosubtasknet" else "mstcn")]
+    if args.no_tmse:
+        loss = dataclasses.replace(loss, lam=0.0)
+    if args.no_transition:
+        loss = dataclasses.replace(loss, gamma=0.0)
+    mc = ModelConfig.defaults(args.model, train[0].features.shape[0], len(classes), **_model_overrides(args))
+    result = train_segmenter(train, val, classes, mc, loss, grammar_mask(classes), _train_config(args))
+    save_checkpoint(args.out, {**result.payload, "history": result.history})
+    best = result.payload["val_scores"]
+    print(
+        f"saved {args.out}: best epoch {result.payload['best_epoch']} of {len(result.history)}, validation "
+        + " ".join(f"{k} {v:.2f}" for k, v in best.items())
+        + f", {result.seconds:.0f} s"
+    )
+    return 0
+
+
+def _segment_inputs(inputs: list[str]):
+    """(name, features) pairs from one .npy, an RGB + flow .npy pair, or a folder of .npy files."""
+    from segmenter.data import feature_layout, load_feature_file, load_feature_pair, load_video_features
+
+    paths = [Path(p) for p in inputs]
+    if len(paths) == 2 and all(p.suffix == ".npy" for p in paths):
+        return [(paths[0].stem, load_feature_pair(paths[0], paths[1]))]
+    if len(paths) != 1:
+        raise ValueError("INPUT is one feature file, an RGB + flow file pair, or one features folder")
+    p = paths[0]
+    if p.is_dir():
+        try:
+            layout = feature_layout(p)
+        except FileNotFoundError:
+            layout = None
+        if layout is not None:
+            folder = p / ("features" if layout == "single" else "features_rgb")
+            return [(f.stem, load_video_features(p, f.stem)) for f in sorted(folder.glob("*.npy"))]
+        files = sorted(p.glob("*.npy"))
+        if not files:
+            raise FileNotFoundError(f"no .npy feature files in {p}")
+        return [(f.stem, load_feature_file(f)) for f in files]
+    if p.suffix.lower() in {".mp4", ".avi", ".mov", ".mkv", ".webm"}:
+        raise ValueError(f"{p}: segmenting a video needs the feature extractor, which has not landed yet")
+    return [(p.stem, load_feature_file(p))]
+
+
+def cmd_segment(args: argparse.Namespace) -> int:
+    from segmenter.inference import Segmenter
+
+    seg = Segmenter.from_checkpoint(args.checkpoint, _device(args.device))
+    out = {}
+    for name, feats in _segment_inputs(args.input):
+        res = seg.segment(feats, args.median_window, name)
+        out[name] = {"frame_labels": res.frame_labels, "sequence": res.sequence}
+        print(f"{name}: {' -> '.join(res.sequence)} ({len(res.frame_labels)} frames)")
+    if args.json:
+        _write_json(args.json, out)
+    return 0
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    from segmenter.data import load_split, read_mapping
+    from segmenter.inference import Segmenter
+    from segmenter.metrics import SegmentationScores
+    from segmenter.predictions import write_prediction
+
+    seg = Segmenter.from_checkpoint(args.checkpoint, _device(args.device))
+    mapping = Path(args.data) / "mapping.txt"
+    classes = read_mapping(mapping)
+    seg.check_classes(classes, str(mapping))
+    videos = load_split(args.data, args.split, classes, args.split_id)
+    scores = SegmentationScores()
+    for v in videos:
+        pred = [classes[i] for i in seg.predict_indices(v.features, args.median_window, v.name)]
+        truth = [classes[i] for i in v.labels]
+        scores.add(pred, truth)
+        if args.predictions:
+            write_prediction(Path(args.predictions) / v.name, pred)
+        if args.plot:
+            from segmenter.plot import plot_segmentation
+
+            plot_segmentation(Path(args.plot) / f"{v.name}.png", truth, {"prediction": pred}, classes, v.name)
+    overall = scores.summary()
+    keys = list(overall)
+    print(f"{len(videos)} videos of split {args.split}.split{args.split_id}, checkpoint {args.checkpoint}")
+    print("| class | " + " | ".join(keys) + " |")
+    print("|---" * (len(keys) + 1) + "|")
+    print("| overall | " + " | ".join(f"{overall[k]:.2f}" for k in keys) + " |")
+    for label, row in scores.per_class().items():
+        print(f"| {label} | " + " | ".join(f"{row[k]:.2f}" if k in row else "-" for k in keys) + " |")
+    if args.json:
+        _write_json(args.json, overall)
+    return 0
+
+
+def cmd_benchmark(args: argparse.Namespace) -> int:
+    from segmenter.benchmark import ABLATION_VARIANTS, MODEL_VARIANTS, format_table, run_benchmark
+    from segmenter.data import load_split
+
+    classes, train, val = _load_splits(args.data, args.split, 0)
+    test = load_split(args.data, "test", classes, args.split)
+    variants = MODEL_VARIANTS if args.no_ablation else MODEL_VARIANTS + ABLATION_VARIANTS[:2]
+    cfg = _train_config(args)
+    report = run_benchmark(
+        train, val, test, classes, grammar_mask(classes), args.seeds, cfg, variants, _model_overrides(args)
+    )
+    report.update({"data": str(args.data), "split": args.split, "videos": [len(train), len(val), len(test)]})
+    print(
+        f"\ntest split {args.split}: {len(test)} videos; train {len(train)}, val {len(val)}; "
+        f"seeds {args.seeds}"
+    )
+    print(format_table(report))
+    if args.json:
+        _write_json(args.json, report)
+    return 0
+
+
+def _add_training_options(p: argparse.ArgumentParser, epochs: int) -> None:
+    p.add_argument("--data", required=True, help="dataset folder in the MS-TCN layout")
+    p.add_argument("--split", type=int, default=1, help="split number k of splits/*.split<k>.bundle")
+    p.add_argument("--epochs", type=int, default=epochs)
+    p.add_argument("--batch-size", type=int, default=8)
+    p.add_argument("--lr", type=float, default=5e-4)
+    p.add_argument("--patience", type=int, default=5, help="early-stopping patience on validation loss")
+    p.add_argument("--sample-rate", type=int, default=1, help="keep every n-th frame for the model")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--device", default="auto", help="cpu, cuda or auto")
+    p.add_argument("--stages", type=int, default=None, help="override the number of stages")
+    p.add_argument("--layers", type=int, default=None, help="override layers per stage")
+    p.add_argument("--channels", type=int, default=None, help="override feature maps per layer")
+    p.add_argument("--dilations", choices=("exp", "fib-paper", "fib-release"), default=None)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the segmenter commands to the ``robosubtask`` parser."""
+    p = subparsers.add_parser("synth-data", help="write a synthetic feature dataset from the task grammar")
+    p.add_argument("--out", required=True)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--per-task", type=int, default=40)
+    p.add_argument("--fps", type=float, default=30.0, help="feature steps per second")
+    p.add_argument("--two-stream", action="store_true", help="write features_rgb/ + features_flow/")
+    p.set_defaults(func=cmd_synth_data)
+
+    p = subparsers.add_parser("train", help="train a sub-task segmenter")
+    _add_training_options(p, epochs=50)
+    p.add_argument("--model", choices=("robosubtasknet", "mstcn", "mstcnpp"), default="robosubtasknet")
+    p.add_argument(
+        "--loss",
+        choices=("ce", "ce+tmse", "full", "mstcn"),
+        default=None,
+        help="loss preset (default: full for robosubtasknet, mstcn for the baselines)",
+    )
+    p.add_argument("--no-tmse", action="store_true", help="drop the T-MSE term")
+    p.add_argument("--no-transition", action="store_true", help="drop the transition term")
+    p.add_argument("--out", required=True, help="checkpoint path")
+    p.set_defaults(func=cmd_train)
+
+    p = subparsers.add_parser("segment", help="segment feature files with a checkpoint")
+    p.add_argument("input", nargs="+", help="a (2048, T) .npy, an RGB + flow .npy pair, or a features folder")
+    p.add_argument("--checkpoint", required=True)
+    p.add_argument("--json", default=None)
+    p.add_argument("--median-window", type=int, default=3)
+    p.add_argument("--device", default="cpu")
+    p.set_defaults(func=cmd_segment)
+
+    p = subparsers.add_parser("evaluate", help="score a checkpoint on a split with MS-TCN metrics")
+    p.add_argument("--data", required=True)
+    p.add_argument("--checkpoint", required=True)
+    p.add_argument("--split", default="test", help="split name (test, val, train)")
+    p.add_argument("--split-id", type=int, default=1)
+    p.add_argument("--json", default=None, help="overall F1@10/25/50, Edit, Acc")
+    p.add_argument("--predictions", default=None, help="folder for MS-TCN-format prediction files")
+    p.add_argument("--plot", default=None, help="folder for one segmentation PNG per video")
+    p.add_argument("--median-window", type=int, default=3)
+    p.add_argument("--device", default="cpu")
+    p.set_defaults(func=cmd_evaluate)
+
+    p = subparsers.add_parser(
+        "benchmark-segmenter", help="compare MS-TCN, MS-TCN++, RoboSubtaskNet over seeds"
+    )
+    _add_training_options(p, epochs=50)
+    p.add_argument("--seeds", type=int, default=3)
+    p.add_argument("--json", default=None)
+    p.add_argument("--no-ablation", action="store_true", help="skip the loss ablation rows")
+    p.set_defaults(func=cmd_benchmark)

@@ -1,0 +1,317 @@
+"""The generic task env: one class, parameterised by a :class:`~robosubtask_env.task.TaskSpec`.
+
+Control runs at ``control_hz`` (20 Hz by default) over MuJoCo steps of 2 ms. Each control step decodes the
+action into a pinch-site target (see :mod:`robosubtask_env.actions`), runs one mink IK step on the arm model
+(joint position and speed limits included), and feeds the resulting joint targets to the position actuators,
+interpolated over the step so the commanded joint speeds stay within the Gen3's limits. Grasps hold by friction:
+no robot weld anywhere. ``info`` carries ``success``, every predicate of the task and ``physics`` health.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from robosubtask_env import gen3
+from robosubtask_env.actions import ACTION_MODES, action_space, decode, validate_and_clip
+from robosubtask_env.cameras import CameraRig
+from robosubtask_env.dirt import DirtTracker
+from robosubtask_env.human import HumanReceiver
+from robosubtask_env.ik import ArmIK
+from robosubtask_env.observations import OBS_MODES, build_observation, observation_space
+from robosubtask_env.physics import PhysicsHealth, check_health
+from robosubtask_env.placement import apply_layout, place_in_gripper
+from robosubtask_env.scene import SceneIndex, compile_scene
+from robosubtask_env.task import TaskSpec, sample_layout
+from robosubtask_env.tasks import get_task
+
+#: Physics sub-steps are grouped in this many chunks per control step; the joint targets are interpolated
+#: between chunks.
+CTRL_CHUNKS = 5
+#: Simulated seconds of settling at reset (objects come to rest, particles settle, a held tool is gripped).
+SETTLE_TIME = 0.3
+GRIP_TIME = 0.6
+#: If a joint lags its reference by more than this (rad), e.g. blocked by a contact, the IK reference is
+#: re-synchronised with the measured joints so targets do not wind up.
+RESYNC_TOLERANCE = 0.25
+
+
+class RoboSubtaskEnv(gym.Env):
+    """Gen3 tabletop task env.
+
+    Args:
+        task: a task name (``pick_place``, ``pick_pour``, ``pick_give``, ``cleaning``) or a :class:`TaskSpec`.
+        action_mode: ``ee_delta`` (default), ``ee_abs`` or ``joint`` (see :mod:`robosubtask_env.actions`).
+        obs_mode: ``state`` (default), ``rgb`` or ``rgbd`` (adds camera images, see
+            :mod:`robosubtask_env.observations`).
+        render_mode: ``None``, ``rgb_array`` or ``depth_array``.
+        control_hz: control rate (Hz); the physics step is 2 ms.
+        cameras: cameras rendered into observations.
+        camera_size: (width, height) of observation images.
+        render_camera, render_size: camera and (width, height) used by :meth:`render`.
+    """
+
+    metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 20}
+
+    def __init__(
+        self,
+        task: str | TaskSpec = "pick_place",
+        action_mode: str = "ee_delta",
+        obs_mode: str = "state",
+        render_mode: str | None = None,
+        control_hz: float = 20.0,
+        cameras: tuple[str, ...] = ("wrist",),
+        camera_size: tuple[int, int] = (128, 128),
+        render_camera: str = "demo",
+        render_size: tuple[int, int] = (480, 360),
+    ) -> None:
+        self._init_kwargs = dict(
+            task=task,
+            action_mode=action_mode,
+            obs_mode=obs_mode,
+            render_mode=render_mode,
+            control_hz=control_hz,
+            cameras=cameras,
+            camera_size=camera_size,
+            render_camera=render_camera,
+            render_size=render_size,
+        )
+        self.spec_task = get_task(task) if isinstance(task, str) else task
+        if action_mode not in ACTION_MODES:
+            raise ValueError(f"unknown action_mode {action_mode!r}; expected one of {ACTION_MODES}")
+        if obs_mode not in OBS_MODES:
+            raise ValueError(f"unknown obs_mode {obs_mode!r}; expected one of {OBS_MODES}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"unknown render_mode {render_mode!r}; expected one of {self.metadata['render_modes']}")
+        self.action_mode = action_mode
+        self.obs_mode = obs_mode
+        self.render_mode = render_mode
+        self.cameras = tuple(cameras)
+        self.camera_size = tuple(camera_size)
+        self.render_camera = render_camera
+        self.render_size = tuple(render_size)
+
+        self.model = compile_scene(self.spec_task)
+        self.data = mujoco.MjData(self.model)
+        self.index = SceneIndex.build(self.model, self.spec_task)
+        for cam in (*self.cameras, render_camera):
+            if mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, cam) < 0:
+                raise ValueError(f"unknown camera {cam!r}")
+        steps = 1.0 / (control_hz * self.model.opt.timestep)
+        if steps < CTRL_CHUNKS or abs(steps - round(steps)) > 1e-6 or round(steps) % CTRL_CHUNKS:
+            raise ValueError(
+                f"control_hz={control_hz} must give a whole multiple of {CTRL_CHUNKS} physics steps of "
+                f"{self.model.opt.timestep} s"
+            )
+        self.n_substeps = int(round(steps))
+        self.control_dt = self.n_substeps * self.model.opt.timestep
+        self.metadata = {**self.metadata, "render_fps": int(round(control_hz))}
+        self.ik = ArmIK(self.control_dt)
+        self._eq_data0 = self.model.eq_data.copy()
+        self._home_ctrl = self.model.key("home").ctrl.copy()
+        self._receiver = self._make_receiver()
+        self._dirt = self._make_dirt_tracker()
+        self._rig = CameraRig(self.model) if obs_mode != "state" or render_mode is not None else None
+
+        self.action_space = action_space(action_mode, gen3.POSITION_LIMITS)
+        self.observation_space = observation_space(self.spec_task, obs_mode, self.cameras, self.camera_size)
+        self._target_pos = np.zeros(3)
+        self._target_quat = np.array([1.0, 0, 0, 0])
+        self._q_ref = np.zeros(7)
+        self._gripper_cmd = 0.0
+        self._hand_start = np.zeros(3)
+        self._layout = None
+
+    # ----------------------------------------------------------------------------------------- helpers
+    def _make_receiver(self) -> HumanReceiver | None:
+        if self.spec_task.hand_region is None:
+            return None
+        direction = np.array([0.0, -1.0, 0.3])
+        return HumanReceiver(
+            hand_mocap=self.index.hand_mocap,
+            grasp_site=self.index.hand_grasp_site,
+            object_body=self.index.bodies["object"],
+            weld_eq=self.index.weld_eq,
+            withdraw_dir=direction / np.linalg.norm(direction),
+        )
+
+    def _make_dirt_tracker(self) -> DirtTracker | None:
+        if not self.spec_task.dirt_count:
+            return None
+        head = self.model.geom(f"{self.spec_task.start_holding or 'mop'}_head").id
+        return DirtTracker(head_geom=head, table_geom=self.index.table_geom, dirt_mocap=self.index.dirt_mocap)
+
+    def _base_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        body = self.index.base_body
+        return self.data.xpos[body].copy(), self.data.xmat[body].reshape(3, 3).copy()
+
+    def _ee_world(self) -> tuple[np.ndarray, np.ndarray]:
+        site = self.index.pinch_site
+        quat = np.empty(4)
+        mujoco.mju_mat2Quat(quat, self.data.site_xmat[site])
+        return self.data.site_xpos[site].copy(), quat
+
+    def _run_physics(self, q_from: np.ndarray, q_to: np.ndarray, gripper: float, n_steps: int) -> None:
+        """Advance ``n_steps`` physics steps, ramping the arm's joint targets from ``q_from`` to ``q_to``."""
+        chunk = n_steps // CTRL_CHUNKS
+        acts = self.index.arm_actuators
+        self.data.ctrl[self.index.gripper_actuator] = gripper
+        for k in range(1, CTRL_CHUNKS + 1):
+            self.data.ctrl[acts] = q_from + (q_to - q_from) * (k / CTRL_CHUNKS)
+            mujoco.mj_step(self.model, self.data, chunk)
+            if self._dirt is not None:
+                self._dirt.update(self.model, self.data)
+
+    def _settle(self, seconds: float, hold_role: str | None = None) -> None:
+        n = int(round(seconds / self.model.opt.timestep))
+        if hold_role is None:
+            mujoco.mj_step(self.model, self.data, n)
+            return
+        adr = self.index.free_qpos[hold_role]
+        dof = self.model.jnt_dofadr[self.model.body_jntadr[self.index.bodies[hold_role]]]
+        pose = self.data.qpos[adr : adr + 7].copy()
+        for _ in range(n):  # keep the tool in place while the fingers close on it
+            self.data.qpos[adr : adr + 7] = pose
+            self.data.qvel[dof : dof + 6] = 0.0
+            mujoco.mj_step(self.model, self.data)
+
+    # ------------------------------------------------------------------------------------------ gym API
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        self.model.eq_data[:] = self._eq_data0
+        mujoco.mj_resetData(self.model, self.data)
+        gen3.apply_keyframe(self.model, self.data, "home")
+        self._layout = sample_layout(self.spec_task, self.np_random)
+        apply_layout(self.model, self.data, self.index, self._layout, self.np_random)
+        hold = self.spec_task.start_holding
+        self._gripper_cmd = 0.0
+        if hold is not None:
+            place_in_gripper(self.model, self.data, self.index, hold)
+            self._gripper_cmd = 1.0
+            self.data.ctrl[self.index.gripper_actuator] = 1.0
+            self._settle(GRIP_TIME, hold_role=hold)
+        self._settle(SETTLE_TIME)
+        self.data.time = 0.0
+        mujoco.mj_forward(self.model, self.data)
+        self._q_ref = self.data.qpos[self.index.arm_qpos].copy()
+        self.ik.reset(self._q_ref)
+        self._target_pos, self._target_quat = self._ee_world()
+        if self._receiver is not None:
+            self._hand_start = self.data.mocap_pos[self.index.hand_mocap].copy()
+        return self._observation(), self._info(check_health(self.model, self.data))
+
+    def step(self, action):
+        act = validate_and_clip(action, self.action_space)
+        command = decode(self.action_mode, act, self._target_pos, self._target_quat)
+        q_measured = self.data.qpos[self.index.arm_qpos]
+        if np.max(np.abs(q_measured - self._q_ref)) > RESYNC_TOLERANCE:
+            self._q_ref = q_measured.copy()
+            self.ik.reset(self._q_ref)
+        q_from = self._q_ref.copy()
+        if command.joints is not None:
+            max_step = gen3.VELOCITY_LIMITS * self.control_dt
+            q_to = q_from + np.clip(command.joints - q_from, -max_step, max_step)
+            self.ik.reset(q_to)
+            self._target_pos, self._target_quat = self._world_from_base(*self.ik.pinch_pose())
+        else:
+            self._target_pos, self._target_quat = command.position, command.quaternion
+            q_to = self.ik.solve(*self._base_from_world(self._target_pos, self._target_quat))
+        self._gripper_cmd = command.gripper
+        if self._receiver is not None:
+            self._receiver.pre_step(self.model, self.data, command.gripper, self._hand_start)
+        self._run_physics(q_from, q_to, command.gripper, self.n_substeps)
+        self._q_ref = q_to
+        health = check_health(self.model, self.data)
+        if not health.ok:
+            # Restore a consistent state so observations stay finite; the episode is over.
+            mujoco.mj_resetData(self.model, self.data)
+            gen3.apply_keyframe(self.model, self.data, "home")
+        info = self._info(health)
+        terminated = bool(info["success"]) and health.ok
+        return self._observation(), float(info["success"]), terminated, not health.ok, info
+
+    def render(self):
+        if self.render_mode is None or self._rig is None:
+            return None
+        width, height = self.render_size
+        if self.render_mode == "depth_array":
+            return self._rig.depth(self.data, self.render_camera, width, height)
+        return self._rig.rgb(self.data, self.render_camera, width, height)
+
+    def close(self) -> None:
+        if self._rig is not None:
+            self._rig.close()
+
+    # --------------------------------------------------------------------------------- frames and info
+    def _base_from_world(self, pos: np.ndarray, quat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        base_pos, base_rot = self._base_pose()
+        local_pos = base_rot.T @ (pos - base_pos)
+        base_quat = np.empty(4)
+        mujoco.mju_mat2Quat(base_quat, base_rot.flatten())
+        inv = np.empty(4)
+        mujoco.mju_negQuat(inv, base_quat)
+        local_quat = np.empty(4)
+        mujoco.mju_mulQuat(local_quat, inv, quat)
+        return local_pos, local_quat
+
+    def _world_from_base(self, pos: np.ndarray, quat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        base_pos, base_rot = self._base_pose()
+        base_quat = np.empty(4)
+        mujoco.mju_mat2Quat(base_quat, base_rot.flatten())
+        world_quat = np.empty(4)
+        mujoco.mju_mulQuat(world_quat, base_quat, quat)
+        return base_rot @ pos + base_pos, world_quat
+
+    def _observation(self) -> dict[str, Any]:
+        return build_observation(self, self._rig)
+
+    def _info(self, health: PhysicsHealth) -> dict[str, Any]:
+        predicates = self.spec_task.evaluate(self.index, self.model, self.data)
+        info: dict[str, Any] = dict(predicates)
+        info["success"] = bool(predicates["success"])
+        info["physics"] = health.as_dict()
+        if not health.ok:
+            info["physics_error"] = health.message
+        return info
+
+    @property
+    def target_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """The current pinch-site target (world position, quaternion w, x, y, z)."""
+        return self._target_pos.copy(), self._target_quat.copy()
+
+    @property
+    def gripper_command(self) -> float:
+        return self._gripper_cmd
+
+    # ------------------------------------------------------------------------------------------ pickling
+    def __getstate__(self) -> dict[str, Any]:
+        size = mujoco.mj_stateSize(self.model, mujoco.mjtState.mjSTATE_INTEGRATION)
+        state = np.empty(size)
+        mujoco.mj_getState(self.model, self.data, state, mujoco.mjtState.mjSTATE_INTEGRATION)
+        return {
+            "kwargs": self._init_kwargs,
+            "state": state,
+            "eq_data": self.model.eq_data.copy(),
+            "rng": self._np_random.bit_generator.state if self._np_random is not None else None,
+            "refs": (self._target_pos, self._target_quat, self._q_ref, self._gripper_cmd, self._hand_start),
+            "layout": self._layout,
+        }
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(**state["kwargs"])
+        self.model.eq_data[:] = state["eq_data"]
+        mujoco.mj_setState(self.model, self.data, state["state"], mujoco.mjtState.mjSTATE_INTEGRATION)
+        mujoco.mj_forward(self.model, self.data)
+        if state["rng"] is not None:
+            self._np_random = np.random.Generator(np.random.PCG64())
+            self._np_random.bit_generator.state = state["rng"]
+        self._target_pos, self._target_quat, self._q_ref, self._gripper_cmd, self._hand_start = state["refs"]
+        self._layout = state["layout"]
+        self.ik.reset(self._q_ref)
+
+
+__all__ = ["RoboSubtaskEnv", "spaces"]

@@ -1,0 +1,193 @@
+"""Scene composition: table + Gen3 + a task's objects, markers, particles and human hand, built with MjSpec.
+
+:func:`compose_scene` turns a :class:`~robosubtask_env.task.TaskSpec` into an ``MjSpec``; :class:`SceneIndex`
+resolves every id the env, the predicates and the skills need from the compiled model, once.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from robosubtask_env import gen3
+from robosubtask_env.catalog import get_kind
+from robosubtask_env.human import add_human_hand
+from robosubtask_env.parts import add_flat_marker, add_particles, add_table
+from robosubtask_env.task import TaskSpec
+
+TABLE_HALF = (0.55, 0.7)
+TABLE_CENTRE = (0.45, 0.0)
+TABLE_HEIGHT = 0.75
+#: The arm's base sits on the table top, at the world origin, facing +x.
+ARM_BASE_POS = (0.0, 0.0, 0.0)
+PARTICLE_RADIUS = 0.0065
+PARTICLE_MASS = 0.0025
+DIRT_RADIUS = 0.012
+#: The fixed demonstration camera: mounted with the robot, looking over it at the workspace.
+DEMO_CAMERA_POS = (-0.28, 0.0, 0.78)
+DEMO_CAMERA_TARGET = (0.5, 0.0, 0.0)
+PLACE_RGBA = (0.2, 0.8, 0.3, 0.6)
+DIRT_RGBA = (0.35, 0.22, 0.1, 1.0)
+
+
+def _look_at_quat(pos: np.ndarray, target: np.ndarray) -> list[float]:
+    """Quaternion of a camera at ``pos`` looking at ``target`` with world z up (MuJoCo cameras look along -z)."""
+    forward = target - pos
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    mat = np.column_stack([right, up, -forward])
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, mat.flatten())
+    return quat.tolist()
+
+
+def compose_scene(spec: TaskSpec) -> mujoco.MjSpec:
+    """Build the MjSpec of ``spec``'s scene. Poses of free objects and markers are set later, at reset."""
+    scene = mujoco.MjSpec()
+    scene.modelname = f"robosubtask_{spec.name}"
+    # Physics options come from the arm model (2 ms, implicitfast, elliptic cones, impratio 10); resting
+    # objects and particles are put to sleep so that a quiet scene costs little.
+    gen3.attach_gen3(scene, pos=ARM_BASE_POS)
+    scene.option.enableflags |= mujoco.mjtEnableBit.mjENBL_SLEEP
+    scene.visual.global_.offwidth = 640
+    scene.visual.global_.offheight = 480
+    scene.stat.center = [0.4, 0.0, 0.2]
+    scene.stat.extent = 1.2
+
+    world = scene.worldbody
+    world.add_light(name="key", pos=[0.4, -0.6, 1.6], dir=[0, 0.4, -1], diffuse=[0.7, 0.7, 0.7])
+    world.add_light(name="fill", pos=[-0.4, 0.6, 1.4], dir=[0.5, -0.3, -1], diffuse=[0.35, 0.35, 0.35])
+    add_table(world, TABLE_HALF, TABLE_CENTRE, TABLE_HEIGHT)
+    cam_pos = np.asarray(DEMO_CAMERA_POS, dtype=float)
+    world.add_camera(
+        name="demo", pos=cam_pos.tolist(), quat=_look_at_quat(cam_pos, np.asarray(DEMO_CAMERA_TARGET)), fovy=58
+    )
+
+    for role, kind in spec.objects.items():
+        get_kind(kind).build(world, role)
+    for role, radius in spec.markers.items():
+        if role == "dirt":
+            continue
+        add_flat_marker(world, role, radius, PLACE_RGBA)
+    for i in range(spec.dirt_count):
+        add_flat_marker(world, f"dirt{i}", DIRT_RADIUS, DIRT_RGBA)
+    if spec.particles:
+        add_particles(world, "particle", spec.particles, PARTICLE_RADIUS, PARTICLE_MASS)
+    if spec.hand_region is not None:
+        add_human_hand(world)
+        scene.add_equality(
+            name="human_grasp",
+            type=mujoco.mjtEq.mjEQ_WELD,
+            name1="human_hand",
+            name2="object",
+            objtype=mujoco.mjtObj.mjOBJ_BODY,
+            active=False,
+            solref=[0.02, 1.0],
+        )
+    scene.nuserdata = max(spec.dirt_count, 1)
+    return scene
+
+
+def compile_scene(spec: TaskSpec) -> mujoco.MjModel:
+    """Compose and compile ``spec``'s scene.
+
+    The arm is attached without a name prefix (its names are part of the public contract: ``joint_1`` ...),
+    which MuJoCo warns may hinder saving the model to XML; that warning is silenced here.
+    """
+    scene = compose_scene(spec)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Attaching a spec with an empty prefix")
+        return scene.compile()
+
+
+@dataclass
+class SceneIndex:
+    """Ids into one compiled scene model, resolved by name once."""
+
+    spec: TaskSpec
+    arm_qpos: np.ndarray
+    arm_dof: np.ndarray
+    arm_actuators: np.ndarray
+    gripper_actuator: int
+    finger_qpos: np.ndarray
+    pinch_site: int
+    base_body: int
+    left_pad: int
+    right_pad: int
+    robot_geoms: np.ndarray
+    gripper_geoms: np.ndarray
+    table_geom: int
+    bodies: dict[str, int] = field(default_factory=dict)
+    geoms: dict[str, np.ndarray] = field(default_factory=dict)
+    free_qpos: dict[str, int] = field(default_factory=dict)
+    markers: dict[str, int] = field(default_factory=dict)
+    particles: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    particle_qpos: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    dirt_mocap: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    hand_mocap: int = -1
+    hand_grasp_site: int = -1
+    weld_eq: int = -1
+    home_q: np.ndarray = field(default_factory=lambda: np.zeros(7))
+    retract_q: np.ndarray = field(default_factory=lambda: np.zeros(7))
+
+    @classmethod
+    def build(cls, model: mujoco.MjModel, spec: TaskSpec) -> SceneIndex:
+        def body(name: str) -> int:
+            return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+
+        def geoms_of_subtree(root: int) -> np.ndarray:
+            ids = [g for g in range(model.ngeom) if _is_descendant(model, model.geom_bodyid[g], root)]
+            return np.asarray(ids, dtype=int)
+
+        joint_ids = [model.joint(n).id for n in gen3.JOINT_NAMES]
+        fingers = [model.joint(n).id for n in gen3.FINGER_JOINTS]
+        base = body(gen3.BASE_BODY)
+        left_pad = model.geom(gen3.PAD_GEOMS[0]).id
+        index = cls(
+            spec=spec,
+            arm_qpos=model.jnt_qposadr[joint_ids].copy(),
+            arm_dof=model.jnt_dofadr[joint_ids].copy(),
+            arm_actuators=np.asarray([model.actuator(n).id for n in gen3.ACTUATOR_NAMES]),
+            gripper_actuator=model.actuator(gen3.GRIPPER_ACTUATOR).id,
+            finger_qpos=model.jnt_qposadr[fingers].copy(),
+            pinch_site=model.site(gen3.PINCH_SITE).id,
+            base_body=base,
+            left_pad=left_pad,
+            right_pad=model.geom(gen3.PAD_GEOMS[1]).id,
+            robot_geoms=geoms_of_subtree(base),
+            gripper_geoms=geoms_of_subtree(model.body(gen3.GRIPPER_BODY).id),
+            table_geom=model.geom("table_top").id,
+        )
+        for role in spec.objects:
+            bid = body(role)
+            index.bodies[role] = bid
+            index.geoms[role] = np.arange(model.body_geomadr[bid], model.body_geomadr[bid] + model.body_geomnum[bid])
+            index.free_qpos[role] = int(model.jnt_qposadr[model.body_jntadr[bid]])
+        for role in spec.markers:
+            if role != "dirt":
+                index.markers[role] = int(model.body_mocapid[body(role)])
+        if spec.particles:
+            index.particles = np.asarray([body(f"particle{i}") for i in range(spec.particles)])
+            index.particle_qpos = model.jnt_qposadr[model.body_jntadr[index.particles]].copy()
+        if spec.dirt_count:
+            index.dirt_mocap = np.asarray([model.body_mocapid[body(f"dirt{i}")] for i in range(spec.dirt_count)])
+        if spec.hand_region is not None:
+            index.hand_mocap = int(model.body_mocapid[body("human_hand")])
+            index.hand_grasp_site = model.site("human_hand_grasp").id
+            index.weld_eq = model.equality("human_grasp").id
+        index.home_q = model.key("home").qpos[index.arm_qpos].copy()
+        index.retract_q = model.key("retract").qpos[index.arm_qpos].copy()
+        return index
+
+
+def _is_descendant(model: mujoco.MjModel, body_id: int, root: int) -> bool:
+    while body_id > 0:
+        if body_id == root:
+            return True
+        body_id = model.body_parentid[body_id]
+    return root == 0

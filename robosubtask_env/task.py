@@ -1,0 +1,131 @@
+"""A task is data plus predicates: its sub-task sequence, object roles, layout regions and success rule.
+
+The env is generic: it composes the scene from a :class:`TaskSpec`, samples a layout with
+:func:`sample_layout`, and judges success by calling the spec's ``evaluate`` on the live MuJoCo state.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from robosubtask_env.catalog import get_kind
+from robosubtask_env.subtasks import TASK_SEQUENCES
+
+if TYPE_CHECKING:
+    from robosubtask_env.scene import SceneIndex
+
+#: Horizontal distance band from the arm's base axis in which objects are placed (m): comfortably inside the
+#: Gen3's 0.902 m reach with the gripper pointing down.
+REACH_BAND = (0.32, 0.68)
+
+
+@dataclass(frozen=True)
+class Region:
+    """An axis-aligned rectangle on the table (world x, y ranges, m) and a yaw range (rad)."""
+
+    x: tuple[float, float]
+    y: tuple[float, float]
+    yaw: tuple[float, float] = (-np.pi, np.pi)
+
+    def sample(self, rng: np.random.Generator) -> tuple[float, float, float]:
+        return (
+            float(rng.uniform(*self.x)),
+            float(rng.uniform(*self.y)),
+            float(rng.uniform(*self.yaw)),
+        )
+
+
+@dataclass(frozen=True)
+class Layout:
+    """One episode's placement: role -> (x, y, yaw) on the table, plus the human hand position if any."""
+
+    poses: dict[str, tuple[float, float, float]]
+    hand: tuple[float, float, float] | None = None
+
+
+Evaluator = Callable[["SceneIndex", object, object], dict[str, float | bool]]
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """Declarative description of one task.
+
+    Attributes:
+        name: task name (a key of :data:`TASK_SEQUENCES`).
+        objects: role -> catalogue kind for free objects (e.g. ``{"source": "bottle", "target": "cup"}``).
+        regions: role -> where it may be placed; roles without a region are not on the table at reset
+            (none at present). Marker roles (``place``, ``dirt``) also get regions.
+        markers: marker role -> disc radius (m): flat, non-colliding discs such as a placement target.
+        evaluate: ``(index, model, data) -> {predicate name: value}``; must include ``"success"``.
+        particles: number of liquid particles poured from the ``source`` role (0 for none).
+        dirt_count: number of dirt markers scattered in the ``dirt`` region.
+        hand_region: where the human hand waits for a hand-over, (x, y, z) ranges; ``None`` for no hand.
+        start_holding: role held in the gripper at reset (the mop for cleaning), grasped by friction.
+        max_episode_steps: the TimeLimit at the 20 Hz control rate.
+        clearance: minimum free gap between object footprints (m).
+    """
+
+    name: str
+    objects: dict[str, str]
+    regions: dict[str, Region]
+    evaluate: Evaluator
+    markers: dict[str, float] = field(default_factory=dict)
+    particles: int = 0
+    dirt_count: int = 0
+    hand_region: tuple[tuple[float, float], tuple[float, float], tuple[float, float]] | None = None
+    start_holding: str | None = None
+    max_episode_steps: int = 600
+    clearance: float = 0.03
+
+    @property
+    def subtasks(self) -> tuple[str, ...]:
+        return TASK_SEQUENCES[self.name]
+
+    def __post_init__(self) -> None:
+        if self.name not in TASK_SEQUENCES:
+            raise ValueError(f"task name {self.name!r} has no sub-task sequence in TASK_SEQUENCES")
+        for role, kind in self.objects.items():
+            get_kind(kind)
+            if role not in self.regions and role != self.start_holding:
+                raise ValueError(f"task {self.name}: object role {role!r} has no placement region")
+        for role in self.markers:
+            if role not in self.regions:
+                raise ValueError(f"task {self.name}: marker role {role!r} has no placement region")
+
+    def footprint(self, role: str) -> float:
+        if role in self.objects:
+            return get_kind(self.objects[role]).footprint_radius
+        return self.markers.get(role, 0.0)
+
+
+def sample_layout(spec: TaskSpec, rng: np.random.Generator, max_tries: int = 500) -> Layout:
+    """Sample non-overlapping, reachable poses for every placed role of ``spec``.
+
+    Roles are placed in declaration order; each draw is rejected if its footprint comes closer than
+    ``spec.clearance`` to an earlier one or if it leaves :data:`REACH_BAND`. Markers may lie under nothing
+    but each other's free space too, so a placed object never starts on its own target.
+    """
+    poses: dict[str, tuple[float, float, float]] = {}
+    for role, region in spec.regions.items():
+        radius = spec.footprint(role)
+        for _ in range(max_tries):
+            x, y, yaw = region.sample(rng)
+            dist = float(np.hypot(x, y))
+            if not REACH_BAND[0] + radius * 0.5 <= dist <= REACH_BAND[1] - radius * 0.5:
+                continue
+            if all(
+                np.hypot(x - px, y - py) >= radius + spec.footprint(other) + spec.clearance
+                for other, (px, py, _) in poses.items()
+            ):
+                poses[role] = (x, y, yaw)
+                break
+        else:
+            raise RuntimeError(f"task {spec.name}: could not place role {role!r} in {max_tries} draws")
+    hand = None
+    if spec.hand_region is not None:
+        hand = tuple(float(rng.uniform(*rng_range)) for rng_range in spec.hand_region)  # type: ignore[assignment]
+    return Layout(poses=poses, hand=hand)

@@ -1,0 +1,28 @@
+"""Pick & give: hand the box to the human hand, which takes it once the robot opens, then retract."""
+
+from __future__ import annotations
+
+from robosubtask_env import predicates as P
+from robosubtask_env.task import Region, TaskSpec
+from robosubtask_env.tasks.common import grasped, retracted
+
+
+def evaluate(index, model, data) -> dict[str, float | bool]:
+    given = P.held_by_human(data, index.weld_eq, index.geoms["object"], index.robot_geoms)
+    is_retracted = retracted(index, data)
+    return {
+        "grasped": grasped(index, data, "object"),
+        "held_by_human": given,
+        "retracted": is_retracted,
+        "success": given and is_retracted,
+    }
+
+
+PICK_GIVE = TaskSpec(
+    name="pick_give",
+    objects={"object": "box"},
+    regions={"object": Region(x=(0.4, 0.6), y=(0.0, 0.25))},
+    hand_region=((0.4, 0.5), (-0.42, -0.32), (0.22, 0.3)),
+    evaluate=evaluate,
+    max_episode_steps=500,
+)

@@ -1,0 +1,65 @@
+"""Segmentation plot: the ground truth above each model's prediction, one colour per sub-task."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+
+def plot_segmentation(
+    path: str | Path,
+    ground_truth: Sequence[str],
+    predictions: Mapping[str, Sequence[str]],
+    classes: Sequence[str],
+    title: str = "",
+) -> Path:
+    """Write a PNG with one colour bar per row (ground truth first) and a legend of ``classes``.
+
+    Raises:
+        ValueError: if a prediction's length differs from the ground truth's.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    index = {c: i for i, c in enumerate(classes)}
+    rows = [("ground truth", ground_truth), *predictions.items()]
+    for name, seq in rows:
+        if len(seq) != len(ground_truth):
+            raise ValueError(f"prediction {name!r} has {len(seq)} frames, ground truth {len(ground_truth)}")
+    cmap = ListedColormap(plt.get_cmap("tab20")(np.linspace(0, 1, 20))[: max(1, len(classes))])
+    fig, axes = plt.subplots(len(rows), 1, figsize=(10, 0.6 * len(rows) + 1.0), squeeze=False)
+    for ax, (name, seq) in zip(axes[:, 0], rows, strict=True):
+        ax.imshow(
+            np.array([[index[x] for x in seq]]),
+            aspect="auto",
+            cmap=cmap,
+            vmin=-0.5,
+            vmax=len(classes) - 0.5,
+            interpolation="nearest",
+        )
+        ax.set_yticks([0], [name])
+        ax.set_xticks([])
+    axes[-1, 0].set_xlabel("frame")
+    handles = [Patch(color=cmap(i), label=c) for i, c in enumerate(classes)]
+    fig.legend(handles=handles, loc="lower center", ncol=min(8, len(classes)), fontsize=8, frameon=False)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout(rect=(0, 0.12, 1, 1))
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".png")
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=110)
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        Path(tmp).unlink(missing_ok=True)
+    return path

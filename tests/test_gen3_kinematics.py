@@ -1,0 +1,130 @@
+"""Gen3 kinematics: the MJCF's flange pose against an independent DH model and against Pinocchio."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+from dh_reference import gen3_flange_pose
+
+from robosubtask_env import gen3
+
+N_CONFIGS = 250
+
+
+def _random_configs(seed: int, count: int) -> np.ndarray:
+    """Uniform joint samples inside the published limits (continuous joints over one full turn)."""
+    rng = np.random.default_rng(seed)
+    limits = np.where(np.isfinite(gen3.POSITION_LIMITS), gen3.POSITION_LIMITS, [[-np.pi, np.pi]] * 7)
+    return rng.uniform(limits[:, 0], limits[:, 1], size=(count, 7))
+
+
+def _rotation_error(r_a: np.ndarray, r_b: np.ndarray) -> float:
+    """Angle (rad) of the relative rotation r_a^T r_b."""
+    cos = (np.trace(r_a.T @ r_b) - 1.0) / 2.0
+    return float(np.arccos(np.clip(cos, -1.0, 1.0)))
+
+
+@pytest.fixture(scope="module")
+def mj():
+    model = gen3.load_gen3_model()
+    return model, mujoco.MjData(model)
+
+
+def _mujoco_site_pose(model: mujoco.MjModel, data: mujoco.MjData, q: np.ndarray, site: str) -> np.ndarray:
+    data.qpos[gen3.arm_qpos_indices(model)] = q
+    mujoco.mj_kinematics(model, data)
+    pose = np.eye(4)
+    pose[:3, :3] = data.site(site).xmat.reshape(3, 3)
+    pose[:3, 3] = data.site(site).xpos
+    return pose
+
+
+def test_flange_matches_dh_table(mj):
+    model, data = mj
+    pos_err, rot_err = [], []
+    for q in _random_configs(seed=0, count=N_CONFIGS):
+        ours = _mujoco_site_pose(model, data, q, gen3.FLANGE_SITE)
+        ref = gen3_flange_pose(q)
+        pos_err.append(np.linalg.norm(ours[:3, 3] - ref[:3, 3]))
+        rot_err.append(_rotation_error(ours[:3, :3], ref[:3, :3]))
+    # The DH table rounds lengths to 0.1 mm; the URDF origins are exact: sub-millimetre agreement expected.
+    assert max(pos_err) < 1e-3, f"worst flange position error {max(pos_err) * 1e3:.3f} mm"
+    assert max(rot_err) < 1e-3, f"worst flange rotation error {max(rot_err):.2e} rad"
+
+
+def test_straight_up_height_and_tool_offset(mj):
+    model, data = mj
+    flange = _mujoco_site_pose(model, data, np.zeros(7), gen3.FLANGE_SITE)
+    pinch = _mujoco_site_pose(model, data, np.zeros(7), gen3.PINCH_SITE)
+    assert flange[2, 3] == pytest.approx(1.187, abs=1e-3)
+    # Tool z points up (out of the tool) in the candle pose and the TCP lies 0.12 m along it.
+    np.testing.assert_allclose(flange[:3, 2], [0.0, 0.0, 1.0], atol=1e-9)
+    np.testing.assert_allclose(pinch[:3, 3] - flange[:3, 3], 0.12 * flange[:3, 2], atol=1e-9)
+    np.testing.assert_allclose(pinch[:3, :3], flange[:3, :3], atol=1e-9)
+
+
+def test_pinocchio_parses_same_mjcf_and_agrees(mj):
+    pin = pytest.importorskip("pinocchio")
+    model, data = mj
+    pmodel = pin.buildModelFromMJCF(str(gen3.GEN3_XML))
+    pdata = pmodel.createData()
+    assert [pmodel.names[i] for i in range(1, 8)] == list(gen3.JOINT_NAMES)
+    frame_ids = {name: pmodel.getFrameId(name) for name in (gen3.FLANGE_SITE, gen3.PINCH_SITE)}
+    assert all(fid < pmodel.nframes for fid in frame_ids.values())
+    worst_vs_mujoco, worst_vs_dh = 0.0, 0.0
+    for q in _random_configs(seed=1, count=N_CONFIGS):
+        q_pin = np.zeros(pmodel.nq)
+        q_pin[[pmodel.idx_qs[pmodel.getJointId(name)] for name in gen3.JOINT_NAMES]] = q
+        pin.framesForwardKinematics(pmodel, pdata, q_pin)
+        for site, fid in frame_ids.items():
+            placement = pdata.oMf[fid]
+            ours = _mujoco_site_pose(model, data, q, site)
+            worst_vs_mujoco = max(
+                worst_vs_mujoco,
+                float(np.linalg.norm(placement.translation - ours[:3, 3])),
+                _rotation_error(placement.rotation, ours[:3, :3]),
+            )
+        flange = pdata.oMf[frame_ids[gen3.FLANGE_SITE]]
+        worst_vs_dh = max(worst_vs_dh, float(np.linalg.norm(flange.translation - gen3_flange_pose(q)[:3, 3])))
+    assert worst_vs_mujoco < 1e-6
+    assert worst_vs_dh < 1e-3
+
+
+def test_home_keyframe_is_a_ready_pose(mj):
+    model, data = mj
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    mujoco.mj_forward(model, data)
+    pinch = data.site(gen3.PINCH_SITE)
+    assert 0.45 <= pinch.xpos[0] <= 0.55
+    assert abs(pinch.xpos[1]) < 0.05
+    assert 0.25 <= pinch.xpos[2] <= 0.35
+    approach = pinch.xmat.reshape(3, 3)[:, 2]
+    assert approach[2] < -0.99, "tool should point down at home"
+    assert gen3.gripper_opening(model, data) == pytest.approx(gen3.GRIPPER_STROKE, abs=1e-6)
+    assert data.ncon == 0, "home pose must be free of self-collision"
+
+
+def test_retract_keyframe_is_folded_and_collision_free(mj):
+    model, data = mj
+    mujoco.mj_resetDataKeyframe(model, data, model.key("retract").id)
+    mujoco.mj_forward(model, data)
+    pinch = data.site(gen3.PINCH_SITE).xpos
+    home_q = model.key("home").qpos[:7]
+    assert np.linalg.norm(pinch[:2]) < 0.25, "retract keeps the tool close to the base"
+    assert data.ncon == 0
+    assert not np.allclose(model.key("retract").qpos[:7], home_q)
+
+
+def test_wrist_camera_looks_along_tool_axis(mj):
+    model, data = mj
+    for q in _random_configs(seed=2, count=20):
+        flange = _mujoco_site_pose(model, data, q, gen3.FLANGE_SITE)
+        mujoco.mj_camlight(model, data)  # camera poses are not part of mj_kinematics
+        cam_axes = data.cam(gen3.WRIST_CAMERA).xmat.reshape(3, 3)
+        # MuJoCo cameras look along their -z.
+        np.testing.assert_allclose(-cam_axes[:, 2], flange[:3, 2], atol=1e-9)
+        offset = data.cam(gen3.WRIST_CAMERA).xpos - flange[:3, 3]
+        lateral = offset - np.dot(offset, flange[:3, 2]) * flange[:3, 2]
+        assert 0.04 < np.linalg.norm(lateral) < 0.07, "camera sits on the bracelet, off the tool axis"
+    assert model.cam_fovy[model.camera(gen3.WRIST_CAMERA).id] == pytest.approx(42.0)
