@@ -9,9 +9,9 @@ scaled velocity ``v = tau * xd`` and the phase ``s``::
     tau * x' = v
     f(s)     = s * sum_i w_i psi_i(s) / sum_i psi_i(s),   psi_i(s) = exp(-h_i (s - c_i)^2)
 
-with ``D = alpha`` and ``K = alpha * beta`` (critically damped for ``beta = alpha / 4``). Equivalently
-``tau^2 xdd = alpha (beta (g - x) - tau xd) - K (g - x0) s + K f(s)``, the issue's
-``tau xdd = alpha (beta (g - x) - tau xd) + f`` with the Pastor/Hoffmann goal-shift term added.
+with ``D = alpha`` and ``K = alpha * beta`` (critically damped for ``beta = alpha / 4``). In the
+issue's notation this is ``tau v' = alpha (beta (g - x) - v) + F`` with the forcing
+``F = K (f(s) - (g - x0) s)``, i.e. ``tau^2 xdd = alpha (beta (g - x) - tau xd) + F``.
 
 Why this form: Ijspeert's original DMP multiplies ``f`` by ``(g - x0)``, so a motion whose goal equals its
 start collapses to nothing and a goal moved across the start mirrors the shape. Here ``f`` is a pure shape

@@ -14,7 +14,7 @@ import os
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -22,6 +22,8 @@ from numpy.typing import ArrayLike, NDArray
 from skills.dmp_basis import REGRESSIONS, PhaseBasis, positive
 
 __all__ = ["DMPBase", "DMPState", "as_trajectory", "sample_times"]
+
+_D = TypeVar("_D", bound="DMPBase")
 
 
 def as_trajectory(values: ArrayLike, name: str, n_dims: int | None = None) -> NDArray[np.float64]:
@@ -147,12 +149,12 @@ class DMPBase:
 
     # ------------------------------------------------------------------ learning
     def fit(
-        self,
+        self: _D,
         t: float | ArrayLike,
         values: ArrayLike,
         velocities: ArrayLike | None = None,
         accelerations: ArrayLike | None = None,
-    ) -> DMPBase:
+    ) -> _D:
         """Learn the weights from one demonstration.
 
         Args:
@@ -323,7 +325,7 @@ class DMPBase:
         self.demo_goal = self._check_point(data["demo_goal"], "demo_goal")
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> DMPBase:
+    def from_dict(cls: type[_D], data: dict[str, Any]) -> _D:
         """Inverse of :meth:`to_dict`; raises ``ValueError`` naming a wrong type or a missing field."""
         if not isinstance(data, dict) or data.get("type") != cls.kind:
             found = data.get("type") if isinstance(data, dict) else type(data).__name__
@@ -361,7 +363,7 @@ class DMPBase:
         return target
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> DMPBase:
+    def load(cls: type[_D], path: str | os.PathLike[str]) -> _D:
         """Read a file written by :meth:`save`."""
         source = Path(path)
         if not source.is_file():

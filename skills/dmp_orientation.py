@@ -17,6 +17,7 @@ Errors are taken on the shortest arc (rotation angle <= pi).
 
 from __future__ import annotations
 
+import math
 from typing import ClassVar
 
 import numpy as np
@@ -30,6 +31,17 @@ __all__ = ["OrientationDMP", "quat_conjugate", "quat_from_rotvec", "quat_multipl
 def quat_multiply(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
     """Hamilton product ``a * b`` of ``(w, x, y, z)`` quaternions (broadcasts over leading axes)."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.shape == b.shape == (4,):  # fast path for the integrator's single quaternions
+        w1, x1, y1, z1 = a.tolist()
+        w2, x2, y2, z2 = b.tolist()
+        return np.array(
+            [
+                w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+                w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+                w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+            ]
+        )
     aw, av = a[..., :1], a[..., 1:]
     bw, bv = b[..., :1], b[..., 1:]
     w = aw * bw - np.sum(av * bv, axis=-1, keepdims=True)
@@ -46,6 +58,11 @@ def quat_conjugate(q: ArrayLike) -> NDArray[np.float64]:
 def quat_to_rotvec(q: ArrayLike) -> NDArray[np.float64]:
     """Rotation vector (axis times angle, angle in ``[0, pi]``) of a unit quaternion, ``2 log(q)``."""
     q = np.asarray(q, dtype=float)
+    if q.shape == (4,):
+        w, x, y, z = q.tolist() if q[0] >= 0 else (-q).tolist()
+        n = math.sqrt(x * x + y * y + z * z)
+        k = 2.0 / max(w, 1e-300) if n < 1e-8 else 2.0 * math.atan2(n, w) / n
+        return np.array([k * x, k * y, k * z])
     q = np.where(q[..., :1] < 0, -q, q)
     w, v = q[..., :1], q[..., 1:]
     n = np.linalg.norm(v, axis=-1, keepdims=True)
@@ -57,6 +74,11 @@ def quat_to_rotvec(q: ArrayLike) -> NDArray[np.float64]:
 def quat_from_rotvec(r: ArrayLike) -> NDArray[np.float64]:
     """Unit quaternion of a rotation vector, ``exp(r / 2)``."""
     r = np.asarray(r, dtype=float)
+    if r.shape == (3,):
+        x, y, z = r.tolist()
+        th = math.sqrt(x * x + y * y + z * z)
+        k = 0.5 - th * th / 48.0 if th < 1e-8 else math.sin(th / 2.0) / th
+        return np.array([math.cos(th / 2.0), k * x, k * y, k * z])
     theta = np.linalg.norm(r, axis=-1, keepdims=True)
     small = theta < 1e-8
     half_sinc = np.where(small, 0.5 - theta**2 / 48.0, np.sin(theta / 2.0) / np.where(small, 1.0, theta))

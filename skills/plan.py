@@ -4,8 +4,9 @@ Pipeline of :func:`make_plan`:
 
 1. each label is made canonical (case-insensitive, aliases such as withdraw -> retract, tilt -> pour);
 2. an optional median filter of odd width ``k`` smooths the frame labels; for categorical labels it keeps,
-   in each window (shrunk at the ends), the most frequent label, and the centre frame's label on a tie
-   (for ``k = 3`` this equals a median over any ordering of the labels);
+   in each window (shrunk at the ends), the most frequent label; on a tie the centre frame's own label if
+   it is among the most frequent, else the earliest of them (for ``k = 3`` this equals a median over any
+   ordering of the labels whenever two of the three agree);
 3. runs of the same label collapse into one step (a :class:`Segment` remembers its frames);
 4. the steps are checked against the task grammars of :data:`robosubtask_env.subtasks.TASK_SEQUENCES`: the
    given task, or the one task whose sequence they spell out.
@@ -20,6 +21,7 @@ import os
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
+from numbers import Integral
 from pathlib import Path
 from typing import Any
 
@@ -106,9 +108,9 @@ def canonical_labels(labels: Sequence[str], from_frames: bool = True) -> list[st
 
 def median_filter(labels: Sequence[str], width: int) -> list[str]:
     """Categorical median (majority) filter of odd ``width`` over labels; ``width = 1`` is a no-op."""
-    if isinstance(width, bool) or not isinstance(width, int) or width < 1 or width % 2 == 0:
+    if isinstance(width, bool) or not isinstance(width, Integral) or width < 1 or width % 2 == 0:
         raise ValueError(f"median filter width must be a positive odd integer, got {width!r}")
-    half = width // 2
+    half = int(width) // 2
     out: list[str] = []
     for i, centre in enumerate(labels):
         window = Counter(labels[max(0, i - half) : i + half + 1])
@@ -143,21 +145,11 @@ def validate_steps(segments: Sequence[Segment], task: str | None = None, from_fr
     """
     if not segments:
         raise PlanError("the plan has no labels")
-    transitions = allowed_transitions()
-    for i in range(1, len(segments)):
-        prev, cur = segments[i - 1], segments[i]
-        if (prev.label, cur.label) not in transitions:
-            raise PlanError(
-                f"impossible transition {prev.label} -> {cur.label} at {_where(cur, from_frames, i)}",
-                frame=cur.start if from_frames else None,
-                label=cur.label,
-            )
     steps = tuple(s.label for s in segments)
     candidates = [canonical_task(task)] if task is not None else list(TASK_SEQUENCES)
-    if task is None and steps in TASK_SEQUENCES.values():
-        return next(name for name, seq in TASK_SEQUENCES.items() if seq == steps)
-    if task is not None and TASK_SEQUENCES[candidates[0]] == steps:
-        return candidates[0]
+    for name in candidates:
+        if TASK_SEQUENCES[name] == steps:
+            return name
 
     def matched(name: str) -> int:
         seq = TASK_SEQUENCES[name]
@@ -168,6 +160,13 @@ def validate_steps(segments: Sequence[Segment], task: str | None = None, from_fr
 
     best = max(candidates, key=matched)  # the task the plan follows longest; ties keep grammar order
     n, seq = matched(best), TASK_SEQUENCES[best]
+    if 0 < n < len(steps) and (steps[n - 1], steps[n]) not in allowed_transitions():
+        cur = segments[n]  # the first divergence is a transition that no grammar allows at all
+        raise PlanError(
+            f"impossible transition {steps[n - 1]} -> {cur.label} at {_where(cur, from_frames, n)}",
+            frame=cur.start if from_frames else None,
+            label=cur.label,
+        )
     scope = f"task {best}" if task is not None else f"any task (closest: {best})"
     if n == len(steps):  # a strict prefix of the grammar
         last = segments[-1]

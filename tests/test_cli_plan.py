@@ -74,9 +74,6 @@ def test_plan_as_subprocess(pour_file):
         check=False,
     )
     assert done.returncode == 0, done.stderr
-    assert json.loads(done.stdout) == {
-        "task": "pick_pour",
-        "steps": POUR_STEPS,
-        "segments": json.loads(done.stdout)["segments"],
-    }
-    assert json.loads(done.stdout)["steps"] == POUR_STEPS
+    data = json.loads(done.stdout)
+    assert set(data) == {"task", "steps", "segments"}
+    assert data["task"] == "pick_pour" and data["steps"] == POUR_STEPS

@@ -146,7 +146,10 @@ def test_online_step_matches_rollout_and_follows_a_moving_goal(dmp):
 
 def test_lwr_regression_improves_with_more_basis_functions(demo):
     _, x_demo = demo
-    errors = [rmse(CartesianDMP(n_basis=n, regression="lwr").fit(DT, x_demo).rollout()[1], x_demo) for n in (30, 100)]
+    errors = [
+        rmse(CartesianDMP(n_basis=n, regression="lwr").fit(DT, x_demo).rollout()[1], x_demo)
+        for n in (30, 100)
+    ]
     assert errors[1] < errors[0] and errors[1] < 2e-3
 
 
@@ -261,3 +264,15 @@ def test_orientation_round_trip_and_bad_input(tilt, tmp_path):
         model.rollout(goal=[1.0, 0.0, 0.0])
     with pytest.raises(ValueError, match="not a OrientationDMP"):
         OrientationDMP.from_dict({**model.to_dict(), "type": "CartesianDMP"})
+
+
+def test_single_quaternion_fast_paths_match_the_batched_ones():
+    rng = np.random.default_rng(1)
+    a, b = rng.normal(size=(2, 6, 4))
+    a /= np.linalg.norm(a, axis=1, keepdims=True)
+    r = rng.normal(size=(6, 3))
+    r[0] = 1e-10  # the small-angle branch
+    for i in range(6):
+        np.testing.assert_allclose(quat_multiply(a[i], b[i]), quat_multiply(a, b)[i], atol=1e-14)
+        np.testing.assert_allclose(quat_to_rotvec(a[i]), quat_to_rotvec(a)[i], atol=1e-12)
+        np.testing.assert_allclose(quat_from_rotvec(r[i]), quat_from_rotvec(r)[i], atol=1e-14)

@@ -41,7 +41,7 @@ def test_each_task_is_inferred_from_frame_labels(task):
     assert plan.steps == TASK_SEQUENCES[task]
     assert [s.start for s in plan.segments] == starts
     assert plan.segments[-1].end == len(labels)
-    assert all(a.end == b.start for a, b in zip(plan.segments, plan.segments[1:]))
+    assert all(a.end == b.start for a, b in zip(plan.segments[:-1], plan.segments[1:], strict=True))
     assert make_plan(labels, task=task.upper().replace("_", "-")).task == task
 
 
@@ -63,7 +63,9 @@ def test_unknown_label_names_label_and_frame():
 
 def test_impossible_transition_names_the_first_one():
     labels, starts = frames_for(["reach", "place", "pick", "give"], seed=2)
-    with pytest.raises(PlanError, match=rf"impossible transition reach -> place at frame {starts[1]}") as info:
+    with pytest.raises(
+        PlanError, match=rf"impossible transition reach -> place at frame {starts[1]}"
+    ) as info:
         make_plan(labels)
     assert info.value.frame == starts[1]
 
@@ -77,9 +79,12 @@ def test_given_task_mismatch_names_transition_and_expected_step():
 
 
 def test_grammar_mismatch_without_task_points_at_the_divergence():
-    # every transition exists in some grammar, yet the sequence is no task: give after pick, then move
-    labels, starts = frames_for(["reach", "pick", "give", "move", "place", "retract"], seed=4)
-    with pytest.raises(PlanError, match=rf"any task \(closest: pick_give\).*give -> move at frame {starts[3]}"):
+    # every transition exists in some grammar, yet the sequence is no task: a second pour
+    steps = ["reach", "pick", "move", "pour", "move", "pour", "move", "place", "retract"]
+    labels, starts = frames_for(steps, seed=4)
+    with pytest.raises(
+        PlanError, match=rf"any task \(closest: pick_pour\).*move -> pour at frame {starts[5]}"
+    ):
         make_plan(labels)
 
 
@@ -88,7 +93,7 @@ def test_incomplete_and_overlong_plans():
     with pytest.raises(PlanError, match=rf"incomplete plan.*ends after move \(frame {starts[2]}\)"):
         make_plan(labels, task="pick_place")
     labels, starts = frames_for(["reach", "wipe", "retract", "reach"], seed=6)
-    with pytest.raises(PlanError, match=rf"extra step reach at frame {starts[3]} after the final retract"):
+    with pytest.raises(PlanError, match=rf"impossible transition retract -> reach at frame {starts[3]}"):
         make_plan(labels, task="cleaning")
     with pytest.raises(PlanError, match="starts with pick"):
         make_plan(["pick", "move", "place", "retract"], task="pick_place", from_frames=False)
@@ -152,3 +157,12 @@ def test_labels_file_reading(tmp_path):
         read_labels(tmp_path / "absent.txt")
     with pytest.raises(FileNotFoundError, match="not a file"):
         read_labels(tmp_path)
+
+
+def test_first_offence_wins_over_a_later_impossible_transition():
+    # pick_place diverges at "pour" (frame starts[3]); "give -> wipe" later would be impossible anywhere
+    labels, starts = frames_for(["reach", "pick", "move", "pour", "give", "wipe"], seed=9)
+    with pytest.raises(PlanError, match=rf"transition move -> pour at frame {starts[3]}"):
+        make_plan(labels, task="pick_place")
+    with pytest.raises(PlanError, match=rf"impossible transition pour -> give at frame {starts[4]}"):
+        make_plan(labels)
