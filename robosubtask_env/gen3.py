@@ -84,7 +84,7 @@ PAD_GEOMS: Final[tuple[str, str]] = ("left_pad", "right_pad")
 PINCH_SITE: Final[str] = "pinch_site"
 #: Tool interface frame (kortex ``end_effector_link``, 0.061525 m below the bracelet joint frame).
 FLANGE_SITE: Final[str] = "flange"
-#: RGB-D wrist camera on the bracelet (kortex ``camera_color_frame``), fovy 42 deg, looking along the tool axis.
+#: RGB-D wrist camera on the bracelet (kortex ``camera_color_frame``), fovy 42 deg, along the tool axis.
 WRIST_CAMERA: Final[str] = "wrist"
 #: Root body of the arm (attach this one into a scene).
 BASE_BODY: Final[str] = "gen3_base"
@@ -170,7 +170,7 @@ def arm_qpos_indices(model: mujoco.MjModel, prefix: str = "") -> np.ndarray:
 
 
 def apply_keyframe(model: mujoco.MjModel, data: mujoco.MjData, name: str, prefix: str = "") -> None:
-    """Put the arm (and gripper) of ``data`` in the Gen3 keyframe ``name``, leaving the rest of the scene as is.
+    """Put the arm and gripper of ``data`` in the Gen3 keyframe ``name``, leaving the rest of the scene.
 
     Sets the arm and finger joint positions, zeroes their velocities and sets the arm/gripper ctrl so the
     actuators hold the pose, then runs ``mj_forward``. Works in any scene the arm was attached to.

@@ -46,13 +46,23 @@ def _look_at_quat(pos: np.ndarray, target: np.ndarray) -> list[float]:
     return quat.tolist()
 
 
-def compose_scene(spec: TaskSpec) -> mujoco.MjSpec:
-    """Build the MjSpec of ``spec``'s scene. Poses of free objects and markers are set later, at reset."""
+def compose_scene(spec: TaskSpec, with_robot: bool = True) -> mujoco.MjSpec:
+    """Build the MjSpec of ``spec``'s scene. Poses of free objects and markers are set later, at reset.
+
+    ``with_robot=False`` leaves the arm out (human demonstrations), keeping the same physics options.
+    """
     scene = mujoco.MjSpec()
     scene.modelname = f"robosubtask_{spec.name}"
     # Physics options come from the arm model (2 ms, implicitfast, elliptic cones, impratio 10); resting
     # objects and particles are put to sleep so that a quiet scene costs little.
-    gen3.attach_gen3(scene, pos=ARM_BASE_POS)
+    if with_robot:
+        gen3.attach_gen3(scene, pos=ARM_BASE_POS)
+    else:
+        arm = gen3.load_gen3_spec()
+        scene.option.timestep = arm.option.timestep
+        scene.option.integrator = arm.option.integrator
+        scene.option.cone = arm.option.cone
+        scene.option.impratio = arm.option.impratio
     scene.option.enableflags |= mujoco.mjtEnableBit.mjENBL_SLEEP
     scene.visual.global_.offwidth = 640
     scene.visual.global_.offheight = 480
@@ -93,16 +103,29 @@ def compose_scene(spec: TaskSpec) -> mujoco.MjSpec:
     return scene
 
 
-def compile_scene(spec: TaskSpec) -> mujoco.MjModel:
+def compile_scene(spec: TaskSpec, with_robot: bool = True) -> mujoco.MjModel:
     """Compose and compile ``spec``'s scene.
 
     The arm is attached without a name prefix (its names are part of the public contract: ``joint_1`` ...),
     which MuJoCo warns may hinder saving the model to XML; that warning is silenced here.
     """
-    scene = compose_scene(spec)
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="Attaching a spec with an empty prefix")
-        return scene.compile()
+    previous = mujoco.get_mju_user_warning()
+
+    def forward(message: str) -> None:
+        if "empty prefix" in message:
+            return
+        if previous is not None:
+            previous(message)
+        else:
+            print(f"WARNING: {message}")
+
+    mujoco.set_mju_user_warning(forward)
+    try:
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message="Attaching a spec with an empty prefix")
+            return compose_scene(spec, with_robot=with_robot).compile()
+    finally:
+        mujoco.set_mju_user_warning(previous)
 
 
 @dataclass

@@ -26,8 +26,8 @@ def dilation_schedule(name: str, num_layers: int) -> list[int]:
     """Dilations of ``num_layers`` layers.
 
     * ``exp``: 2^l (MS-TCN), 1, 2, 4, 8, ...
-    * ``fib-paper``: d_l = F_(l+1) as written in the RoboSubtaskNet paper, 1, 1, 2, 3, 5, ...
-    * ``fib-release``: the authors' released code, F_(l+2) = 1, 2, 3, 5, 8, ...
+    * ``fib-paper``: d_l = F_(l+1), l = 0, 1, ..., as written in the RoboSubtaskNet paper: 1, 1, 2, 3, 5, ...
+    * ``fib-release``: the authors' released code, F_(l+2): 1, 2, 3, 5, 8, ...
 
     Raises:
         ValueError: for an unknown name or a non-positive layer count.
@@ -37,9 +37,9 @@ def dilation_schedule(name: str, num_layers: int) -> list[int]:
     if name == "exp":
         return [2**i for i in range(num_layers)]
     if name == "fib-paper":
-        return fibonacci(num_layers + 1)[1:]
+        return fibonacci(num_layers)
     if name == "fib-release":
-        return fibonacci(num_layers + 2)[2:]
+        return fibonacci(num_layers + 1)[1:]
     raise ValueError(f"unknown dilation schedule {name!r}; choose from {', '.join(SCHEDULES)}")
 
 

@@ -61,7 +61,7 @@ class SingleStage(nn.Module):
         self.conv_out = nn.Conv1d(channels, num_classes, 1)
 
     def forward(self, x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-        out = self.conv_in(x)
+        out = self.conv_in(x) * mask
         for layer in self.layers:
             out = layer(out, mask)
         return self.conv_out(out) * mask
@@ -79,7 +79,7 @@ class PredictionGeneration(nn.Module):
         self.conv_out = nn.Conv1d(channels, num_classes, 1)
 
     def forward(self, x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-        out = self.conv_in(x)
+        out = self.conv_in(x) * mask
         for layer in self.layers:
             out = layer(out, mask)
         return self.conv_out(out) * mask

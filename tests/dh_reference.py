@@ -38,7 +38,7 @@ def dh_transform(alpha: float, d: float, theta: float) -> np.ndarray:
 
 
 def gen3_flange_pose(q: np.ndarray) -> np.ndarray:
-    """4x4 pose of the tool interface frame in the base frame for joint angles ``q`` (7,), Kortex convention."""
+    """4x4 pose of the tool interface frame in the base frame for Kortex joint angles ``q`` (7,)."""
     q = np.asarray(q, dtype=float)
     if q.shape != (7,):
         raise ValueError(f"q must have shape (7,), got {q.shape}")

@@ -1,4 +1,4 @@
-"""The 2F-85-like gripper: stroke, coupling, speed, grip force, and a friction grasp that survives fast motion."""
+"""The 2F-85-like gripper: stroke, coupling, speed, grip force, and a friction grasp under fast motion."""
 
 from __future__ import annotations
 
@@ -53,7 +53,9 @@ def test_open_stroke_and_close_on_nothing(arm):
     assert openings[-1] == pytest.approx(0.0, abs=1e-3)
     assert max(asymmetry) < 1e-4, "coupled fingers must move together"
     finger_speed = np.max(-np.diff(openings)) / DT / 2.0
-    assert 0.02 <= finger_speed <= 0.15, f"finger speed {finger_speed * 1e3:.0f} mm/s outside the 2F-85's range"
+    assert 0.02 <= finger_speed <= 0.15, (
+        f"finger speed {finger_speed * 1e3:.0f} mm/s outside the 2F-85's range"
+    )
     assert data.ncon == 0, "gripper parts must not collide with each other"
 
 
@@ -65,22 +67,33 @@ def test_intermediate_command_is_proportional(arm):
     assert gen3.gripper_opening(model, data) == pytest.approx(0.0425, abs=1e-3)
 
 
-def _grasp_scene(box_size: float = 0.05, box_mass: float = 0.2) -> tuple[mujoco.MjModel, mujoco.MjData]:
-    """The arm (attached with MjSpec) at home, a free box between the open pads, resting on a support."""
+def _grasp_scene(
+    box_size: float = 0.05, box_mass: float = 0.2, offset: float = 0.0
+) -> tuple[mujoco.MjModel, mujoco.MjData]:
+    """The arm (attached with MjSpec) at home, a free box between the open pads, resting on a support.
+
+    ``offset`` shifts the box from the pad centre towards the left pad (m).
+    """
     probe = gen3.load_gen3_model()
     probe_data = mujoco.MjData(probe)
     gen3.apply_keyframe(probe, probe_data, "home")
-    pinch = probe_data.site(gen3.PINCH_SITE).xpos.copy()
+    site = probe_data.site(gen3.PINCH_SITE)
+    pinch = site.xpos.copy()
+    box_pos = pinch + offset * site.xmat.reshape(3, 3)[:, 0]
 
     scene = mujoco.MjSpec()
     gen3.attach_gen3(scene, prefix=PREFIX)
     half = box_size / 2
     support = scene.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.05, 0.05, 0.01])
     support.pos = [pinch[0], pinch[1], pinch[2] - half - 0.01]
-    box = scene.worldbody.add_body(name="box", pos=pinch)
+    box = scene.worldbody.add_body(name="box", pos=box_pos)
     box.add_freejoint()
     box.add_geom(
-        name="box_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=[half] * 3, mass=box_mass, friction=[1, 0.005, 1e-4]
+        name="box_geom",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[half] * 3,
+        mass=box_mass,
+        friction=[1, 0.005, 1e-4],
     )
     model = scene.compile()
     data = mujoco.MjData(model)
@@ -134,3 +147,16 @@ def test_friction_grasp_holds_box_during_fast_motion():
     assert worst_slip < 5e-3, f"box slipped {worst_slip * 1e3:.2f} mm in the grasp"
     assert data.body("box").xpos[2] - start_height > 0.1, "the box was lifted well off the support"
     assert model.neq == 1, "no weld: the only equality is the finger coupling"
+
+
+def test_coupling_centres_an_off_centre_object():
+    model, data = _grasp_scene(offset=0.012)
+    start = _box_in_pinch_frame(model, data)
+    assert start[0] == pytest.approx(0.012, abs=1e-6)
+    data.ctrl[model.actuator(PREFIX + gen3.GRIPPER_ACTUATOR).id] = 1.0
+    for _ in range(int(1.0 / DT)):
+        mujoco.mj_step(model, data)
+    q = np.array([data.qpos[model.joint(PREFIX + name).qposadr[0]] for name in gen3.FINGER_JOINTS])
+    # Without the equality the first finger to touch stops early (2.3 mm asymmetry, box left 1.2 mm off).
+    assert abs(q[0] - q[1]) < 5e-4
+    assert abs(_box_in_pinch_frame(model, data)[0]) < 5e-4, "the coupled fingers push the box to the centre"

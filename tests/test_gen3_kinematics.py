@@ -128,3 +128,39 @@ def test_wrist_camera_looks_along_tool_axis(mj):
         lateral = offset - np.dot(offset, flange[:3, 2]) * flange[:3, 2]
         assert 0.04 < np.linalg.norm(lateral) < 0.07, "camera sits on the bracelet, off the tool axis"
     assert model.cam_fovy[model.camera(gen3.WRIST_CAMERA).id] == pytest.approx(42.0)
+
+
+def test_attach_places_arm_and_carries_keyframes_and_option(mj):
+    model, data = mj
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    mujoco.mj_kinematics(model, data)
+    alone = data.site(gen3.PINCH_SITE).xpos.copy()
+
+    scene = mujoco.MjSpec()
+    other = scene.worldbody.add_body(name="other", pos=[2.0, 0.0, 0.5])
+    other.add_freejoint()
+    other.add_geom(size=[0.02, 0, 0], mass=0.1)
+    yaw = np.pi / 2  # base rotated 90 deg about z, lifted onto a 0.75 m table
+    gen3.attach_gen3(scene, pos=(0.1, 0.2, 0.75), quat=(np.cos(yaw / 2), 0, 0, np.sin(yaw / 2)), prefix="r/")
+    scene_model = scene.compile()
+    scene_data = mujoco.MjData(scene_model)
+    assert scene_model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+    assert scene_model.opt.impratio == pytest.approx(10.0)
+    gen3.apply_keyframe(scene_model, scene_data, "home", prefix="r/")
+    expected = np.array([0.1 - alone[1], 0.2 + alone[0], 0.75 + alone[2]])
+    np.testing.assert_allclose(scene_data.site("r/" + gen3.PINCH_SITE).xpos, expected, atol=1e-9)
+    np.testing.assert_allclose(scene_data.body("other").xpos, [2.0, 0.0, 0.5])
+    assert scene_model.key("r/home").id >= 0
+
+
+def test_loader_rejects_bad_input():
+    scene = mujoco.MjSpec()
+    with pytest.raises(ValueError, match="pos"):
+        gen3.attach_gen3(scene, pos=(0.0, np.nan, 0.0))
+    with pytest.raises(ValueError, match="quat"):
+        gen3.attach_gen3(scene, quat=(0.0, 0.0, 0.0, 0.0))
+    model = gen3.load_gen3_model()
+    with pytest.raises(ValueError, match="keyframe"):
+        gen3.apply_keyframe(model, mujoco.MjData(model), "candle")
+    with pytest.raises(ValueError, match="q must have shape"):
+        gen3_flange_pose(np.zeros(6))

@@ -1,0 +1,96 @@
+"""The segmenter commands end to end on a tiny synthetic dataset (2048 channels, few frames)."""
+
+import argparse
+import json
+import shutil
+
+import pytest
+
+from robosubtask_cli import segmenter_commands
+from segmenter.data import read_bundle, read_ground_truth, video_stem
+from segmenter.metrics import evaluate
+from segmenter.predictions import HEADER, read_prediction
+
+TINY_ARCH = ["--stages", "2", "--layers", "3", "--channels", "8", "--quiet", "--device", "cpu"]
+
+
+def run(argv):
+    parser = argparse.ArgumentParser()
+    segmenter_commands.register(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args([str(a) for a in argv])
+    return args.func(args)
+
+
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory):
+    root = tmp_path_factory.mktemp("cli")
+    assert run(["synth-data", "--out", root / "data", "--seed", "2", "--per-task", "3", "--fps", "2"]) == 0
+    ck = root / "m.pt"
+    assert run(["train", "--data", root / "data", "--model", "robosubtasknet", "--epochs", "2", "--out", ck,
+                *TINY_ARCH]) == 0  # fmt: skip
+    return root
+
+
+def test_evaluate_writes_json_and_reference_prediction_files(workdir, capsys):
+    data, ck = workdir / "data", workdir / "m.pt"
+    out, pdir, plots = workdir / "eval.json", workdir / "pred", workdir / "plots"
+    assert run(["evaluate", "--data", data, "--checkpoint", ck, "--json", out, "--predictions", pdir,
+                "--plot", plots]) == 0  # fmt: skip
+    scores = json.loads(out.read_text())
+    assert set(scores) == {"F1@10", "F1@25", "F1@50", "Edit", "Acc"}
+    printed = capsys.readouterr().out
+    assert "| overall |" in printed and "| reach |" in printed
+    stems = [video_stem(n) for n in read_bundle(data / "splits" / "test.split1.bundle")]
+    preds, truths = [], []
+    for stem in stems:
+        assert (pdir / stem).read_text().startswith(HEADER + "\n")
+        preds.append(read_prediction(pdir / stem))
+        truths.append(read_ground_truth(data / "groundTruth" / f"{stem}.txt"))
+        assert (plots / f"{stem}.png").read_bytes()[:4] == b"\x89PNG"
+    rescored = evaluate(preds, truths)
+    assert rescored == pytest.approx(scores)
+
+
+def test_segment_pair_and_folder(workdir):
+    data, ck = workdir / "data", workdir / "m.pt"
+    out = workdir / "seg.json"
+    stem = video_stem(read_bundle(data / "splits" / "test.split1.bundle")[0])
+    assert run(["segment", data / "features" / f"{stem}.npy", "--checkpoint", ck, "--json", out]) == 0
+    res = json.loads(out.read_text())[stem]
+    assert len(res["frame_labels"]) == len(read_ground_truth(data / "groundTruth" / f"{stem}.txt"))
+    assert all(a != b for a, b in zip(res["sequence"], res["sequence"][1:], strict=False))
+    assert run(["segment", data, "--checkpoint", ck, "--json", out]) == 0
+    assert len(json.loads(out.read_text())) == 12
+    with pytest.raises(ValueError, match="feature extractor"):
+        run(["segment", workdir / "demo.mp4", "--checkpoint", ck])
+
+
+def test_checkpoint_from_another_label_set_is_refused(workdir):
+    data = workdir / "renamed"
+    shutil.copytree(workdir / "data", data)
+    mapping = data / "mapping.txt"
+    mapping.write_text(mapping.read_text().replace("retract", "withdraw"))
+    with pytest.raises(ValueError, match="mapping.txt"):
+        run(["evaluate", "--data", data, "--checkpoint", workdir / "m.pt", "--json", workdir / "x.json"])
+
+
+def test_grammar_mask_maps_author_names_and_frees_background():
+    classes = ["background", "Reach", "Pick", "Move", "Tilt", "Place", "Withdraw"]
+    m = segmenter_commands.grammar_mask(classes)
+    i = {c: k for k, c in enumerate(classes)}
+    assert m[i["Move"], i["Tilt"]] == 0 and m[i["Tilt"], i["Move"]] == 0
+    assert m[i["Reach"], i["Withdraw"]] == 1  # no task goes reach -> retract
+    assert m[i["Withdraw"], i["Reach"]] == 1
+    assert (m[i["background"]] == 0).all() and (m[:, i["background"]] == 0).all()
+
+
+def test_benchmark_command(workdir, capsys):
+    out = workdir / "bench.json"
+    assert run(["benchmark-segmenter", "--data", workdir / "data", "--seeds", "1", "--epochs", "1",
+                "--no-ablation", "--json", out, *TINY_ARCH]) == 0  # fmt: skip
+    report = json.loads(out.read_text())
+    assert list(report["results"]) == ["MS-TCN", "MS-TCN++", "RoboSubtaskNet"]
+    for row in report["results"].values():
+        assert row["params"] > 0 and row["infer_750_s"] > 0
+        assert set(row["mean_std"]) == {"F1@10", "F1@25", "F1@50", "Edit", "Acc"}
+    assert "| RoboSubtaskNet |" in capsys.readouterr().out
