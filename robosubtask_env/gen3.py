@@ -10,13 +10,15 @@ Composing a scene (MuJoCo 4.0.1 MjSpec)::
 
     scene = mujoco.MjSpec()
     ...  # table, objects
-    attach_gen3(scene, pos=(0, 0, 0.75), prefix="")  # or by hand:
-    # frame = scene.worldbody.add_frame(pos=[0, 0, 0.75])
-    # frame.attach_body(load_gen3_spec().body("gen3_base"), "", "")
+    attach_gen3(scene, pos=(0, 0, 0.75))  # plain names; or prefix="gen3/"
+    # MuJoCo's own call, which attach_gen3 wraps (with a non-empty prefix):
+    # scene.worldbody.add_frame(pos=[0, 0, 0.75]).attach_body(load_gen3_spec().body("gen3_base"), "gen3/", "")
 
 Attaching copies the arm's keyframes (``home``/``retract``, prefixed), padding them with the scene's default
 qpos for other bodies. :func:`attach_gen3` also copies the arm's ``<option>`` (timestep, integrator, cone,
-impratio) that friction grasps rely on, unless asked not to.
+impratio) that friction grasps rely on, unless asked not to. Attached by hand with an empty prefix, MuJoCo
+4.0.1 warns on every compile and appends to ``MUJOCO_LOG.TXT``; :func:`attach_gen3` avoids that. Its
+empty-prefix result matches a prefixed attach exactly, apart from the names (tested).
 """
 
 from __future__ import annotations
@@ -141,9 +143,10 @@ def attach_gen3(
 ) -> mujoco.MjsBody:
     """Attach a fresh copy of the arm to ``scene``'s worldbody at ``pos``/``quat`` and return its base body.
 
-    Every name of the arm gets ``prefix`` in front (``""`` keeps the plain names). The keyframes come along
-    (prefixed). With ``copy_option`` the arm's timestep, integrator, friction cone and impratio are written
-    into ``scene.option``.
+    Every name of the arm gets ``prefix`` in front. ``""`` keeps the plain names: the arm is attached under a
+    temporary prefix that is then stripped, so MuJoCo's empty-prefix warning never fires. The keyframes come
+    along (prefixed). With ``copy_option`` the arm's timestep, integrator, friction cone and impratio are
+    written into ``scene.option``.
 
     Raises:
         ValueError: if ``pos`` or ``quat`` has the wrong length or is not finite.
@@ -161,7 +164,60 @@ def attach_gen3(
         scene.option.cone = arm.option.cone
         scene.option.impratio = arm.option.impratio
     frame = scene.worldbody.add_frame(pos=pos_arr, quat=quat_arr / np.linalg.norm(quat_arr))
-    return frame.attach_body(arm.body(BASE_BODY), prefix, "")
+    if prefix:
+        return frame.attach_body(arm.body(BASE_BODY), prefix, "")
+    # MuJoCo warns (and writes MUJOCO_LOG.TXT) on every compile of a spec attached with an empty prefix, so
+    # attach under a temporary prefix and strip it again.
+    base = frame.attach_body(arm.body(BASE_BODY), _TEMP_PREFIX, "")
+    _strip_prefix(scene, _TEMP_PREFIX)
+    return base
+
+
+_TEMP_PREFIX: Final[str] = "__gen3_attach__/"
+_TENDON_FIELDS: Final[tuple[str, ...]] = (
+    "actfrclimited", "actfrcrange", "armature", "damping", "frictionloss", "group", "limited", "margin",
+    "range", "rgba", "solimp_friction", "solimp_limit", "solref_friction", "solref_limit", "springlength",
+    "springyield", "stiffness", "width",
+)  # fmt: skip
+
+
+def _strip_prefix(scene: mujoco.MjSpec, prefix: str) -> None:
+    """Remove ``prefix`` from the names of the attached arm's elements and from the references between them.
+
+    Fixed tendons are rebuilt, since the Python spec API cannot rename a tendon's joint references. Default
+    classes keep the temporary prefix (they never reach the compiled model, and it keeps them clash-free).
+    """
+
+    def strip(name: str | None) -> str | None:
+        return name[len(prefix) :] if isinstance(name, str) and name.startswith(prefix) else name
+
+    arm_model = load_gen3_model()
+    for tendon_id in range(arm_model.ntendon):
+        old = scene.tendon(prefix + arm_model.tendon(tendon_id).name)
+        fields = {field: getattr(old, field) for field in _TENDON_FIELDS}
+        fields = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in fields.items()}
+        scene.delete(old)
+        new = scene.add_tendon(name=arm_model.tendon(tendon_id).name)
+        for field, value in fields.items():
+            setattr(new, field, value)
+        first, count = arm_model.tendon_adr[tendon_id], arm_model.tendon_num[tendon_id]
+        for wrap in range(first, first + count):
+            if arm_model.wrap_type[wrap] != mujoco.mjtWrap.mjWRAP_JOINT:
+                raise ValueError("only fixed (joint) tendons can be re-created after attaching")
+            new.wrap_joint(arm_model.joint(arm_model.wrap_objid[wrap]).name, arm_model.wrap_prm[wrap])
+    groups = (
+        scene.bodies, scene.joints, scene.geoms, scene.sites, scene.cameras, scene.lights, scene.actuators,
+        scene.tendons, scene.equalities, scene.excludes, scene.keys, scene.frames, scene.sensors,
+    )  # fmt: skip
+    for group in groups:
+        for element in group:
+            element.name = strip(element.name)
+    for actuator in scene.actuators:
+        actuator.target = strip(actuator.target)
+    for equality in scene.equalities:
+        equality.name1, equality.name2 = strip(equality.name1), strip(equality.name2)
+    for exclude in scene.excludes:
+        exclude.bodyname1, exclude.bodyname2 = strip(exclude.bodyname1), strip(exclude.bodyname2)
 
 
 def arm_qpos_indices(model: mujoco.MjModel, prefix: str = "") -> np.ndarray:

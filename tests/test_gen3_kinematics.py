@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import mujoco
 import numpy as np
 import pytest
@@ -164,3 +166,43 @@ def test_loader_rejects_bad_input():
         gen3.apply_keyframe(model, mujoco.MjData(model), "candle")
     with pytest.raises(ValueError, match="q must have shape"):
         gen3_flange_pose(np.zeros(6))
+
+
+def test_attach_without_prefix_equals_prefixed_attach_and_stays_quiet():
+    def scene_with_box() -> mujoco.MjSpec:
+        scene = mujoco.MjSpec()
+        box = scene.worldbody.add_body(name="box", pos=[1.0, 0.0, 0.1])
+        box.add_freejoint()
+        box.add_geom(size=[0.02, 0, 0])
+        return scene
+
+    # Reference: MuJoCo's own attach with a prefix (an empty one would make MuJoCo warn and write a log file).
+    reference = scene_with_box()
+    gen3.attach_gen3(reference, pos=(0.1, 0.2, 0.7), prefix="p/")
+    expected = reference.compile()
+    scene = scene_with_box()
+    gen3.attach_gen3(scene, pos=(0.1, 0.2, 0.7))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        model = scene.compile()
+
+    def names(m: mujoco.MjModel, obj: mujoco.mjtObj, count: int) -> list[str]:
+        return [mujoco.mj_id2name(m, obj, i) for i in range(count)]
+
+    for obj, count in [
+        (mujoco.mjtObj.mjOBJ_BODY, model.nbody),
+        (mujoco.mjtObj.mjOBJ_JOINT, model.njnt),
+        (mujoco.mjtObj.mjOBJ_GEOM, model.ngeom),
+        (mujoco.mjtObj.mjOBJ_ACTUATOR, model.nu),
+        (mujoco.mjtObj.mjOBJ_TENDON, model.ntendon),
+        (mujoco.mjtObj.mjOBJ_KEY, model.nkey),
+    ]:
+        stripped = [n.removeprefix("p/") if n else n for n in names(expected, obj, count)]
+        assert names(model, obj, count) == stripped
+    for field in dir(expected):
+        value = getattr(expected, field)
+        if field.startswith(("_", "name")) or not isinstance(value, np.ndarray):
+            continue
+        np.testing.assert_array_equal(getattr(model, field), value, err_msg=field)
+    reloaded = mujoco.MjModel.from_xml_string(scene.to_xml())
+    assert reloaded.nq == model.nq and reloaded.ntendon == model.ntendon
