@@ -65,13 +65,13 @@ def validate_and_clip(action: object, space: spaces.Box) -> np.ndarray:
         raise ValueError(f"action has shape {arr.shape}, expected {space.shape}")
     bad = ~np.isfinite(arr)
     if bad.any():
-        raise ValueError(f"action has non-finite values at indices {np.flatnonzero(bad).tolist()}: {arr.tolist()}")
+        raise ValueError(
+            f"action has non-finite values at indices {np.flatnonzero(bad).tolist()}: {arr.tolist()}"
+        )
     return np.clip(arr, space.low, space.high)
 
 
-def decode(
-    mode: str, action: np.ndarray, current_pos: np.ndarray, current_quat: np.ndarray
-) -> ArmCommand:
+def decode(mode: str, action: np.ndarray, current_pos: np.ndarray, current_quat: np.ndarray) -> ArmCommand:
     """Turn a clipped action into an :class:`ArmCommand`, relative to the current target for ``ee_delta``."""
     gripper = float(action[-1])
     if mode == "joint":

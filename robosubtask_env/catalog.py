@@ -6,7 +6,7 @@ Sizes follow everyday objects that fit the 85 mm stroke of the 2F-85-like grippe
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import mujoco
 
@@ -35,6 +35,9 @@ class ObjectKind:
         build: adds the object's body (with a free joint) under a parent body and returns it.
         container: inner shape when the object is hollow (cups, bottles, bowls).
         rgba: main colour, which camera-based perception keys on.
+        grasp: how the gripper takes it: ``"top"`` (tool pointing down, closing across the object) or
+            ``"side"`` (tool horizontal, pointing at the object: the bottle, whose mouth must stay free for a
+            pour, which is then a roll of the wrist about the tool axis). ``""`` for objects no task grasps.
     """
 
     kind: str
@@ -45,7 +48,7 @@ class ObjectKind:
     build: Builder
     rgba: tuple[float, float, float, float]
     container: ContainerShape | None = None
-    extra: dict[str, float] = field(default_factory=dict)
+    grasp: str = "top"
 
 
 CUP_SHAPE = ContainerShape(radius=0.042, height=0.085, mass=0.12, n_walls=12)
@@ -74,16 +77,18 @@ CATALOG: dict[str, ObjectKind] = {
         build=_container(CUP_SHAPE, CUP_RGBA),
         rgba=CUP_RGBA,
         container=CUP_SHAPE,
+        grasp="",
     ),
     "bottle": ObjectKind(
         kind="bottle",
         footprint_radius=BOTTLE_SHAPE.outer_radius,
         height=BOTTLE_SHAPE.total_height,
-        grasp_height=0.09,
+        grasp_height=0.075,
         grasp_width=2 * BOTTLE_SHAPE.outer_radius,
         build=_container(BOTTLE_SHAPE, BOTTLE_RGBA),
         rgba=BOTTLE_RGBA,
         container=BOTTLE_SHAPE,
+        grasp="side",
     ),
     "bowl": ObjectKind(
         kind="bowl",
@@ -94,6 +99,7 @@ CATALOG: dict[str, ObjectKind] = {
         build=_container(BOWL_SHAPE, BOWL_RGBA),
         rgba=BOWL_RGBA,
         container=BOWL_SHAPE,
+        grasp="",
     ),
     "box": ObjectKind(
         kind="box",
@@ -119,7 +125,8 @@ CATALOG: dict[str, ObjectKind] = {
         kind="mop",
         footprint_radius=0.07,
         height=2 * MOP_SHAPE.head_half[2] + MOP_SHAPE.handle_length,
-        grasp_height=2 * MOP_SHAPE.head_half[2] + 0.6 * MOP_SHAPE.handle_length,
+        # Close near the top of the handle, leaving it clear of the palm (which starts 45 mm above the pads).
+        grasp_height=2 * MOP_SHAPE.head_half[2] + MOP_SHAPE.handle_length + MOP_SHAPE.handle_radius - 0.035,
         grasp_width=2 * MOP_SHAPE.handle_radius,
         build=lambda parent, name: add_mop(parent, name, MOP_SHAPE),
         rgba=(0.15, 0.45, 0.85, 1.0),

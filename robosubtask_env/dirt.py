@@ -27,6 +27,8 @@ class DirtTracker:
         """Mark the spots under the mop head as cleared if the head is in contact with the table now."""
         if not P.in_contact(data, np.array([self.head_geom]), np.array([self.table_geom])):
             return
-        covered = P.footprint_contains(model, data, self.head_geom, data.mocap_pos[self.dirt_mocap], COVER_MARGIN)
+        covered = P.footprint_contains(
+            model, data, self.head_geom, data.mocap_pos[self.dirt_mocap], COVER_MARGIN
+        )
         flags = data.userdata[: len(self.dirt_mocap)]
         flags[covered] = 1.0

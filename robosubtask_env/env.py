@@ -86,7 +86,9 @@ class RoboSubtaskEnv(gym.Env):
         if obs_mode not in OBS_MODES:
             raise ValueError(f"unknown obs_mode {obs_mode!r}; expected one of {OBS_MODES}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"unknown render_mode {render_mode!r}; expected one of {self.metadata['render_modes']}")
+            raise ValueError(
+                f"unknown render_mode {render_mode!r}; expected one of {self.metadata['render_modes']}"
+            )
         self.action_mode = action_mode
         self.obs_mode = obs_mode
         self.render_mode = render_mode

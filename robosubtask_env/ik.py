@@ -82,7 +82,9 @@ class ArmIK:
             target_pos: pinch-site position in the base frame (3,).
             target_quat: pinch-site orientation (w, x, y, z) in the base frame (4,), unit norm.
         """
-        target = mink.SE3.from_rotation_and_translation(mink.SO3(np.asarray(target_quat)), np.asarray(target_pos))
+        target = mink.SE3.from_rotation_and_translation(
+            mink.SO3(np.asarray(target_quat)), np.asarray(target_pos)
+        )
         self.frame_task.set_target(target)
         velocity = mink.solve_ik(
             self.configuration, self.tasks, self.dt, SOLVER, damping=DAMPING, limits=self.limits

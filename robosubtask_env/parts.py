@@ -175,8 +175,8 @@ class MopShape:
     head_half: tuple[float, float, float] = (0.06, 0.035, 0.012)
     handle_radius: float = 0.012
     handle_length: float = 0.16
-    mass_head: float = 0.10
-    mass_handle: float = 0.06
+    mass_head: float = 0.06
+    mass_handle: float = 0.04
 
 
 def add_mop(
@@ -194,8 +194,9 @@ def add_mop(
         size=[hx, hy, hz],
         pos=[0, 0, hz],
         rgba=[0.15, 0.45, 0.85, 1],
-        friction=[0.4, 0.005, 0.0001],
+        friction=[0.3, 0.005, 0.0001],
         condim=3,
+        priority=1,  # the head's low friction (a mop glides on the table) wins over the table's
         mass=shape.mass_head,
     )
     body.add_geom(
@@ -238,6 +239,7 @@ def add_particles(
             contype=PARTICLE_BIT,
             conaffinity=affinity,
             condim=1,
+            priority=1,  # the particle's frictionless contact wins over the container's friction
             solref=[0.01, 1.0],
         )
         bodies.append(body)

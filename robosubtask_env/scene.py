@@ -75,7 +75,10 @@ def compose_scene(spec: TaskSpec, with_robot: bool = True) -> mujoco.MjSpec:
     add_table(world, TABLE_HALF, TABLE_CENTRE, TABLE_HEIGHT)
     cam_pos = np.asarray(DEMO_CAMERA_POS, dtype=float)
     world.add_camera(
-        name="demo", pos=cam_pos.tolist(), quat=_look_at_quat(cam_pos, np.asarray(DEMO_CAMERA_TARGET)), fovy=58
+        name="demo",
+        pos=cam_pos.tolist(),
+        quat=_look_at_quat(cam_pos, np.asarray(DEMO_CAMERA_TARGET)),
+        fovy=58,
     )
 
     for role, kind in spec.objects.items():
@@ -189,7 +192,9 @@ class SceneIndex:
         for role in spec.objects:
             bid = body(role)
             index.bodies[role] = bid
-            index.geoms[role] = np.arange(model.body_geomadr[bid], model.body_geomadr[bid] + model.body_geomnum[bid])
+            index.geoms[role] = np.arange(
+                model.body_geomadr[bid], model.body_geomadr[bid] + model.body_geomnum[bid]
+            )
             index.free_qpos[role] = int(model.jnt_qposadr[model.body_jntadr[bid]])
         for role in spec.markers:
             if role != "dirt":
@@ -198,7 +203,9 @@ class SceneIndex:
             index.particles = np.asarray([body(f"particle{i}") for i in range(spec.particles)])
             index.particle_qpos = model.jnt_qposadr[model.body_jntadr[index.particles]].copy()
         if spec.dirt_count:
-            index.dirt_mocap = np.asarray([model.body_mocapid[body(f"dirt{i}")] for i in range(spec.dirt_count)])
+            index.dirt_mocap = np.asarray(
+                [model.body_mocapid[body(f"dirt{i}")] for i in range(spec.dirt_count)]
+            )
         if spec.hand_region is not None:
             index.hand_mocap = int(model.body_mocapid[body("human_hand")])
             index.hand_grasp_site = model.site("human_hand_grasp").id

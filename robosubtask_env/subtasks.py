@@ -42,7 +42,9 @@ def canonical_label(name: str) -> str:
     key = name.strip().lower().replace("-", "_").replace(" ", "_")
     key = ALIASES.get(key, key)
     if key not in SUBTASKS:
-        raise ValueError(f"unknown sub-task label {name!r}; known: {', '.join(SUBTASKS)} (aliases: {', '.join(ALIASES)})")
+        raise ValueError(
+            f"unknown sub-task label {name!r}; known: {', '.join(SUBTASKS)} (aliases: {', '.join(ALIASES)})"
+        )
     return key
 
 
