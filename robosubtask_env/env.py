@@ -38,6 +38,9 @@ GRIP_TIME = 0.6
 #: If a joint lags its reference by more than this (rad), e.g. blocked by a contact, the IK reference is
 #: re-synchronised with the measured joints so targets do not wind up.
 RESYNC_TOLERANCE = 0.25
+#: The joint reference is also limited in acceleration (rad/s^2), so that the measured joint speeds, not only
+#: the commanded ones, stay within the Gen3's limits (a jump in commanded speed makes the PD loop overshoot).
+MAX_JOINT_ACCEL = 8.0
 
 
 class RoboSubtaskEnv(gym.Env):
@@ -124,6 +127,7 @@ class RoboSubtaskEnv(gym.Env):
         self._target_pos = np.zeros(3)
         self._target_quat = np.array([1.0, 0, 0, 0])
         self._q_ref = np.zeros(7)
+        self._qd_ref = np.zeros(7)
         self._gripper_cmd = 0.0
         self._hand_start = np.zeros(3)
         self._layout = None
@@ -168,6 +172,16 @@ class RoboSubtaskEnv(gym.Env):
             if self._dirt is not None:
                 self._dirt.update(self.model, self.data)
 
+    def _limit_motion(self, q_from: np.ndarray, q_to: np.ndarray) -> np.ndarray:
+        """Clamp the reference step to the joint speed limits and :data:`MAX_JOINT_ACCEL`."""
+        dt = self.control_dt
+        speed = np.clip(
+            (q_to - q_from) / dt, self._qd_ref - MAX_JOINT_ACCEL * dt, self._qd_ref + MAX_JOINT_ACCEL * dt
+        )
+        speed = np.clip(speed, -gen3.VELOCITY_LIMITS, gen3.VELOCITY_LIMITS)
+        self._qd_ref = speed
+        return q_from + speed * dt
+
     def _settle(self, seconds: float, hold_role: str | None = None) -> None:
         n = int(round(seconds / self.model.opt.timestep))
         if hold_role is None:
@@ -200,6 +214,7 @@ class RoboSubtaskEnv(gym.Env):
         self.data.time = 0.0
         mujoco.mj_forward(self.model, self.data)
         self._q_ref = self.data.qpos[self.index.arm_qpos].copy()
+        self._qd_ref = np.zeros(7)
         self.ik.reset(self._q_ref)
         self._target_pos, self._target_quat = self._ee_world()
         if self._receiver is not None:
@@ -212,16 +227,18 @@ class RoboSubtaskEnv(gym.Env):
         q_measured = self.data.qpos[self.index.arm_qpos]
         if np.max(np.abs(q_measured - self._q_ref)) > RESYNC_TOLERANCE:
             self._q_ref = q_measured.copy()
+            self._qd_ref = np.zeros(7)
             self.ik.reset(self._q_ref)
         q_from = self._q_ref.copy()
         if command.joints is not None:
-            max_step = gen3.VELOCITY_LIMITS * self.control_dt
-            q_to = q_from + np.clip(command.joints - q_from, -max_step, max_step)
-            self.ik.reset(q_to)
-            self._target_pos, self._target_quat = self._world_from_base(*self.ik.pinch_pose())
+            q_to = command.joints
         else:
             self._target_pos, self._target_quat = command.position, command.quaternion
             q_to = self.ik.solve(*self._base_from_world(self._target_pos, self._target_quat))
+        q_to = self._limit_motion(q_from, q_to)
+        self.ik.reset(q_to)
+        if command.joints is not None:
+            self._target_pos, self._target_quat = self._world_from_base(*self.ik.pinch_pose())
         self._gripper_cmd = command.gripper
         if self._receiver is not None:
             self._receiver.pre_step(self.model, self.data, command.gripper, self._hand_start)
@@ -299,7 +316,14 @@ class RoboSubtaskEnv(gym.Env):
             "state": state,
             "eq_data": self.model.eq_data.copy(),
             "rng": self._np_random.bit_generator.state if self._np_random is not None else None,
-            "refs": (self._target_pos, self._target_quat, self._q_ref, self._gripper_cmd, self._hand_start),
+            "refs": (
+                self._target_pos,
+                self._target_quat,
+                self._q_ref,
+                self._qd_ref,
+                self._gripper_cmd,
+                self._hand_start,
+            ),
             "layout": self._layout,
         }
 
@@ -311,7 +335,14 @@ class RoboSubtaskEnv(gym.Env):
         if state["rng"] is not None:
             self._np_random = np.random.Generator(np.random.PCG64())
             self._np_random.bit_generator.state = state["rng"]
-        self._target_pos, self._target_quat, self._q_ref, self._gripper_cmd, self._hand_start = state["refs"]
+        (
+            self._target_pos,
+            self._target_quat,
+            self._q_ref,
+            self._qd_ref,
+            self._gripper_cmd,
+            self._hand_start,
+        ) = state["refs"]
         self._layout = state["layout"]
         self.ik.reset(self._q_ref)
 

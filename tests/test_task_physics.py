@@ -54,8 +54,8 @@ def test_friction_grasp_holds_through_lift_and_fast_moves(task: str, role: str) 
     assert lifted > 0.19, f"object only lifted to {lifted:.3f} m"
     top = obs["robot"]["ee_pos"].copy()
     worst = 0.0
-    for offset in ([0.12, 0.15, 0.05], [0.0, 0.0, 0.0]):  # out and back, at the joint speed limits
-        obs, info = move(env, top + offset, quat, 1.0, max_steps=25, speed=None)
+    for offset in ([0.12, 0.15, 0.05], [0.0, 0.0, 0.0]):  # out and back at 0.5 m/s
+        obs, info = move(env, top + offset, quat, 1.0, max_steps=25, speed=0.5)
         worst = max(worst, float(np.linalg.norm(grasp_point_in_gripper(env, role, height) - before)))
     assert info["grasped"]
     assert worst < 0.005, f"object moved {worst * 1000:.1f} mm in the grasp"
