@@ -1,4 +1,5 @@
-"""Scripted Cartesian motions for the world's physics tests, through the env's own ``ee_abs`` actions."""
+"""Scripted Cartesian motions through the env's own ``ee_abs`` actions: used by the physics tests and the
+rendered demo of ``robosubtask render``. (The skill library in ``skills/`` does the real execution.)"""
 
 from __future__ import annotations
 
@@ -17,7 +18,11 @@ def quat_from_matrix(rot) -> np.ndarray:
 
 
 def top_down(yaw: float = 0.0) -> np.ndarray:
-    """Tool pointing down, closing axis along world (cos yaw', sin yaw') with yaw' = yaw + 90 deg."""
+    """Tool pointing down, closing axis along world (cos yaw', sin yaw') with yaw' = yaw + 90 deg.
+
+    The parallel gripper is symmetric, so ``yaw`` is folded into [-90, 90) deg, the half nearest ``home``.
+    """
+    yaw = (yaw + np.pi / 2) % np.pi - np.pi / 2
     c, s = np.cos(yaw), np.sin(yaw)
     # columns: tool x (closing), tool y, tool z (approach, down)
     return quat_from_matrix([[-s, c, 0.0], [c, s, 0.0], [0.0, 0.0, -1.0]])

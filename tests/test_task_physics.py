@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scripted import go_home, move, rotate_world, side, top_down
 
 from robosubtask_env.catalog import get_kind
 from robosubtask_env.env import RoboSubtaskEnv
+from robosubtask_env.scripted import go_home, move, rotate_world, side, top_down
 
 
 def grasp_point_in_gripper(env: RoboSubtaskEnv, role: str, height: float) -> np.ndarray:
