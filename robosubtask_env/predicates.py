@@ -134,3 +134,23 @@ def at_joint_pose(
     """Arm joints within ``tol`` rad of ``q_goal`` (angles wrapped) and nearly at rest."""
     err = np.angle(np.exp(1j * (qpos_arm - q_goal)))
     return bool(np.max(np.abs(err)) <= tol and np.max(np.abs(qvel_arm)) <= vel_tol)
+
+
+def at_pinch_pose(
+    data: mujoco.MjData,
+    site_id: int,
+    goal_pos: np.ndarray,
+    goal_mat: np.ndarray,
+    qvel_arm: np.ndarray,
+    pos_tol: float = 0.02,
+    rot_tol: float = np.deg2rad(10.0),
+    vel_tol: float = 0.2,
+) -> bool:
+    """The pinch site is within ``pos_tol`` m and ``rot_tol`` rad of a goal pose and the arm nearly at rest.
+
+    Judged in Cartesian space, so any of the redundant 7-DoF arm's elbow postures that put the tool there counts.
+    """
+    pos_err = float(np.linalg.norm(data.site_xpos[site_id] - goal_pos))
+    rel = goal_mat.T @ data.site_xmat[site_id].reshape(3, 3)
+    angle = float(np.arccos(np.clip((np.trace(rel) - 1.0) / 2.0, -1.0, 1.0)))
+    return pos_err <= pos_tol and angle <= rot_tol and float(np.max(np.abs(qvel_arm))) <= vel_tol

@@ -26,9 +26,9 @@ ARM_BASE_POS = (0.0, 0.0, 0.0)
 PARTICLE_RADIUS = 0.0065
 PARTICLE_MASS = 0.0025
 DIRT_RADIUS = 0.012
-#: The fixed demonstration camera: mounted with the robot, looking over it at the workspace.
-DEMO_CAMERA_POS = (-0.28, 0.0, 0.78)
-DEMO_CAMERA_TARGET = (0.5, 0.0, 0.0)
+#: The fixed demonstration camera: mounted beside the robot's base, looking over its shoulder at the workspace.
+DEMO_CAMERA_POS = (-0.12, 0.42, 0.78)
+DEMO_CAMERA_TARGET = (0.5, -0.05, 0.02)
 PLACE_RGBA = (0.2, 0.8, 0.3, 0.6)
 DIRT_RGBA = (0.35, 0.22, 0.1, 1.0)
 
@@ -160,6 +160,8 @@ class SceneIndex:
     weld_eq: int = -1
     home_q: np.ndarray = field(default_factory=lambda: np.zeros(7))
     retract_q: np.ndarray = field(default_factory=lambda: np.zeros(7))
+    home_pinch_pos: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    home_pinch_mat: np.ndarray = field(default_factory=lambda: np.eye(3))
 
     @classmethod
     def build(cls, model: mujoco.MjModel, spec: TaskSpec) -> SceneIndex:
@@ -212,6 +214,11 @@ class SceneIndex:
             index.weld_eq = model.equality("human_grasp").id
         index.home_q = model.key("home").qpos[index.arm_qpos].copy()
         index.retract_q = model.key("retract").qpos[index.arm_qpos].copy()
+        scratch = mujoco.MjData(model)
+        scratch.qpos[:] = model.key("home").qpos
+        mujoco.mj_kinematics(model, scratch)
+        index.home_pinch_pos = scratch.site_xpos[index.pinch_site].copy()
+        index.home_pinch_mat = scratch.site_xmat[index.pinch_site].reshape(3, 3).copy()
         return index
 
 

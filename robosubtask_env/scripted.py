@@ -6,6 +6,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from robosubtask_env.catalog import get_kind
 from robosubtask_env.env import RoboSubtaskEnv
 
 HOME_POS = np.array([0.497, 0.0013, 0.301])
@@ -82,4 +83,66 @@ def move(
 
 
 def go_home(env: RoboSubtaskEnv, gripper: float = 0.0):
-    return move(env, HOME_POS, top_down(0.0), gripper, min_steps=20, max_steps=80, tol=0.002)
+    move(env, HOME_POS, top_down(0.0), gripper, min_steps=20, max_steps=150, tol=0.002)
+    return move(env, HOME_POS, top_down(0.0), gripper, min_steps=10, max_steps=10, speed=None)  # come to rest
+
+
+def grasp_point_in_gripper(env: RoboSubtaskEnv, role: str, height: float) -> np.ndarray:
+    """The object's point at ``height`` above its base, in the pinch-site frame."""
+    data, index = env.data, env.index
+    body = index.bodies[role]
+    point = data.xpos[body] + data.xmat[body].reshape(3, 3) @ [0.0, 0.0, height]
+    rot = data.site_xmat[index.pinch_site].reshape(3, 3)
+    return rot.T @ (point - data.site_xpos[index.pinch_site])
+
+
+def pick(env: RoboSubtaskEnv, obs, role: str):
+    """Grasp ``role`` the way its catalogue entry says (top or side), return (obs, info, height)."""
+    kind = get_kind(env.spec_task.objects[role])
+    pos = obs["objects"][role][:3].copy()
+    grasp = pos + [0.0, 0.0, kind.grasp_height]
+    if kind.grasp == "side":
+        quat = side(0.0)
+        move(env, grasp + [-0.12, 0.0, 0.03], quat, 0.0, min_steps=10)
+        move(env, grasp + [-0.12, 0.0, 0.0], quat, 0.0)
+        move(env, grasp, quat, 0.0, min_steps=10)
+    else:
+        # Close across the object's narrow side: its local x axis for a box, any direction for a cylinder.
+        yaw = 2 * np.arctan2(obs["objects"][role][6], obs["objects"][role][3])
+        quat = top_down(yaw - np.pi / 2)
+        move(env, grasp + [0.0, 0.0, 0.12], quat, 0.0, min_steps=10)
+        move(env, grasp, quat, 0.0, min_steps=10)
+    obs, info = move(env, grasp, quat, 1.0, min_steps=15, max_steps=15)
+    return obs, info, kind.grasp_height, quat
+
+
+def wipe(env: RoboSubtaskEnv, obs, press: float) -> dict:
+    """Zig-zag strokes along the gripper's closing axis (world y here), so the head's drag twists the handle
+    against the pads' faces rather than against their weak torsional friction."""
+    dirt = env.data.mocap_pos[env.index.dirt_mocap]
+    centre = dirt.mean(axis=0)
+    quat = obs["robot"]["ee_quat"]
+    height = get_kind("mop").grasp_height - press  # pinch height that puts the head on the table
+    info = {}
+    move(env, [centre[0] - 0.05, centre[1] - 0.12, height + 0.05], quat, 1.0, min_steps=10)
+    for dx in (-0.05, 0.05):
+        move(env, [centre[0] + dx, centre[1] - 0.12, height], quat, 1.0, max_steps=20)
+        _, info = move(env, [centre[0] + dx, centre[1] + 0.12, height], quat, 1.0, max_steps=25)
+        move(env, [centre[0] + dx, centre[1] + 0.12, height + 0.03], quat, 1.0, max_steps=20)
+    move(env, [centre[0], centre[1], height + 0.1], quat, 1.0, min_steps=10)
+    _, info = go_home(env, gripper=1.0)
+    return info
+
+
+def pour(env: RoboSubtaskEnv, obs, quat: np.ndarray, angle_deg: float = 120.0, steps: int = 30):
+    """With the bottle held in a side grasp, go over the cup (offset towards the bottle's side) and roll the
+    wrist about the tool axis so the mouth tips over the cup; hold there, then return (obs, info)."""
+    src, cup = obs["objects"]["source"][:3], obs["objects"]["target"][:3]
+    toward = 1.0 if src[1] > cup[1] else -1.0
+    pivot = cup + [0.0, toward * 0.09, 0.20]
+    move(env, obs["robot"]["ee_pos"] + [0, 0, 0.15], quat, 1.0, min_steps=10)
+    move(env, pivot, quat, 1.0, min_steps=10)
+    angle = toward * np.deg2rad(angle_deg)
+    for k in range(1, steps + 1):
+        move(env, pivot, rotate_world(quat, [1, 0, 0], angle * k / steps), 1.0, max_steps=1)
+    return move(env, pivot, rotate_world(quat, [1, 0, 0], angle), 1.0, min_steps=30, max_steps=30)

@@ -125,13 +125,26 @@ def test_dirt_is_cleared_only_under_a_head_touching_the_table() -> None:
     assert cleared.sum() < 8  # only the spots under the 12 x 7 cm head
 
 
-def test_retracted_is_home_within_tolerance_with_angle_wrapping(place_env: RoboSubtaskEnv) -> None:
+def test_retracted_is_the_home_tool_pose_and_at_rest(place_env: RoboSubtaskEnv) -> None:
     env = place_env
     assert retracted(env.index, env.data)
     env.data.qpos[env.index.arm_qpos[0]] += 2 * np.pi  # same pose, wrapped continuous joint
+    settle(env)
     assert retracted(env.index, env.data)
-    env.data.qpos[env.index.arm_qpos[1]] += 0.3
+    env.data.qpos[env.index.arm_qpos[1]] += 0.1  # shoulder moved: tool several cm away
+    settle(env)
     assert not retracted(env.index, env.data)
-    env.data.qpos[env.index.arm_qpos[1]] -= 0.3
+    env.data.qpos[env.index.arm_qpos[1]] -= 0.1
+    env.data.qpos[env.index.arm_qpos[6]] += 0.3  # wrist rolled 17 deg
+    settle(env)
+    assert not retracted(env.index, env.data)
+    env.data.qpos[env.index.arm_qpos[6]] -= 0.3
     env.data.qvel[env.index.arm_dof[2]] = 1.0  # still moving
+    settle(env)
     assert not retracted(env.index, env.data)
+
+
+def test_at_joint_pose_wraps_angles() -> None:
+    home = np.array([0.0, 0.47, 3.14, -1.33, 0.0, -1.34, 1.57])
+    assert P.at_joint_pose(home + [2 * np.pi, 0, 0, 0, 0, 0, 0], np.zeros(7), home)
+    assert not P.at_joint_pose(home + [0, 0.3, 0, 0, 0, 0, 0], np.zeros(7), home)

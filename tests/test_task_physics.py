@@ -7,36 +7,7 @@ import pytest
 
 from robosubtask_env.catalog import get_kind
 from robosubtask_env.env import RoboSubtaskEnv
-from robosubtask_env.scripted import go_home, move, rotate_world, side, top_down
-
-
-def grasp_point_in_gripper(env: RoboSubtaskEnv, role: str, height: float) -> np.ndarray:
-    """The object's point at ``height`` above its base, in the pinch-site frame."""
-    data, index = env.data, env.index
-    body = index.bodies[role]
-    point = data.xpos[body] + data.xmat[body].reshape(3, 3) @ [0.0, 0.0, height]
-    rot = data.site_xmat[index.pinch_site].reshape(3, 3)
-    return rot.T @ (point - data.site_xpos[index.pinch_site])
-
-
-def pick(env: RoboSubtaskEnv, obs, role: str):
-    """Grasp ``role`` the way its catalogue entry says (top or side), return (obs, info, height)."""
-    kind = get_kind(env.spec_task.objects[role])
-    pos = obs["objects"][role][:3].copy()
-    grasp = pos + [0.0, 0.0, kind.grasp_height]
-    if kind.grasp == "side":
-        quat = side(0.0)
-        move(env, grasp + [-0.12, 0.0, 0.03], quat, 0.0, min_steps=10)
-        move(env, grasp + [-0.12, 0.0, 0.0], quat, 0.0)
-        move(env, grasp, quat, 0.0, min_steps=10)
-    else:
-        # Close across the object's narrow side: its local x axis for a box, any direction for a cylinder.
-        yaw = 2 * np.arctan2(obs["objects"][role][6], obs["objects"][role][3])
-        quat = top_down(yaw - np.pi / 2)
-        move(env, grasp + [0.0, 0.0, 0.12], quat, 0.0, min_steps=10)
-        move(env, grasp, quat, 0.0, min_steps=10)
-    obs, info = move(env, grasp, quat, 1.0, min_steps=15, max_steps=15)
-    return obs, info, kind.grasp_height, quat
+from robosubtask_env.scripted import go_home, grasp_point_in_gripper, move, pick, pour, wipe
 
 
 @pytest.mark.parametrize(
@@ -95,15 +66,7 @@ def test_pour_moves_particles_into_the_cup() -> None:
     assert info["fraction_in_source"] == 1.0 and info["fraction_in_target"] == 0.0
     obs, info, _, quat = pick(env, obs, "source")
     assert info["grasped"]
-    src, cup = obs["objects"]["source"][:3], obs["objects"]["target"][:3]
-    toward = 1.0 if src[1] > cup[1] else -1.0
-    pivot = cup + [0.0, toward * 0.09, 0.20]
-    move(env, obs["robot"]["ee_pos"] + [0, 0, 0.15], quat, 1.0, min_steps=10)
-    move(env, pivot, quat, 1.0, min_steps=10)
-    angle = toward * np.deg2rad(120)
-    for k in range(1, 31):  # roll the wrist about the tool axis
-        move(env, pivot, rotate_world(quat, [1, 0, 0], angle * k / 30), 1.0, max_steps=1)
-    obs, info = move(env, pivot, rotate_world(quat, [1, 0, 0], angle), 1.0, min_steps=30, max_steps=30)
+    obs, info = pour(env, obs, quat)
     assert info["fraction_in_target"] >= 0.7, info
     assert info["fraction_spilled"] <= 0.15, info
 
@@ -114,24 +77,6 @@ def test_holding_still_does_not_pour() -> None:
     obs, info, _, quat = pick(env, obs, "source")
     obs, info = move(env, obs["robot"]["ee_pos"] + [0, 0, 0.15], quat, 1.0, min_steps=20)
     assert info["fraction_in_source"] == 1.0 and info["fraction_in_target"] == 0.0
-
-
-def wipe(env: RoboSubtaskEnv, obs, press: float) -> dict:
-    """Zig-zag strokes along the gripper's closing axis (world y here), so the head's drag twists the handle
-    against the pads' faces rather than against their weak torsional friction."""
-    dirt = env.data.mocap_pos[env.index.dirt_mocap]
-    centre = dirt.mean(axis=0)
-    quat = obs["robot"]["ee_quat"]
-    height = get_kind("mop").grasp_height - press  # pinch height that puts the head on the table
-    info = {}
-    move(env, [centre[0] - 0.05, centre[1] - 0.12, height + 0.05], quat, 1.0, min_steps=10)
-    for dx in (-0.05, 0.05):
-        move(env, [centre[0] + dx, centre[1] - 0.12, height], quat, 1.0, max_steps=20)
-        _, info = move(env, [centre[0] + dx, centre[1] + 0.12, height], quat, 1.0, max_steps=25)
-        move(env, [centre[0] + dx, centre[1] + 0.12, height + 0.03], quat, 1.0, max_steps=20)
-    move(env, [centre[0], centre[1], height + 0.1], quat, 1.0, min_steps=10)
-    _, info = go_home(env, gripper=1.0)
-    return info
 
 
 def test_wiping_clears_the_dirt_and_hovering_does_not() -> None:

@@ -14,8 +14,10 @@ REST_SPEED = 0.05
 
 
 def retracted(index: SceneIndex, data: mujoco.MjData) -> bool:
-    """The arm is back at its ``home`` joint pose and nearly still."""
-    return P.at_joint_pose(data.qpos[index.arm_qpos], data.qvel[index.arm_dof], index.home_q)
+    """The tool is back at its ``home`` pose (2 cm, 10 deg) and the arm nearly still."""
+    return P.at_pinch_pose(
+        data, index.pinch_site, index.home_pinch_pos, index.home_pinch_mat, data.qvel[index.arm_dof]
+    )
 
 
 def placed(index: SceneIndex, model: mujoco.MjModel, data: mujoco.MjData, role: str, marker: str) -> bool:

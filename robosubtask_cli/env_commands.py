@@ -1,0 +1,77 @@
+"""Simulator commands: ``bench-env`` (speed table) and ``render`` (each task's start and a scripted motion)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+from pathlib import Path
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    bench = sub.add_parser(
+        "bench-env", help="control steps/s per task with and without a camera, IK time per step"
+    )
+    bench.add_argument("--tasks", nargs="*", default=None, help="task names (default: all four)")
+    bench.add_argument("--steps", type=int, default=300, help="control steps timed per task")
+    bench.add_argument("--camera-size", type=int, nargs=2, default=(128, 128), metavar=("W", "H"))
+    bench.add_argument("--json", type=Path, default=None, help="write the results here")
+    bench.set_defaults(func=_bench_env)
+
+    render = sub.add_parser("render", help="render each task's start (PNG) and a short scripted motion (MP4)")
+    render.add_argument("--out", type=Path, default=Path("out/render"), help="output folder")
+    render.add_argument("--task", default="all", help="a task name or 'all'")
+    render.add_argument("--seed", type=int, default=0)
+    render.add_argument("--size", type=int, nargs=2, default=(480, 360), metavar=("W", "H"))
+    render.set_defaults(func=_render)
+
+
+def _tasks(names: list[str] | None) -> list[str]:
+    from robosubtask_env.tasks import TASKS, get_task
+
+    if not names or names == ["all"]:
+        return list(TASKS)
+    return [get_task(n).name for n in names]
+
+
+def _bench_env(args: argparse.Namespace) -> int:
+    from robosubtask_env.bench import bench_ik, bench_task
+
+    if args.steps < 10:
+        raise ValueError(f"--steps must be at least 10, got {args.steps}")
+    rows = [bench_task(t, args.steps, tuple(args.camera_size)).as_dict() for t in _tasks(args.tasks)]
+    ik = bench_ik()
+    print(f"{'task':<12} {'steps/s':>9} {'steps/s+cam':>12} {'physics ms/step':>16}")
+    for r in rows:
+        print(
+            f"{r['task']:<12} {r['steps_per_s']:>9.0f} {r['steps_per_s_camera']:>12.0f} {r['physics_ms']:>16.2f}"
+        )
+    print(f"IK step: median {ik['ik_median_ms']:.3f} ms, p95 {ik['ik_p95_ms']:.3f} ms (mink + daqp)")
+    if args.json is not None:
+        machine = {
+            "platform": platform.platform(),
+            "cpus": os.cpu_count(),
+            "python": platform.python_version(),
+        }
+        _write_json(
+            args.json, {"tasks": rows, **ik, "camera": rows[0]["camera"] if rows else "", "machine": machine}
+        )
+    return 0
+
+
+def _write_json(path: Path, payload: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(payload, indent=2))
+    tmp.replace(path)
+
+
+def _render(args: argparse.Namespace) -> int:
+    from robosubtask_env.showcase import render_task
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    for task in _tasks(None if args.task == "all" else [args.task]):
+        png, mp4, frames = render_task(task, args.out, seed=args.seed, size=tuple(args.size))
+        print(f"{task:<12} start {png}  motion {mp4} ({frames} frames)")
+    return 0

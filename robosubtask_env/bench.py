@@ -1,0 +1,93 @@
+"""Speed benchmark of the task envs: control steps per second with and without a camera, IK time per step."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from robosubtask_env.env import RoboSubtaskEnv
+from robosubtask_env.ik import ArmIK
+
+
+@dataclass(frozen=True)
+class EnvSpeed:
+    task: str
+    steps_per_s: float
+    steps_per_s_camera: float
+    camera: str
+    physics_ms: float
+
+    def as_dict(self) -> dict[str, object]:
+        return asdict(self)
+
+
+def _wiggle(step: int) -> np.ndarray:
+    """A smooth ee_delta action sweeping the pinch site around a 10 cm loop with the gripper cycling."""
+    phase = 2 * np.pi * step / 80
+    return np.array(
+        [
+            0.3 * np.cos(phase),
+            0.3 * np.sin(phase),
+            0.2 * np.sin(2 * phase),
+            0,
+            0,
+            0.1 * np.cos(phase),
+            float(step // 40 % 2),
+        ],
+        dtype=np.float32,
+    )
+
+
+def steps_per_second(env: RoboSubtaskEnv, steps: int, seed: int = 0) -> float:
+    """Control steps per second over ``steps`` steps after a reset (the reset is not timed)."""
+    env.reset(seed=seed)
+    start = time.perf_counter()
+    for i in range(steps):
+        _, _, terminated, truncated, _ = env.step(_wiggle(i))
+        if terminated or truncated:
+            env.reset(seed=seed + i + 1)
+    return steps / (time.perf_counter() - start)
+
+
+def bench_task(
+    task: str, steps: int = 300, camera_size: tuple[int, int] = (128, 128), seed: int = 0
+) -> EnvSpeed:
+    """Measure one task: without camera, and with one RGB wrist camera at ``camera_size``."""
+    plain = RoboSubtaskEnv(task)
+    rate = steps_per_second(plain, steps, seed)
+    physics = _physics_ms(plain, steps)
+    with_cam = RoboSubtaskEnv(task, obs_mode="rgb", cameras=("wrist",), camera_size=camera_size)
+    rate_cam = steps_per_second(with_cam, max(steps // 3, 20), seed)
+    with_cam.close()
+    return EnvSpeed(task, rate, rate_cam, f"wrist rgb {camera_size[0]}x{camera_size[1]}", physics)
+
+
+def _physics_ms(env: RoboSubtaskEnv, steps: int) -> float:
+    """Mean wall time (ms) of the physics alone for one control step (its sub-steps), on the same motion."""
+    import mujoco
+
+    env.reset(seed=0)
+    total = 0.0
+    for i in range(steps):
+        env.step(_wiggle(i))
+        start = time.perf_counter()
+        mujoco.mj_step(env.model, env.data, env.n_substeps)
+        total += time.perf_counter() - start
+    return 1000.0 * total / steps
+
+
+def bench_ik(samples: int = 2000, seed: int = 0) -> dict[str, float]:
+    """Median and 95th-percentile time (ms) of one IK step towards random nearby targets."""
+    rng = np.random.default_rng(seed)
+    ik = ArmIK(dt=0.05)
+    pos0, quat0 = ik.pinch_pose()
+    times = []
+    for _ in range(samples):
+        target = pos0 + rng.uniform(-0.1, 0.1, 3)
+        start = time.perf_counter()
+        ik.solve(target, quat0)
+        times.append(time.perf_counter() - start)
+    ms = 1000.0 * np.asarray(times)
+    return {"ik_median_ms": float(np.median(ms)), "ik_p95_ms": float(np.percentile(ms, 95))}
