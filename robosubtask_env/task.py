@@ -102,13 +102,31 @@ class TaskSpec:
         return self.markers.get(role, 0.0)
 
 
-def sample_layout(spec: TaskSpec, rng: np.random.Generator, max_tries: int = 500) -> Layout:
+def sample_layout(
+    spec: TaskSpec, rng: np.random.Generator, max_tries: int = 200, restarts: int = 50
+) -> Layout:
     """Sample non-overlapping, reachable poses for every placed role of ``spec``.
 
     Roles are placed in declaration order; each draw is rejected if its footprint comes closer than
-    ``spec.clearance`` to an earlier one or if it leaves :data:`REACH_BAND`. Markers may lie under nothing
-    but each other's free space too, so a placed object never starts on its own target.
+    ``spec.clearance`` to an earlier one or if it leaves :data:`REACH_BAND`. If a role finds no place after
+    ``max_tries`` draws, the whole layout is drawn again (up to ``restarts`` times). Markers are spaced like
+    objects, so a placed object never starts on its own target.
     """
+    for _ in range(restarts):
+        poses = _try_layout(spec, rng, max_tries)
+        if poses is not None:
+            break
+    else:
+        raise RuntimeError(f"task {spec.name}: no layout found in {restarts} attempts; regions too crowded")
+    hand = None
+    if spec.hand_region is not None:
+        hand = tuple(float(rng.uniform(*rng_range)) for rng_range in spec.hand_region)  # type: ignore[assignment]
+    return Layout(poses=poses, hand=hand)
+
+
+def _try_layout(
+    spec: TaskSpec, rng: np.random.Generator, max_tries: int
+) -> dict[str, tuple[float, float, float]] | None:
     poses: dict[str, tuple[float, float, float]] = {}
     for role, region in spec.regions.items():
         radius = spec.footprint(role)
@@ -124,8 +142,5 @@ def sample_layout(spec: TaskSpec, rng: np.random.Generator, max_tries: int = 500
                 poses[role] = (x, y, yaw)
                 break
         else:
-            raise RuntimeError(f"task {spec.name}: could not place role {role!r} in {max_tries} draws")
-    hand = None
-    if spec.hand_region is not None:
-        hand = tuple(float(rng.uniform(*rng_range)) for rng_range in spec.hand_region)  # type: ignore[assignment]
-    return Layout(poses=poses, hand=hand)
+            return None
+    return poses

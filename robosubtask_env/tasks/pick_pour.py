@@ -41,12 +41,13 @@ def evaluate(index, model, data) -> dict[str, float | bool]:
 
 PICK_POUR = TaskSpec(
     name="pick_pour",
-    objects={"source": "bottle", "target": "cup"},
+    objects={"source": "bottle", "target": "cup", "distractor": "bowl"},
     markers={"place": PLACE_RADIUS},
     regions={
         "source": Region(x=(0.38, 0.55), y=(0.12, 0.28)),
         "target": Region(x=(0.42, 0.58), y=(-0.1, 0.05)),
         "place": Region(x=(0.36, 0.5), y=(-0.3, -0.18), yaw=(0.0, 0.0)),
+        "distractor": Region(x=(0.3, 0.42), y=(0.32, 0.45)),
     },
     evaluate=evaluate,
     particles=20,
