@@ -40,6 +40,10 @@ def test_check_env_with_camera_observations() -> None:
     depth = obs["images"]["wrist_depth"]
     assert depth.shape == (48, 64, 1) and np.all(depth > 0) and np.isfinite(depth).all()
     assert env.render().shape == (360, 480, 3)
+    depth_env = RoboSubtaskEnv("pick_place", render_mode="depth_array", render_size=(64, 48))
+    depth_env.reset(seed=0)
+    depth = depth_env.render()
+    assert depth.shape == (48, 64) and depth.dtype == np.float32 and 0.3 < float(np.median(depth)) < 3.0
 
 
 def rollout(env: gym.Env, seed: int, steps: int) -> list[np.ndarray]:
