@@ -103,9 +103,11 @@ def pick(env: RoboSubtaskEnv, obs, role: str):
     grasp = pos + [0.0, 0.0, kind.grasp_height]
     if kind.grasp == "side":
         quat = side(0.0)
+        # Turn the tool horizontal high above and behind the object, then come down and in.
+        move(env, [grasp[0] - 0.14, grasp[1], 0.3], quat, 0.0, min_steps=10)
         move(env, grasp + [-0.12, 0.0, 0.03], quat, 0.0, min_steps=10)
-        move(env, grasp + [-0.12, 0.0, 0.0], quat, 0.0)
-        move(env, grasp, quat, 0.0, min_steps=10)
+        move(env, grasp + [-0.12, 0.0, 0.0], quat, 0.0, min_steps=10, tol=0.002)
+        move(env, grasp, quat, 0.0, min_steps=10, speed=0.1)  # slide the open fingers around it slowly
     else:
         # Close across the object's narrow side: its local x axis for a box, any direction for a cylinder.
         yaw = 2 * np.arctan2(obs["objects"][role][6], obs["objects"][role][3])

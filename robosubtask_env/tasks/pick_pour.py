@@ -47,7 +47,7 @@ PICK_POUR = TaskSpec(
         "source": Region(x=(0.38, 0.55), y=(0.12, 0.28)),
         "target": Region(x=(0.42, 0.58), y=(-0.1, 0.05)),
         "place": Region(x=(0.36, 0.5), y=(-0.3, -0.18), yaw=(0.0, 0.0)),
-        "distractor": Region(x=(0.3, 0.42), y=(0.32, 0.45)),
+        "distractor": Region(x=(0.57, 0.63), y=(-0.2, 0.1)),  # beyond the cup, clear of the side approach
     },
     evaluate=evaluate,
     particles=20,
