@@ -18,7 +18,7 @@ from robosubtask_env import gen3
 
 #: Task weights and solver settings (see module docstring).
 POSITION_COST = 1.0
-ORIENTATION_COST = 0.3
+ORIENTATION_COST = 1.0
 POSTURE_COST = 2e-3
 DAMPING = 1e-4
 SOLVER = "daqp"
@@ -55,11 +55,17 @@ class ArmIK:
         self.limits = [mink.ConfigurationLimit(self.model), mink.VelocityLimit(self.model, velocities)]
         self.tasks = [self.frame_task, self.posture_task]
         self._site_id = self.model.site(gen3.PINCH_SITE).id
+        margin = 1e-4
+        self._q_low = gen3.POSITION_LIMITS[:, 0] + margin
+        self._q_high = gen3.POSITION_LIMITS[:, 1] - margin
+        #: How many solves fell back because the QP had no solution (see :meth:`solve`).
+        self.fallbacks = 0
 
     def reset(self, q_arm: np.ndarray) -> None:
-        """Set the reference configuration to the arm joint angles ``q_arm`` (7,)."""
+        """Set the reference configuration to the arm joint angles ``q_arm`` (7,), clamped into the joint limits
+        (a reference outside them would make the limit constraints infeasible)."""
         q = self.configuration.q.copy()
-        q[self.arm_qpos] = q_arm
+        q[self.arm_qpos] = np.clip(q_arm, self._q_low, self._q_high)
         self.configuration.update(q)
 
     @property
@@ -86,8 +92,18 @@ class ArmIK:
             mink.SO3(np.asarray(target_quat)), np.asarray(target_pos)
         )
         self.frame_task.set_target(target)
-        velocity = mink.solve_ik(
-            self.configuration, self.tasks, self.dt, SOLVER, damping=DAMPING, limits=self.limits
-        )
+        try:
+            velocity = mink.solve_ik(
+                self.configuration, self.tasks, self.dt, SOLVER, damping=DAMPING, limits=self.limits
+            )
+        except mink.NoSolutionFound:
+            # Rare: numerical infeasibility at a limit. Keep the speed limits only; failing that, hold still.
+            self.fallbacks += 1
+            try:
+                velocity = mink.solve_ik(
+                    self.configuration, self.tasks, self.dt, SOLVER, damping=DAMPING, limits=self.limits[1:]
+                )
+            except mink.NoSolutionFound:
+                velocity = np.zeros(self.model.nv)
         self.configuration.integrate_inplace(velocity, self.dt)
         return self.q_arm
