@@ -26,7 +26,7 @@ def _motion(env: RoboSubtaskEnv, obs) -> dict:
             obs, info = pour(env, obs, quat)
             obs, info = move(env, obs["robot"]["ee_pos"], quat, 1.0, min_steps=10)  # tilt back
         target = obs["objects"]["place"][:3] + [0.0, 0.0, height]
-        lift = max(obs["robot"]["ee_pos"][2], target[2] + 0.12)
+        lift = max(obs["robot"]["ee_pos"][2], target[2] + 0.2)  # carry well above the cup
         move(env, [*obs["robot"]["ee_pos"][:2], lift], quat, 1.0, min_steps=5)
         move(env, [*target[:2], lift], quat, 1.0, min_steps=10)
         move(env, target + [0, 0, 0.003], quat, 1.0, min_steps=10)
