@@ -43,6 +43,10 @@ RESYNC_TOLERANCE = 0.25
 MAX_JOINT_ACCEL = 8.0
 
 
+#: Controller state beyond MuJoCo's that a pickled env carries over.
+_REFERENCE_ATTRS = ("_target_pos", "_target_quat", "_q_ref", "_qd_ref", "_gripper_cmd", "_hand_start")
+
+
 class RoboSubtaskEnv(gym.Env):
     """Gen3 tabletop task env.
 
@@ -316,14 +320,7 @@ class RoboSubtaskEnv(gym.Env):
             "state": state,
             "eq_data": self.model.eq_data.copy(),
             "rng": self._np_random.bit_generator.state if self._np_random is not None else None,
-            "refs": (
-                self._target_pos,
-                self._target_quat,
-                self._q_ref,
-                self._qd_ref,
-                self._gripper_cmd,
-                self._hand_start,
-            ),
+            "refs": {name: getattr(self, name) for name in _REFERENCE_ATTRS},
             "layout": self._layout,
         }
 
@@ -335,14 +332,8 @@ class RoboSubtaskEnv(gym.Env):
         if state["rng"] is not None:
             self._np_random = np.random.Generator(np.random.PCG64())
             self._np_random.bit_generator.state = state["rng"]
-        (
-            self._target_pos,
-            self._target_quat,
-            self._q_ref,
-            self._qd_ref,
-            self._gripper_cmd,
-            self._hand_start,
-        ) = state["refs"]
+        for name, value in state["refs"].items():
+            setattr(self, name, value)
         self._layout = state["layout"]
         self.ik.reset(self._q_ref)
 
