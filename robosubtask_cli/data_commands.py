@@ -1,0 +1,185 @@
+"""Dataset commands: ``robosubtask generate`` (simulated demonstration videos) and ``robosubtask features``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+
+def register(subparsers: Any) -> None:
+    """Add ``generate`` and ``features`` to the ``robosubtask`` parser."""
+    gen = subparsers.add_parser(
+        "generate",
+        help="render a labelled dataset of simulated human demonstrations",
+        description=(
+            "Render PER_TASK demonstrations of each task (a human hand in the robot-free scene) into OUT: "
+            "videos/, groundTruth/, meta/, mapping.txt and splits/{train,val,test}.split1.bundle. "
+            "Deterministic for a seed and resumable: rerunning finishes what an interrupted run left."
+        ),
+    )
+    gen.add_argument("--out", required=True, type=Path, help="dataset folder")
+    gen.add_argument("--per-task", required=True, type=int, help="demonstrations per task")
+    gen.add_argument("--seed", type=int, default=0)
+    gen.add_argument("--workers", type=int, default=1, help="parallel render processes")
+    gen.add_argument("--tasks", nargs="+", default=None, help="subset of tasks (default: all four)")
+    gen.add_argument("--width", type=int, default=160)
+    gen.add_argument("--height", type=int, default=120)
+    gen.add_argument("--test-fraction", type=float, default=0.2)
+    gen.add_argument("--val-fraction", type=float, default=0.1)
+    gen.add_argument("--no-augment", action="store_true", help="no flipped / brightened training copies")
+    gen.add_argument("--quiet", action="store_true", help="no progress bar")
+    gen.set_defaults(func=run_generate)
+
+    feat = subparsers.add_parser(
+        "features",
+        help="extract RGB + optical-flow features of a dataset's videos",
+        description=(
+            "Write features_rgb/<id>.npy and features_flow/<id>.npy (D, T) and features/<id>.npy (2D, T) for "
+            "every video of DATA. With --stride K > 1 the features are averaged per window of K frames and "
+            "the labels majority-voted, into a self-contained dataset folder (default DATA/strideK)."
+        ),
+    )
+    feat.add_argument("--data", required=True, type=Path, help="dataset folder (with videos/, groundTruth/)")
+    feat.add_argument("--extractor", default="grid", choices=("grid", "i3d"), help="grid: offline default")
+    feat.add_argument("--stride", type=int, default=1, help="frames per feature (I3D's native stride is 8)")
+    feat.add_argument("--out", type=Path, default=None, help="output dataset folder")
+    feat.add_argument("--overwrite", action="store_true", help="recompute existing feature files")
+    feat.add_argument("--i3d-rgb", type=Path, default=None, help="I3D RGB weights (rgb_imagenet.pt)")
+    feat.add_argument("--i3d-flow", type=Path, default=None, help="I3D flow weights (flow_imagenet.pt)")
+    feat.add_argument("--quiet", action="store_true", help="no progress bar")
+    feat.set_defaults(func=run_features)
+
+    bench = subparsers.add_parser(
+        "bench-features",
+        help="time feature extraction of a FRAMES-long video (decode + flow + features)",
+        description=(
+            "Loop the longest video of DATA to exactly FRAMES frames, write it as mp4, and time decoding plus "
+            "feature extraction REPEATS times per extractor. Prints a table; --json writes the numbers."
+        ),
+    )
+    bench.add_argument("--data", required=True, type=Path, help="dataset folder with videos/")
+    bench.add_argument("--frames", type=int, default=750)
+    bench.add_argument("--repeats", type=int, default=3)
+    bench.add_argument("--with-i3d", action="store_true", help="also time I3D (random weights, slow on CPU)")
+    bench.add_argument("--json", type=Path, default=None, help="write the results here")
+    bench.set_defaults(func=run_bench_features)
+
+
+def run_generate(args: argparse.Namespace) -> int:
+    """Generate (or resume) a dataset and print a JSON summary; 0 on success."""
+    from robosubtask_env.demonstrator.dataset import DatasetConfig, generate_dataset
+    from robosubtask_env.subtasks import TASK_NAMES
+
+    config = DatasetConfig(
+        out=args.out,
+        per_task=args.per_task,
+        seed=args.seed,
+        tasks=tuple(args.tasks) if args.tasks else TASK_NAMES,
+        width=args.width,
+        height=args.height,
+        test_fraction=args.test_fraction,
+        val_fraction=args.val_fraction,
+        augment=not args.no_augment,
+        workers=args.workers,
+    )
+    report = generate_dataset(config, progress=not args.quiet)
+    summary = {
+        "out": str(report.out),
+        "rendered": len(report.rendered),
+        "skipped": len(report.skipped),
+        "seconds": round(report.seconds, 2),
+        "videos_per_minute": round(report.videos_per_minute, 2),
+    }
+    print(json.dumps(summary))
+    return 0
+
+
+def run_features(args: argparse.Namespace) -> int:
+    """Extract features for a dataset folder and print a JSON summary; 0 on success."""
+    from segmenter.extract.pipeline import extract_dataset
+
+    options: dict[str, Any] = {}
+    if args.extractor == "i3d":
+        options = {"rgb_weights": args.i3d_rgb, "flow_weights": args.i3d_flow}
+    elif args.i3d_rgb or args.i3d_flow:
+        raise ValueError("--i3d-rgb/--i3d-flow only apply to --extractor i3d")
+    report = extract_dataset(
+        args.data,
+        extractor=args.extractor,
+        stride=args.stride,
+        out=args.out,
+        overwrite=args.overwrite,
+        progress=not args.quiet,
+        **options,
+    )
+    seconds = list(report.seconds.values())
+    summary = {
+        "out": str(report.out),
+        "written": len(report.written),
+        "skipped": len(report.skipped),
+        "seconds_per_video": round(sum(seconds) / len(seconds), 3) if seconds else None,
+    }
+    print(json.dumps(summary))
+    return 0
+
+
+def run_bench_features(args: argparse.Namespace) -> int:
+    """Time feature extraction on a video of ``args.frames`` frames; prints a table, optionally writes JSON."""
+    import os
+    import platform
+    import tempfile
+    import time
+
+    import numpy as np
+
+    from robosubtask_env.demonstrator.video_writer import write_video
+    from segmenter.extract.pipeline import get_extractor
+    from segmenter.extract.video import read_video
+
+    videos = sorted((args.data / "videos").glob("*.mp4"), key=lambda p: p.stat().st_size)
+    if not videos:
+        raise FileNotFoundError(f"{args.data}/videos: no .mp4 video to benchmark with")
+    if args.frames < 2 or args.repeats < 1:
+        raise ValueError("--frames must be >= 2 and --repeats >= 1")
+    source = read_video(videos[-1])
+    frames = np.concatenate([source] * (args.frames // len(source) + 1))[: args.frames]
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "bench.mp4"
+        write_video(path, frames)
+        names = ["grid"] + (["i3d"] if args.with_i3d else [])
+        for name in names:
+            options = {"allow_random": True} if name == "i3d" else {}
+            extractor = get_extractor(name, **options)
+            decode, extract = [], []
+            for _ in range(args.repeats):
+                t0 = time.perf_counter()
+                clip = read_video(path)
+                t1 = time.perf_counter()
+                extractor(clip)
+                t2 = time.perf_counter()
+                decode.append(t1 - t0)
+                extract.append(t2 - t1)
+            total = [a + b for a, b in zip(decode, extract)]
+            rows.append(
+                {
+                    "extractor": name,
+                    "frames": args.frames,
+                    "size": f"{frames.shape[2]}x{frames.shape[1]}",
+                    "decode_s": round(float(np.median(decode)), 3),
+                    "features_s": round(float(np.median(extract)), 3),
+                    "total_s": round(float(np.median(total)), 3),
+                }
+            )
+    print(f"{'extractor':<10}{'frames':>8}{'size':>10}{'decode s':>10}{'features s':>12}{'total s':>9}")
+    for r in rows:
+        print(
+            f"{r['extractor']:<10}{r['frames']:>8}{r['size']:>10}{r['decode_s']:>10.3f}"
+            f"{r['features_s']:>12.3f}{r['total_s']:>9.3f}"
+        )
+    if args.json is not None:
+        result = {"machine": platform.processor() or platform.machine(), "cpus": os.cpu_count(), "rows": rows}
+        args.json.write_text(json.dumps(result, indent=1))
+    return 0

@@ -1,0 +1,237 @@
+"""Writing a labelled demonstration dataset in the MS-TCN layout, in parallel, resumably.
+
+``generate_dataset`` renders ``per_task`` demonstrations of each task into::
+
+    videos/<id>.mp4            groundTruth/<id>.txt (one label per frame)    meta/<id>.json (outcome, variation)
+    mapping.txt                splits/{train,val,test}.split1.bundle        dataset.json (the settings)
+
+Video ids are ``<task>_<k>`` (k = 0000, 0001, ...); video k of a task is drawn from the seed
+``(seed, task, k)`` alone, so the same seed gives the same dataset for any worker count and any
+interruption. Per task, a seeded shuffle holds out ``test_fraction`` of the videos as the test split and
+``val_fraction`` as the validation split, neither augmented; each training video also gets a horizontally
+flipped copy (``<id>_flip``) and a brightness-scaled copy (``<id>_bright``), as in the paper. Every file is
+written under a temporary name and renamed; a video counts as done once its ground-truth file(s) exist, so an
+interrupted run resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+import os
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from robosubtask_env.subtasks import SUBTASKS, TASK_NAMES
+
+#: Settings that change the videos; resuming into a folder made with other values is refused.
+CONTENT_KEYS = ("seed", "width", "height", "test_fraction", "val_fraction", "augment", "brightness")
+
+
+@dataclass(frozen=True)
+class DatasetConfig:
+    """Settings of one dataset folder.
+
+    Attributes:
+        out: output folder.
+        per_task: demonstrations per task (before augmentation).
+        seed: master seed.
+        tasks: tasks to include.
+        width, height: video resolution (even numbers).
+        test_fraction, val_fraction: held-out fractions per task.
+        augment: add flipped and brightness-scaled copies of training videos.
+        brightness: range of the brightness factor of the ``_bright`` copy.
+        workers: processes rendering in parallel.
+    """
+
+    out: Path
+    per_task: int
+    seed: int = 0
+    tasks: tuple[str, ...] = TASK_NAMES
+    width: int = 160
+    height: int = 120
+    test_fraction: float = 0.2
+    val_fraction: float = 0.1
+    augment: bool = True
+    brightness: tuple[float, float] = (0.6, 1.4)
+    workers: int = 1
+
+    def __post_init__(self) -> None:
+        if self.per_task < 1:
+            raise ValueError(f"per_task must be >= 1, got {self.per_task}")
+        unknown = [t for t in self.tasks if t not in TASK_NAMES]
+        if unknown or not self.tasks:
+            raise ValueError(f"unknown tasks {unknown}; known: {', '.join(TASK_NAMES)}")
+        if not (0.0 <= self.test_fraction < 1.0 and 0.0 <= self.val_fraction < 1.0):
+            raise ValueError("test_fraction and val_fraction must lie in [0, 1)")
+        if self.test_fraction + self.val_fraction >= 1.0:
+            raise ValueError("test_fraction + val_fraction must leave some training videos")
+        if self.workers < 1:
+            raise ValueError(f"workers must be >= 1, got {self.workers}")
+        if not 0 < self.brightness[0] <= self.brightness[1]:
+            raise ValueError(f"brightness range must be positive and ordered, got {self.brightness}")
+
+    def content(self) -> dict[str, object]:
+        d = asdict(self)
+        return {k: (list(d[k]) if isinstance(d[k], tuple) else d[k]) for k in CONTENT_KEYS}
+
+
+def video_id(task: str, k: int) -> str:
+    return f"{task}_{k:04d}"
+
+
+def assign_splits(config: DatasetConfig) -> dict[str, str]:
+    """Video id -> ``train``, ``val`` or ``test``: one seeded shuffle per task (each task's split does not
+    depend on which other tasks are generated). A task gets at least one test video once it has 2 videos and
+    at least one validation video once it has 3."""
+    out: dict[str, str] = {}
+    n = config.per_task
+    for task in config.tasks:
+        rng = np.random.default_rng(np.random.SeedSequence([config.seed, sum(map(ord, task)), 7919]))
+        order = rng.permutation(n)
+        n_test = max(1, round(config.test_fraction * n)) if n >= 2 and config.test_fraction > 0 else 0
+        n_val = max(1, round(config.val_fraction * n)) if n >= 3 and config.val_fraction > 0 else 0
+        for rank, k in enumerate(order):
+            split = "test" if rank < n_test else "val" if rank < n_test + n_val else "train"
+            out[video_id(task, int(k))] = split
+    return out
+
+
+def video_seed(seed: int, task: str, k: int) -> int:
+    """The seed of video ``k`` of ``task``: a pure function of the master seed."""
+    return int(np.random.SeedSequence([seed, sum(map(ord, task)), k]).generate_state(1)[0])
+
+
+def output_ids(vid: str, split: str, augment: bool) -> list[str]:
+    """Ids written for one demonstration: the original, plus its augmented copies when it is for training."""
+    return [vid, f"{vid}_flip", f"{vid}_bright"] if (augment and split == "train") else [vid]
+
+
+def _atomic_text(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.partial")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def _is_done(out: Path, ids: list[str]) -> bool:
+    return all(
+        (out / "groundTruth" / f"{i}.txt").is_file() and (out / "videos" / f"{i}.mp4").is_file() for i in ids
+    )
+
+
+def _render_job(job: tuple) -> tuple[str, float, dict]:
+    """Worker: render, augment and write one demonstration (videos first, ground truth last)."""
+    out, task, k, seed, split, cfg = job
+    from robosubtask_env.demonstrator.demonstrate import record_demonstration
+    from robosubtask_env.demonstrator.video_writer import write_video
+
+    start = time.perf_counter()
+    vid = video_id(task, k)
+    demo = record_demonstration(task, video_seed(seed, task, k), cfg["width"], cfg["height"])
+    copies = {vid: demo.frames}
+    if cfg["augment"] and split == "train":
+        rng = np.random.default_rng(video_seed(seed, task, k) + 1)
+        factor = float(rng.uniform(*cfg["brightness"]))
+        copies[f"{vid}_flip"] = np.ascontiguousarray(demo.frames[:, :, ::-1])
+        copies[f"{vid}_bright"] = np.clip(demo.frames.astype(np.float32) * factor, 0, 255).astype(np.uint8)
+    for name, frames in copies.items():
+        write_video(out / "videos" / f"{name}.mp4", frames)
+    meta = {"id": vid, "task": task, "split": split, "seed": demo.seed, "outcome": demo.outcome, **demo.info}
+    _atomic_text(out / "meta" / f"{vid}.json", json.dumps(meta, indent=1, default=float))
+    text = "\n".join(demo.labels) + "\n"
+    for name in list(copies)[1:] + [vid]:  # the original's labels last: they mark the video as done
+        _atomic_text(out / "groundTruth" / f"{name}.txt", text)
+    return vid, time.perf_counter() - start, demo.outcome
+
+
+@dataclass
+class GenerationReport:
+    """Outcome of a generation run."""
+
+    out: Path
+    rendered: list[str] = field(default_factory=list)
+    skipped: list[str] = field(default_factory=list)
+    seconds: float = 0.0
+    outcomes: dict[str, dict] = field(default_factory=dict)
+
+    @property
+    def videos_per_minute(self) -> float:
+        return 60.0 * len(self.rendered) / self.seconds if self.seconds > 0 and self.rendered else 0.0
+
+
+def generate_dataset(config: DatasetConfig, progress: bool = True) -> GenerationReport:
+    """Render (or finish rendering) the dataset described by ``config``; see the module docstring.
+
+    Raises:
+        ValueError: if ``config.out`` holds a dataset generated with different content settings.
+    """
+    out = Path(config.out)
+    for sub in ("videos", "groundTruth", "meta", "splits"):
+        (out / sub).mkdir(parents=True, exist_ok=True)
+    settings = out / "dataset.json"
+    if settings.is_file():
+        old = json.loads(settings.read_text())
+        if old.get("content") != config.content():
+            raise ValueError(
+                f"{out} was generated with other settings {old.get('content')}; use a new folder or the same "
+                f"settings {config.content()}"
+            )
+    splits = assign_splits(config)
+    jobs, report = [], GenerationReport(out=out)
+    cfg = {
+        "width": config.width,
+        "height": config.height,
+        "augment": config.augment,
+        "brightness": config.brightness,
+    }
+    for task in config.tasks:
+        for k in range(config.per_task):
+            vid = video_id(task, k)
+            if _is_done(out, output_ids(vid, splits[vid], config.augment)):
+                report.skipped.append(vid)
+            else:
+                jobs.append((out, task, k, config.seed, splits[vid], cfg))
+    _atomic_text(settings, json.dumps({"content": config.content(), "tasks": list(config.tasks)}, indent=1))
+    start = time.perf_counter()
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(jobs), desc="demonstrations", unit="video")
+    try:
+        if config.workers == 1 or len(jobs) <= 1:
+            results = map(_render_job, jobs)
+            for vid, _, outcome in results:
+                report.rendered.append(vid)
+                report.outcomes[vid] = outcome
+                if bar is not None:
+                    bar.update(1)
+        else:
+            with mp.get_context("spawn").Pool(config.workers) as pool:
+                for vid, _, outcome in pool.imap_unordered(_render_job, jobs):
+                    report.rendered.append(vid)
+                    report.outcomes[vid] = outcome
+                    if bar is not None:
+                        bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    report.seconds = time.perf_counter() - start
+    _write_index(out, config, splits)
+    return report
+
+
+def _write_index(out: Path, config: DatasetConfig, splits: dict[str, str]) -> None:
+    """mapping.txt and the split bundles (listing every id of the configured tasks)."""
+    _atomic_text(out / "mapping.txt", "".join(f"{i} {name}\n" for i, name in enumerate(SUBTASKS)))
+    for split in ("train", "val", "test"):
+        names = [
+            f"{i}.txt"
+            for vid in sorted(splits)
+            if splits[vid] == split
+            for i in output_ids(vid, split, config.augment)
+        ]
+        _atomic_text(out / "splits" / f"{split}.split1.bundle", "".join(f"{n}\n" for n in names))

@@ -1,0 +1,178 @@
+"""The demonstration world: a task's robot-free scene plus the demonstrator's hand, welds and distractors.
+
+:func:`build_demo_world` composes the scene with ``compose_scene(spec, with_robot=False)``, adds the hand
+(:mod:`~robosubtask_env.demonstrator.hand`), one disabled weld per graspable object (palm -> object), the
+video's distractors, then applies the lighting and camera jitter of the :class:`Variation` and a physics step
+that divides a video frame exactly. :class:`DemoWorld` resolves the ids the demonstrator needs (the world's
+``SceneIndex`` requires the arm, so it cannot be used on this scene) and writes the layout into the state.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from robosubtask_env.catalog import get_kind
+from robosubtask_env.demonstrator.hand import PALM_BODY, HandPoser, add_demo_hand
+from robosubtask_env.demonstrator.variation import Distractor, Variation
+from robosubtask_env.placement import dirt_positions, particle_positions, set_free_pose, yaw_quat
+from robosubtask_env.scene import compose_scene
+from robosubtask_env.task import Layout, TaskSpec
+
+#: Largest physics step (s) of the demonstration; the actual step divides a video frame exactly.
+MAX_TIMESTEP = 0.002
+RECEIVER_WELD = "human_grasp"
+
+
+def weld_name(role: str) -> str:
+    return f"demo_grasp_{role}"
+
+
+def _rotation_quat(angles: tuple[float, float, float]) -> np.ndarray:
+    quat = np.array([1.0, 0.0, 0.0, 0.0])
+    for axis, angle in zip(np.eye(3), angles):
+        step = np.empty(4)
+        mujoco.mju_axisAngle2Quat(step, axis, angle)
+        mujoco.mju_mulQuat(quat, step, quat.copy())
+    return quat
+
+
+def _add_distractor(world: mujoco.MjsBody, i: int, d: Distractor) -> None:
+    kind = mujoco.mjtGeom.mjGEOM_BOX if d.shape == "box" else mujoco.mjtGeom.mjGEOM_CYLINDER
+    size = list(d.half) if d.shape == "box" else [min(d.half[:2]), d.half[2], 0]
+    world.add_geom(
+        name=f"distractor{i}",
+        type=kind,
+        size=size,
+        pos=[d.xy[0], d.xy[1], d.half[2]],
+        quat=yaw_quat(d.yaw).tolist(),
+        rgba=list(d.rgba),
+        contype=0,
+        conaffinity=0,
+    )
+
+
+def build_demo_model(
+    spec: TaskSpec, variation: Variation, distractors: list[Distractor], rest: np.ndarray, fps: float
+) -> mujoco.MjModel:
+    """Compile the demonstration scene of ``spec`` for one video."""
+    scene = compose_scene(spec, with_robot=False)
+    add_demo_hand(scene.worldbody, variation.style, rest)
+    for role in spec.objects:
+        scene.add_equality(
+            name=weld_name(role),
+            type=mujoco.mjtEq.mjEQ_WELD,
+            name1=PALM_BODY,
+            name2=role,
+            objtype=mujoco.mjtObj.mjOBJ_BODY,
+            active=False,
+            solref=[0.01, 1.0],
+        )
+    for i, d in enumerate(distractors):
+        _add_distractor(scene.worldbody, i, d)
+    model = scene.compile()
+    frame = 1.0 / fps
+    model.opt.timestep = frame / int(np.ceil(frame / MAX_TIMESTEP - 1e-9))
+    # Sleeping islands would not notice a weld switched on; the scenes are small enough to stay awake.
+    model.opt.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+    for light, scale in zip(range(model.nlight), variation.light_scale):
+        model.light_diffuse[light] *= scale
+        model.light_pos[light] += np.asarray(variation.light_shift)
+    model.vis.headlight.ambient[:] = variation.ambient
+    cam = model.camera("demo").id
+    model.cam_pos[cam] += np.asarray(variation.camera_shift)
+    quat = np.empty(4)
+    mujoco.mju_mulQuat(quat, _rotation_quat(variation.camera_tilt), model.cam_quat[cam].copy())
+    model.cam_quat[cam] = quat
+    return model
+
+
+@dataclass
+class DemoWorld:
+    """A compiled demonstration model, its state and the ids the demonstrator uses."""
+
+    spec: TaskSpec
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    hand: HandPoser
+    bodies: dict[str, int] = field(default_factory=dict)
+    free_qpos: dict[str, int] = field(default_factory=dict)
+    welds: dict[str, int] = field(default_factory=dict)
+    markers: dict[str, int] = field(default_factory=dict)
+    particles: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    dirt_mocap: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    dirt_discs: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    receiver_mocap: int = -1
+    receiver_site: int = -1
+    receiver_weld: int = -1
+
+    @classmethod
+    def create(cls, spec: TaskSpec, model: mujoco.MjModel, variation: Variation) -> DemoWorld:
+        world = cls(spec=spec, model=model, data=mujoco.MjData(model), hand=HandPoser(model, variation.style))
+        for role in spec.objects:
+            bid = model.body(role).id
+            world.bodies[role] = bid
+            world.free_qpos[role] = int(model.jnt_qposadr[model.body_jntadr[bid]])
+            world.welds[role] = model.equality(weld_name(role)).id
+        for role in spec.markers:
+            if role != "dirt":
+                world.markers[role] = int(model.body_mocapid[model.body(role).id])
+        if spec.particles:
+            world.particles = np.array([model.body(f"particle{i}").id for i in range(spec.particles)])
+        if spec.dirt_count:
+            world.dirt_mocap = np.array(
+                [model.body_mocapid[model.body(f"dirt{i}").id] for i in range(spec.dirt_count)]
+            )
+            world.dirt_discs = np.array([model.geom(f"dirt{i}_disc").id for i in range(spec.dirt_count)])
+        if spec.hand_region is not None:
+            world.receiver_mocap = int(model.body_mocapid[model.body("human_hand").id])
+            world.receiver_site = model.site("human_hand_grasp").id
+            world.receiver_weld = model.equality(RECEIVER_WELD).id
+        return world
+
+    def apply_layout(self, layout: Layout, extra: dict[str, tuple[float, float, float]], rng) -> None:
+        """Write the layout (plus ``extra`` poses for roles the task holds at reset, e.g. the mop)."""
+        spec, data = self.spec, self.data
+        poses = {**layout.poses, **extra}
+        for role, (x, y, yaw) in poses.items():
+            if role in self.free_qpos:
+                set_free_pose(data, self.free_qpos[role], np.array([x, y, 0.002]), yaw_quat(yaw))
+            elif role in self.markers:
+                data.mocap_pos[self.markers[role]] = [x, y, 0.0]
+        if spec.particles:
+            shape = get_kind(spec.objects["source"]).container
+            x, y, yaw = poses["source"]
+            local = particle_positions(spec.particles, shape.radius, shape.floor, rng)
+            rot = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1.0]])
+            for body, pos in zip(self.particles, local @ rot.T + np.array([x, y, 0.002])):
+                adr = int(self.model.jnt_qposadr[self.model.body_jntadr[body]])
+                set_free_pose(data, adr, pos, np.array([1.0, 0, 0, 0]))
+        if spec.dirt_count:
+            data.mocap_pos[self.dirt_mocap, :2] = dirt_positions(poses["dirt"], spec.dirt_count, rng)
+            data.mocap_pos[self.dirt_mocap, 2] = 0.0
+            data.userdata[: spec.dirt_count] = 0.0
+        if layout.hand is not None:
+            data.mocap_pos[self.receiver_mocap] = layout.hand
+            data.mocap_quat[self.receiver_mocap] = [0.0, 0.0, 0.0, 1.0]
+        mujoco.mj_forward(self.model, data)
+
+    def object_pos(self, role: str) -> np.ndarray:
+        return self.data.xpos[self.bodies[role]].copy()
+
+    def activate_weld(self, eq_id: int) -> None:
+        """Switch a weld on, holding body 2 at its current pose relative to body 1 (nothing jumps)."""
+        model, data = self.model, self.data
+        b1, b2 = model.eq_obj1id[eq_id], model.eq_obj2id[eq_id]
+        inv1 = np.empty(4)
+        mujoco.mju_negQuat(inv1, data.xquat[b1])
+        rel_pos = np.empty(3)
+        mujoco.mju_rotVecQuat(rel_pos, data.xpos[b2] - data.xpos[b1], inv1)
+        rel_quat = np.empty(4)
+        mujoco.mju_mulQuat(rel_quat, inv1, data.xquat[b2])
+        model.eq_data[eq_id, 0:3] = 0.0
+        model.eq_data[eq_id, 3:6] = rel_pos
+        model.eq_data[eq_id, 6:10] = rel_quat
+        model.eq_data[eq_id, 10] = 1.0
+        data.eq_active[eq_id] = 1

@@ -1,0 +1,101 @@
+"""The demonstration dataset: layout, splits, augmentation, determinism, resume, and features on top."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from robosubtask_cli.main import main
+from robosubtask_env.demonstrator import DatasetConfig, assign_splits, generate_dataset
+from robosubtask_env.subtasks import SUBTASKS, TASK_SEQUENCES
+from segmenter.data import load_split, read_bundle, read_mapping
+from segmenter.extract import read_video
+
+ARGS = ["--per-task", "3", "--tasks", "cleaning", "--width", "32", "--height", "24", "--seed", "2", "--quiet"]
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demo_data")
+    assert main(["generate", "--out", str(out), "--workers", "2", *ARGS]) == 0
+    return out
+
+
+def test_assign_splits_is_seeded_disjoint_and_sized():
+    config = DatasetConfig(out="unused", per_task=10, seed=3)
+    splits = assign_splits(config)
+    assert splits == assign_splits(DatasetConfig(out="elsewhere", per_task=10, seed=3, workers=2))
+    assert splits != assign_splits(DatasetConfig(out="unused", per_task=10, seed=4))
+    for task in TASK_SEQUENCES:
+        mine = [s for vid, s in splits.items() if vid.startswith(task)]
+        assert (mine.count("test"), mine.count("val"), mine.count("train")) == (2, 1, 7)
+
+
+def test_config_rejects_bad_values():
+    with pytest.raises(ValueError, match="per_task"):
+        DatasetConfig(out="x", per_task=0)
+    with pytest.raises(ValueError, match="unknown tasks"):
+        DatasetConfig(out="x", per_task=1, tasks=("juggling",))
+    with pytest.raises(ValueError, match="fraction"):
+        DatasetConfig(out="x", per_task=1, test_fraction=0.6, val_fraction=0.5)
+
+
+def test_layout_mapping_and_splits(dataset):
+    assert read_mapping(dataset / "mapping.txt") == list(SUBTASKS)
+    bundles = {s: read_bundle(dataset / "splits" / f"{s}.split1.bundle") for s in ("train", "val", "test")}
+    assert len(bundles["test"]) == 1 and len(bundles["val"]) == 1 and len(bundles["train"]) == 3
+    stems = {s: {n[:-4] for n in names} for s, names in bundles.items()}
+    assert not (stems["test"] & stems["train"]) and not (stems["val"] & stems["train"])
+    original = [s for s in stems["train"] if not s.endswith(("_flip", "_bright"))]
+    assert len(original) == 1 and stems["train"] == {
+        original[0],
+        f"{original[0]}_flip",
+        f"{original[0]}_bright",
+    }
+    assert not any(s.endswith(("_flip", "_bright")) for s in stems["test"] | stems["val"])
+    for names in bundles.values():
+        for name in names:
+            stem = name[:-4]
+            labels = (dataset / "groundTruth" / f"{stem}.txt").read_text().split()
+            assert len(read_video(dataset / "videos" / f"{stem}.mp4")) == len(labels)
+            assert set(labels) <= set(SUBTASKS)
+    meta = json.loads((dataset / "meta" / f"{original[0]}.json").read_text())
+    assert meta["split"] == "train" and meta["outcome"]["fraction_cleared"] >= 0.9
+    assert not list(dataset.rglob(".*partial*"))
+
+
+def test_flip_copy_is_the_mirror_image(dataset):
+    train = [n[:-4] for n in read_bundle(dataset / "splits" / "train.split1.bundle")]
+    base = next(s for s in train if not s.endswith(("_flip", "_bright")))
+    orig = read_video(dataset / "videos" / f"{base}.mp4").astype(float)
+    flip = read_video(dataset / "videos" / f"{base}_flip.mp4").astype(float)
+    bright = read_video(dataset / "videos" / f"{base}_bright.mp4").astype(float)
+    assert np.abs(flip - orig[:, :, ::-1]).mean() < 0.3 * np.abs(flip - orig).mean()
+    ratio = bright.mean() / orig.mean()
+    assert abs(ratio - 1.0) > 0.02 and 0.5 < ratio < 1.5
+
+
+def test_resume_renders_only_what_is_missing_and_identically(dataset):
+    victim = "cleaning_0001"
+    gt = dataset / "groundTruth" / f"{victim}.txt"
+    before = gt.read_text()
+    gt.unlink()
+    config = DatasetConfig(out=dataset, per_task=3, seed=2, tasks=("cleaning",), width=32, height=24)
+    report = generate_dataset(config, progress=False)
+    assert report.rendered == [victim] and len(report.skipped) == 2
+    assert gt.read_text() == before
+    with pytest.raises(ValueError, match="other settings"):
+        generate_dataset(DatasetConfig(out=dataset, per_task=3, seed=9, tasks=("cleaning",)), progress=False)
+
+
+def test_features_command_feeds_the_segmenter_loader(dataset):
+    assert main(["features", "--data", str(dataset), "--stride", "2", "--quiet"]) == 0
+    out = dataset / "stride2"
+    classes = read_mapping(out / "mapping.txt")
+    videos = load_split(out, "train", classes) + load_split(out, "test", classes)
+    assert len(videos) == 4
+    for v in videos:
+        assert v.features.shape[0] == 1536 and v.features.shape[1] == len(v.labels)
+        assert np.isfinite(v.features).all()
