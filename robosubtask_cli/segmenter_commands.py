@@ -72,7 +72,12 @@ def _device(name: str) -> str:
 
 
 def _train_config(args: argparse.Namespace):
+    import torch
+
     from segmenter.train import TrainConfig
+
+    if args.threads:
+        torch.set_num_threads(args.threads)
 
     return TrainConfig(
         epochs=args.epochs,
@@ -224,6 +229,14 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     classes, train, val = _load_splits(args.data, args.split, 0)
     test = load_split(args.data, "test", classes, args.split)
     variants = MODEL_VARIANTS if args.no_ablation else MODEL_VARIANTS + ABLATION_VARIANTS[:2]
+    if args.models:
+        wanted = set(args.models.split(","))
+        unknown = wanted - {v.model for v in variants}
+        if unknown:
+            raise ValueError(
+                f"unknown --models {sorted(unknown)}; choose from mstcn, mstcnpp, robosubtasknet"
+            )
+        variants = tuple(v for v in variants if v.model in wanted)
     cfg = _train_config(args)
     report = run_benchmark(
         train, val, test, classes, grammar_mask(classes), args.seeds, cfg, variants, _model_overrides(args)
@@ -234,6 +247,11 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         f"seeds {args.seeds}"
     )
     print(format_table(report))
+    if args.plot:
+        from segmenter.plot import plot_segmentation
+
+        ex = report["example"]
+        plot_segmentation(args.plot, ex["truth"], ex["predictions"], classes, f"test video {ex['video']}")
     if args.json:
         _write_json(args.json, report)
     return 0
@@ -253,6 +271,7 @@ def _add_training_options(p: argparse.ArgumentParser, epochs: int) -> None:
     p.add_argument("--layers", type=int, default=None, help="override layers per stage")
     p.add_argument("--channels", type=int, default=None, help="override feature maps per layer")
     p.add_argument("--dilations", choices=("exp", "fib-paper", "fib-release"), default=None)
+    p.add_argument("--threads", type=int, default=None, help="CPU threads for torch (default: torch's)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -307,4 +326,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seeds", type=int, default=3)
     p.add_argument("--json", default=None)
     p.add_argument("--no-ablation", action="store_true", help="skip the loss ablation rows")
+    p.add_argument("--models", default=None, help="comma-separated subset, e.g. robosubtasknet")
+    p.add_argument("--plot", default=None, help="PNG: first test video, ground truth above each model")
     p.set_defaults(func=cmd_benchmark)

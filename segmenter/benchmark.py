@@ -80,6 +80,9 @@ def run_benchmark(
 ) -> dict:
     """Train every variant with seeds 0..seeds-1 and return per-run and aggregated results.
 
+    ``example`` in the report holds the first test video's ground truth and each variant's seed-0
+    prediction (label names), for a segmentation plot.
+
     The full-loss RoboSubtaskNet row of the ablation is the model comparison's RoboSubtaskNet row, so it is
     not trained twice.
     """
@@ -87,6 +90,7 @@ def run_benchmark(
         raise ValueError(f"seeds must be >= 1, got {seeds}")
     dim = train[0].features.shape[0]
     results: dict[str, dict] = {}
+    example = {"video": test[0].name, "truth": [classes[i] for i in test[0].labels], "predictions": {}}
     for var in variants:
         mc = ModelConfig.defaults(var.model, dim, len(classes), **(model_overrides or {}))
         loss: LossConfig = LOSS_PRESETS[var.loss]
@@ -96,6 +100,9 @@ def run_benchmark(
             res = train_segmenter(train, val, classes, mc, loss, transition_mask, cfg)
             seg = Segmenter(res.payload, device=cfg.device)
             metrics = score(seg, test, cfg.median_window)
+            if seed == 0:
+                pred = seg.predict_indices(test[0].features, cfg.median_window, test[0].name)
+                example["predictions"][var.label] = [classes[i] for i in pred]
             runs.append(
                 {
                     "seed": seed,
@@ -123,7 +130,7 @@ def run_benchmark(
             "mean_std": agg,
             "runs": runs,
         }
-    return {"seeds": seeds, "train_config": train_config.to_dict(), "results": results}
+    return {"seeds": seeds, "train_config": train_config.to_dict(), "results": results, "example": example}
 
 
 def format_table(report: dict) -> str:

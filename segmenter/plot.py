@@ -33,7 +33,8 @@ def plot_segmentation(
     for name, seq in rows:
         if len(seq) != len(ground_truth):
             raise ValueError(f"prediction {name!r} has {len(seq)} frames, ground truth {len(ground_truth)}")
-    cmap = ListedColormap(plt.get_cmap("tab20")(np.linspace(0, 1, 20))[: max(1, len(classes))])
+    base = plt.get_cmap("tab10" if len(classes) <= 10 else "tab20")
+    cmap = ListedColormap([base(i % base.N) for i in range(max(1, len(classes)))])
     fig, axes = plt.subplots(len(rows), 1, figsize=(10, 0.6 * len(rows) + 1.0), squeeze=False)
     for ax, (name, seq) in zip(axes[:, 0], rows, strict=True):
         ax.imshow(
@@ -46,6 +47,7 @@ def plot_segmentation(
         )
         ax.set_yticks([0], [name])
         ax.set_xticks([])
+    axes[-1, 0].set_xticks(np.linspace(0, len(ground_truth) - 1, 6).round())
     axes[-1, 0].set_xlabel("frame")
     handles = [Patch(color=cmap(i), label=c) for i, c in enumerate(classes)]
     fig.legend(handles=handles, loc="lower center", ncol=min(8, len(classes)), fontsize=8, frameon=False)

@@ -86,11 +86,24 @@ def test_grammar_mask_maps_author_names_and_frees_background():
 
 def test_benchmark_command(workdir, capsys):
     out = workdir / "bench.json"
+    png = workdir / "bench.png"
     assert run(["benchmark-segmenter", "--data", workdir / "data", "--seeds", "1", "--epochs", "1",
-                "--no-ablation", "--json", out, *TINY_ARCH]) == 0  # fmt: skip
+                "--no-ablation", "--json", out, "--plot", png, *TINY_ARCH]) == 0  # fmt: skip
     report = json.loads(out.read_text())
     assert list(report["results"]) == ["MS-TCN", "MS-TCN++", "RoboSubtaskNet"]
     for row in report["results"].values():
         assert row["params"] > 0 and row["infer_750_s"] > 0
         assert set(row["mean_std"]) == {"F1@10", "F1@25", "F1@50", "Edit", "Acc"}
     assert "| RoboSubtaskNet |" in capsys.readouterr().out
+    assert set(report["example"]["predictions"]) == set(report["results"])
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_benchmark_model_subset(workdir):
+    out = workdir / "bench_rsn.json"
+    argv = ["benchmark-segmenter", "--data", workdir / "data", "--seeds", "1", "--epochs", "1", "--json", out]
+    assert run([*argv, "--models", "robosubtasknet", "--dilations", "fib-paper", *TINY_ARCH]) == 0
+    report = json.loads(out.read_text())
+    assert list(report["results"]) == ["RoboSubtaskNet", "RoboSubtaskNet CE", "RoboSubtaskNet CE+T-MSE"]
+    with pytest.raises(ValueError, match="unknown --models"):
+        run([*argv, "--models", "tcn", *TINY_ARCH])

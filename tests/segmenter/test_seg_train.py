@@ -70,10 +70,10 @@ def test_same_seed_same_model(splits, trained):
 
 
 def test_early_stopping_and_baselines(splits):
-    res = _train(splits, name="mstcnpp", epochs=40, patience=1, lr=5e-2)
-    assert len(res.history) < 40
-    losses = [r["val_loss"] for r in res.history]
-    assert losses[-1] >= min(losses[:-1])  # it stopped because the validation loss did not improve
+    # With a zero learning rate the validation loss never improves: training stops after `patience` epochs.
+    res = _train(splits, name="mstcnpp", epochs=40, patience=2, lr=0.0)
+    assert len(res.history) == 3
+    assert len({r["val_loss"] for r in res.history}) == 1
 
 
 def test_checkpoint_roundtrip_and_bad_input(trained, splits, tmp_path):
