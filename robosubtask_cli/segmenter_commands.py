@@ -146,8 +146,9 @@ def cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
-def _segment_inputs(inputs: list[str]):
-    """(name, features) pairs from one .npy, an RGB + flow .npy pair, or a folder of .npy files."""
+def _segment_inputs(inputs: list[str], extractor: str = "grid"):
+    """(name, features) pairs from one .npy, an RGB + flow .npy pair, a folder of .npy files, or a video (its
+    features are extracted first with ``extractor``)."""
     from segmenter.data import feature_layout, load_feature_file, load_feature_pair, load_video_features
 
     paths = [Path(p) for p in inputs]
@@ -169,8 +170,18 @@ def _segment_inputs(inputs: list[str]):
             raise FileNotFoundError(f"no .npy feature files in {p}")
         return [(f.stem, load_feature_file(f)) for f in files]
     if p.suffix.lower() in {".mp4", ".avi", ".mov", ".mkv", ".webm"}:
-        raise ValueError(f"{p}: segmenting a video needs the feature extractor, which has not landed yet")
+        return [(p.stem, _video_features(p, extractor))]
     return [(p.stem, load_feature_file(p))]
+
+
+def _video_features(video: Path, extractor: str):
+    """RGB + flow features of a video with the same extractor the dataset used (``features`` command)."""
+    import numpy as np
+
+    from segmenter.extract.pipeline import extract_video, get_extractor
+
+    (rgb, flow), _ = extract_video(get_extractor(extractor), video, None, 1)
+    return np.concatenate([rgb, flow], axis=0)
 
 
 def cmd_segment(args: argparse.Namespace) -> int:
@@ -178,7 +189,7 @@ def cmd_segment(args: argparse.Namespace) -> int:
 
     seg = Segmenter.from_checkpoint(args.checkpoint, _device(args.device))
     out = {}
-    for name, feats in _segment_inputs(args.input):
+    for name, feats in _segment_inputs(args.input, args.extractor):
         res = seg.segment(feats, args.median_window, name)
         out[name] = {"frame_labels": res.frame_labels, "sequence": res.sequence}
         print(f"{name}: {' -> '.join(res.sequence)} ({len(res.frame_labels)} frames)")
@@ -300,7 +311,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_train)
 
     p = subparsers.add_parser("segment", help="segment feature files with a checkpoint")
-    p.add_argument("input", nargs="+", help="a (2048, T) .npy, an RGB + flow .npy pair, or a features folder")
+    p.add_argument(
+        "input",
+        nargs="+",
+        help="a (2048, T) .npy, an RGB + flow .npy pair, a features folder, or a video (.mp4)",
+    )
+    p.add_argument(
+        "--extractor", default="grid", help="feature extractor for a video input (as for `features`)"
+    )
     p.add_argument("--checkpoint", required=True)
     p.add_argument("--json", default=None)
     p.add_argument("--median-window", type=int, default=3)

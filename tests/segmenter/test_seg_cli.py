@@ -4,6 +4,7 @@ import argparse
 import json
 import shutil
 
+import numpy as np
 import pytest
 
 from robosubtask_cli import segmenter_commands
@@ -61,8 +62,19 @@ def test_segment_pair_and_folder(workdir):
     assert all(a != b for a, b in zip(res["sequence"], res["sequence"][1:], strict=False))
     assert run(["segment", data, "--checkpoint", ck, "--json", out]) == 0
     assert len(json.loads(out.read_text())) == 12
-    with pytest.raises(ValueError, match="feature extractor"):
-        run(["segment", workdir / "demo.mp4", "--checkpoint", ck])
+    with pytest.raises((ValueError, FileNotFoundError), match="demo.mp4"):
+        run(["segment", workdir / "demo.mp4", "--checkpoint", ck])  # no such video
+
+
+def test_segment_video_extracts_features_first(workdir):
+    import imageio.v2 as imageio
+
+    video = workdir / "clip.mp4"
+    frames = [np.full((32, 32, 3), 20 * i, dtype=np.uint8) for i in range(10)]
+    imageio.mimsave(video, frames, fps=30, macro_block_size=1)
+    # The tiny checkpoint expects 32 channels; the grid extractor gives 2 x 768: the mismatch proves extraction ran.
+    with pytest.raises(ValueError, match="1536"):
+        run(["segment", video, "--checkpoint", workdir / "m.pt"])
 
 
 def test_checkpoint_from_another_label_set_is_refused(workdir):
