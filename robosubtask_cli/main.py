@@ -16,6 +16,8 @@ COMMAND_MODULES: tuple[str, ...] = (
     "robosubtask_cli.env_commands",
     "robosubtask_cli.segmenter_commands",
     "robosubtask_cli.skill_commands",
+    "robosubtask_cli.rollout_commands",
+    "robosubtask_cli.data_commands",
 )
 
 

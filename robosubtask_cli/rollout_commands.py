@@ -1,0 +1,269 @@
+"""``robosubtask rollout``: scripted rollouts of each task's ground-truth plan through the dispatcher.
+
+Every episode resets the task env on a new random layout (seed ``--seed + i``), executes the task's
+sub-task sequence with the skill library (camera perception by default) and records the env's success
+predicate. Prints a table (success rate, per-step failures, wall time) and optionally writes it as JSON and
+a video of the first episode of each task.
+
+Also ``robosubtask perception-error`` (camera estimates against the simulator's poses) and
+``robosubtask skill-library DIR`` (write the built-in skill library to files).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import tempfile
+import time
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+TASK_CHOICES = ("pick_place", "pick_pour", "pick_give", "cleaning", "all")
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``rollout`` command to the ``robosubtask`` parser."""
+    parser = subparsers.add_parser(
+        "rollout",
+        help="run scripted episodes of a task's plan and report the success rate",
+        description=(
+            "Run each task's ground-truth sub-task plan through the dispatcher on random layouts (seed, "
+            "seed + 1, ...) and report the success rate judged by the env's predicates, per-step failures "
+            "and wall time."
+        ),
+    )
+    parser.add_argument("--task", required=True, choices=TASK_CHOICES, help="task to run, or all four")
+    parser.add_argument("--episodes", type=int, default=10, help="episodes per task (default 10)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the first episode (default 0)")
+    parser.add_argument(
+        "--perception",
+        choices=("camera", "ground_truth"),
+        default="camera",
+        help="goal source: wrist-camera detection and servoing (default) or simulator poses",
+    )
+    parser.add_argument(
+        "--library", default=None, metavar="DIR", help="skill library folder (default: built-in)"
+    )
+    parser.add_argument("--json", default=None, metavar="PATH", help="write the report as JSON here")
+    parser.add_argument("--video", default=None, metavar="PATH", help="record the first episode (mp4)")
+    parser.set_defaults(func=run_rollout)
+
+    lib = subparsers.add_parser(
+        "skill-library",
+        help="write the built-in skill library (DMPs and parameters) into a folder",
+        description="Write the eight built-in skills into DIR (library.json plus one JSON file per DMP); "
+        "edit or extend it and pass it to `robosubtask rollout --library DIR`.",
+    )
+    lib.add_argument("folder", metavar="DIR", help="output folder (created if missing)")
+    lib.set_defaults(func=run_skill_library)
+
+    perr = subparsers.add_parser(
+        "perception-error",
+        help="measure the wrist-camera position estimates against the simulator's poses",
+        description=(
+            "For each task and N random layouts, locate every role with the camera chain (survey, P-law "
+            "servoing, box centre, depth, deprojection, camera -> base) and compare with the true pose."
+        ),
+    )
+    perr.add_argument("--episodes", type=int, default=10, help="layouts per task (default 10)")
+    perr.add_argument("--seed", type=int, default=0, help="seed of the first layout (default 0)")
+    perr.add_argument("--json", default=None, metavar="PATH", help="write the errors as JSON here")
+    perr.set_defaults(func=run_perception_error)
+
+
+def _video_path(base: Path, task: str, several: bool) -> Path:
+    return base.with_name(f"{base.stem}_{task}{base.suffix or '.mp4'}") if several else base
+
+
+def _write_json(path: Path, report: dict[str, Any]) -> None:
+    if not path.parent.is_dir():
+        raise FileNotFoundError(f"folder for the JSON report does not exist: {path.parent}")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            json.dump(report, fh, indent=1)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _run_task(task: str, args: argparse.Namespace, library: Any, video: Path | None) -> dict[str, Any]:
+    from robosubtask_env.env import RoboSubtaskEnv
+    from robosubtask_env.subtasks import TASK_SEQUENCES
+    from skills.executor import execute_plan
+
+    env = RoboSubtaskEnv(task, action_mode="ee_abs", render_mode="rgb_array" if video else None)
+    episodes: list[dict[str, Any]] = []
+    step_failures: Counter[str] = Counter()
+    try:
+        for i in range(args.episodes):
+            frames: list[Any] = []
+            on_step = (lambda e, out=frames: out.append(e.render())) if video is not None and i == 0 else None
+            result = execute_plan(
+                env,
+                TASK_SEQUENCES[task],
+                seed=args.seed + i,
+                library=library,
+                perception=args.perception,
+                on_step=on_step,
+            )
+            if result.failed_step is not None:
+                step_failures[result.failed_step.split(":", 1)[1]] += 1
+            elif not result.success:
+                step_failures["predicates"] += 1
+            episodes.append({"seed": args.seed + i, **result.to_dict()})
+            if frames:
+                _write_video(video, frames, env.metadata["render_fps"])
+    finally:
+        env.close()
+    successes = sum(e["success"] for e in episodes)
+    walls = [e["wall_s"] for e in episodes]
+    return {
+        "episodes": len(episodes),
+        "successes": successes,
+        "success_rate": successes / len(episodes),
+        "mean_wall_s": sum(walls) / len(walls),
+        "max_wall_s": max(walls),
+        "mean_control_steps": sum(e["control_steps"] for e in episodes) / len(episodes),
+        "mean_sim_s": sum(e["control_steps"] for e in episodes) / len(episodes) * env.control_dt,
+        "step_failures": dict(step_failures),
+        "failures": [{"seed": e["seed"], "cause": e["failure"]} for e in episodes if not e["success"]],
+        "episodes_detail": episodes,
+    }
+
+
+def _write_video(path: Path, frames: list[Any], fps: int) -> None:
+    import imageio.v2 as imageio
+
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix or '.mp4'}")
+    try:
+        with imageio.get_writer(tmp, fps=fps, macro_block_size=1) as writer:
+            for frame in frames:
+                writer.append_data(frame)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def run_rollout(args: argparse.Namespace) -> int:
+    """Run the rollouts, print the table, write the JSON; 0 on completion, 2 on bad arguments."""
+    if args.episodes < 1:
+        print(f"error: --episodes must be at least 1, got {args.episodes}", file=sys.stderr)
+        return 2
+    for name in ("json", "video"):
+        value = getattr(args, name)
+        if value is not None and not Path(value).resolve().parent.is_dir():
+            print(
+                f"error: folder for --{name} does not exist: {Path(value).resolve().parent}", file=sys.stderr
+            )
+            return 2
+    from skills.library import SkillLibrary, default_library
+
+    try:
+        library = SkillLibrary.load(args.library) if args.library else default_library()
+    except (ValueError, FileNotFoundError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    tasks = [t for t in TASK_CHOICES if t != "all"] if args.task == "all" else [args.task]
+    t0 = time.perf_counter()
+    report: dict[str, Any] = {
+        "command": f"robosubtask rollout --task {args.task} --episodes {args.episodes} --seed {args.seed} "
+        f"--perception {args.perception}",
+        "perception": args.perception,
+        "seed": args.seed,
+        "machine": f"{platform.machine()} {os.cpu_count()} cores, {platform.python_implementation()} "
+        f"{platform.python_version()}",
+        "tasks": {},
+    }
+    print(
+        f"{'task':<11} {'episodes':>8} {'success':>8} {'rate':>6} {'wall s/ep':>9} {'sim s/ep':>8}  failures"
+    )
+    for task in tasks:
+        video = _video_path(Path(args.video), task, len(tasks) > 1) if args.video else None
+        row = _run_task(task, args, library, video)
+        report["tasks"][task] = row
+        fails = ", ".join(f"{k} {v}" for k, v in row["step_failures"].items()) or "-"
+        print(
+            f"{task:<11} {row['episodes']:>8} {row['successes']:>8} {row['success_rate']:>6.2f} "
+            f"{row['mean_wall_s']:>9.2f} {row['mean_sim_s']:>8.1f}  {fails}",
+            flush=True,
+        )
+    report["total_wall_s"] = time.perf_counter() - t0
+    if args.json:
+        _write_json(Path(args.json), report)
+    return 0
+
+
+def run_skill_library(args: argparse.Namespace) -> int:
+    """Save :func:`skills.library.default_library` into ``args.folder``."""
+    from skills.library import default_library
+
+    parent = Path(args.folder).resolve().parent
+    if not parent.is_dir():
+        print(f"error: parent folder does not exist: {parent}", file=sys.stderr)
+        return 2
+    index = default_library().save(args.folder)
+    print(index)
+    return 0
+
+
+#: Roles measured per task by ``perception-error`` (the dirt spots and the hand are scored separately).
+PERCEIVED_ROLES = {
+    "pick_place": ("object", "place", "distractor"),
+    "pick_pour": ("source", "target", "place"),
+    "pick_give": ("object", "hand"),
+}
+
+
+def run_perception_error(args: argparse.Namespace) -> int:
+    """Locate each role with the camera and with ground truth; print mean / max error per role (mm)."""
+    if args.episodes < 1:
+        print(f"error: --episodes must be at least 1, got {args.episodes}", file=sys.stderr)
+        return 2
+    import numpy as np
+
+    from robosubtask_env.env import RoboSubtaskEnv
+    from skills.library import default_library
+    from skills.primitives import CameraGoals, ExecutionContext, GroundTruthGoals, SkillFailure
+
+    survey = default_library().get("reach").dmps["transport"]
+    errors: dict[str, list[float]] = {}
+    misses: Counter[str] = Counter()
+    for task, roles in PERCEIVED_ROLES.items():
+        env = RoboSubtaskEnv(task, action_mode="ee_abs")
+        for i in range(args.episodes):
+            for role in roles:  # each role from the home pose of a fresh reset, as a reach would see it
+                obs, info = env.reset(seed=args.seed + i)
+                goals = CameraGoals(env)
+                ctx = ExecutionContext(env=env, goals=goals, obs=obs, info=info, max_steps=10_000)
+                ctx.memory["survey_dmp"] = survey
+                try:
+                    est = goals.locate(ctx, role).position
+                except SkillFailure:
+                    misses[f"{task}/{role}"] += 1
+                    continue
+                finally:
+                    goals.close()
+                truth = GroundTruthGoals().locate(ctx, role).position
+                errors.setdefault(f"{task}/{role}", []).append(float(np.linalg.norm(est - truth)))
+        env.close()
+    print(f"{'task/role':<22} {'n':>4} {'mean mm':>8} {'max mm':>8} {'missed':>6}")
+    table = {}
+    for key, errs in errors.items():
+        arr = 1000 * np.asarray(errs)
+        table[key] = {
+            "n": len(errs),
+            "mean_mm": float(arr.mean()),
+            "max_mm": float(arr.max()),
+            "missed": misses[key],
+        }
+        print(f"{key:<22} {len(errs):>4} {arr.mean():>8.2f} {arr.max():>8.2f} {misses[key]:>6}")
+    if args.json:
+        _write_json(Path(args.json), {"episodes": args.episodes, "seed": args.seed, "roles": table})
+    return 0

@@ -1,0 +1,147 @@
+"""The dispatcher's execution half: run a validated :class:`~skills.plan.Plan` in an env, skill by skill.
+
+Each step's skill comes from the library by its canonical label and acts on the roles bound to it for the
+task (:data:`STEP_BINDINGS`). Execution stops at the first failed step. Success is the env's own predicate
+(``info["success"]``) after the last step; the result also carries every final predicate, each step's
+outcome and duration, and a failure cause.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from skills.library import SkillLibrary, default_library
+from skills.plan import Plan, make_plan
+from skills.primitives import Binding, CameraGoals, ExecutionContext, GroundTruthGoals, SkillOutcome
+
+__all__ = ["PERCEPTION_MODES", "STEP_BINDINGS", "ExecutionResult", "execute_plan"]
+
+PERCEPTION_MODES = ("camera", "ground_truth")
+
+#: Task -> the roles each step of its grammar acts on (object, target, static roles to locate first).
+STEP_BINDINGS: dict[str, tuple[Binding, ...]] = {
+    "pick_place": (
+        Binding("object", scan=("place",)),
+        Binding("object"),
+        Binding("object", "place"),
+        Binding("object", "place"),
+        Binding(),
+    ),
+    "pick_pour": (
+        Binding("source", scan=("target", "place", "distractor")),
+        Binding("source"),
+        Binding("source", "target"),
+        Binding("source", "target"),
+        Binding("source", "place"),
+        Binding("source", "place"),
+        Binding(),
+    ),
+    "pick_give": (Binding("object", scan=("hand",)), Binding("object"), Binding("object", "hand"), Binding()),
+    "cleaning": (Binding("dirt"), Binding("mop", "dirt"), Binding()),
+}
+
+
+@dataclass
+class ExecutionResult:
+    """What happened when a plan ran: per-step outcomes, final predicates, success and the failure cause."""
+
+    task: str
+    plan: tuple[str, ...]
+    perception: str
+    outcomes: list[SkillOutcome] = field(default_factory=list)
+    predicates: dict[str, Any] = field(default_factory=dict)
+    success: bool = False
+    failure: str | None = None
+    failed_step: str | None = None
+    control_steps: int = 0
+    wall_s: float = 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "task": self.task,
+            "plan": list(self.plan),
+            "perception": self.perception,
+            "steps": [o.to_dict() for o in self.outcomes],
+            "predicates": {
+                k: (v if isinstance(v, bool | str) else float(v)) for k, v in self.predicates.items()
+            },
+            "success": self.success,
+            "failure": self.failure,
+            "failed_step": self.failed_step,
+            "control_steps": self.control_steps,
+            "wall_s": round(self.wall_s, 3),
+        }
+
+
+def execute_plan(
+    env: Any,
+    plan: Plan | Sequence[str],
+    *,
+    seed: int | None = None,
+    library: SkillLibrary | None = None,
+    perception: str = "camera",
+    on_step: Callable[[Any], None] | None = None,
+    max_steps: int | None = None,
+) -> ExecutionResult:
+    """Reset ``env`` with ``seed`` and execute ``plan`` in it.
+
+    Args:
+        env: a ``RoboSubtaskEnv`` with ``action_mode="ee_abs"`` whose task matches the plan.
+        plan: a validated plan, or labels (frame- or step-level) to validate first with :func:`make_plan`.
+        library: the skills (default: :func:`~skills.library.default_library`).
+        perception: ``"camera"`` (wrist RGB-D detection and servoing) or ``"ground_truth"`` (simulator poses).
+        on_step: called with the env after every control step (e.g. to record video).
+        max_steps: episode budget in control steps (default: the task's ``max_episode_steps``).
+
+    Raises:
+        PlanError: if ``plan`` is labels that do not validate; nothing is executed then.
+        ValueError: a plan for another task than the env's, a bad perception mode or a missing skill.
+    """
+    if not isinstance(plan, Plan):
+        plan = make_plan(list(plan), task=env.spec_task.name, from_frames=False)
+    if plan.task != env.spec_task.name:
+        raise ValueError(f"plan is for task {plan.task!r} but the env runs {env.spec_task.name!r}")
+    if perception not in PERCEPTION_MODES:
+        raise ValueError(f"unknown perception {perception!r}; expected one of {PERCEPTION_MODES}")
+    library = library or default_library()
+    missing = [s for s in plan.steps if s not in library]
+    if missing:
+        raise ValueError(f"the skill library has no skill for {', '.join(sorted(set(missing)))}")
+    bindings = STEP_BINDINGS[plan.task]
+    t0 = time.perf_counter()
+    obs, info = env.reset(seed=seed)
+    goals = CameraGoals(env) if perception == "camera" else GroundTruthGoals()
+    ctx = ExecutionContext(
+        env=env,
+        goals=goals,
+        obs=obs,
+        info=info,
+        max_steps=max_steps or env.spec_task.max_episode_steps,
+        on_step=on_step,
+    )
+    ctx.memory["survey_dmp"] = library.get("reach").dmps["transport"]
+    result = ExecutionResult(task=plan.task, plan=plan.steps, perception=perception)
+    try:
+        for i, (step, binding) in enumerate(zip(plan.steps, bindings, strict=True)):
+            outcome = library.get(step).execute(ctx, binding)
+            result.outcomes.append(outcome)
+            if not outcome.ok:
+                result.failed_step = f"{i}:{step}"
+                result.failure = f"step {i} ({step}) failed: {outcome.reason}"
+                break
+    finally:
+        if isinstance(goals, CameraGoals):
+            goals.close()
+    result.predicates = {
+        k: v for k, v in ctx.info.items() if k not in ("physics", "success", "physics_error")
+    }
+    result.success = bool(ctx.info["success"])
+    if result.failure is None and not result.success:
+        unmet = [k for k, v in result.predicates.items() if v is False]
+        result.failure = f"all steps ran but the task predicates are not met: {', '.join(unmet) or 'success'}"
+    result.control_steps = ctx.steps
+    result.wall_s = time.perf_counter() - t0
+    return result

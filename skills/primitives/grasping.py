@@ -1,0 +1,129 @@
+"""Reach, pick and place: the skills that bring the gripper to an object, close on it and set it down.
+
+Gripper behaviour: reach keeps the gripper open; pick descends open, closes, waits for the fingers and lifts;
+place descends with the gripper closed, opens and rises. Post-conditions come from proprioception: after
+closing, the pads must stop at the object's width (an empty grasp closes fully).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from robosubtask_env.catalog import get_kind
+from skills.primitives.base import Binding, ExecutionContext, Skill, SkillFailure
+from skills.primitives.motion import transport_to, yaw_rotation
+
+__all__ = ["Pick", "Place", "Reach", "grasp_height", "grasp_quat", "require_held"]
+
+#: An opening below this (m) after closing means the fingers closed on nothing.
+EMPTY_GRASP = 0.012
+#: Highest an object's top may stand above the pinch site without touching the gripper body (m): the
+#: ``gripper_base`` geom's underside is about 46 mm above it; 10 mm are kept free.
+TOP_CLEARANCE = 0.036
+
+
+def grasp_height(kind) -> float:
+    """Grasp point above the object's base: the catalogue's, raised if the top would hit the gripper body."""
+    return max(float(kind.grasp_height), float(kind.height) - TOP_CLEARANCE)
+
+
+def grasp_quat(ctx: ExecutionContext, yaw: float | None) -> np.ndarray:
+    """Tool-down orientation whose closing axis is across an object's long axis at ``yaw`` (home yaw if None)."""
+    if yaw is None:
+        return ctx.home_quat.copy()
+    psi = (float(yaw) + np.pi / 2) % np.pi - np.pi / 2  # the same grasp, turned the short way
+    return yaw_rotation(ctx.home_quat, psi)
+
+
+def require_held(ctx: ExecutionContext, role: str) -> None:
+    """Fail unless the gripper is closed on something (proprioceptive check)."""
+    if ctx.opening < EMPTY_GRASP:
+        raise SkillFailure(f"{role} slipped out of the gripper (opening {ctx.opening * 1000:.1f} mm)")
+
+
+def _kind(ctx: ExecutionContext, role: str):
+    kind = ctx.env.spec_task.objects.get(role)
+    if kind is None:
+        raise SkillFailure(f"role {role!r} is not an object of task {ctx.env.spec_task.name}")
+    return get_kind(kind)
+
+
+class Reach(Skill):
+    """Locate the binding's scan roles and the object, and bring the open gripper above it, turned for the
+    grasp."""
+
+    name = "reach"
+    behaviour = "reach"
+    default_params = {"approach_height": 0.1, "speed": 0.35, "timeout_s": 20.0}
+
+    def run(self, ctx: ExecutionContext, binding: Binding) -> None:
+        if binding.object is None:
+            raise SkillFailure("reach needs an object")
+        if binding.object == "dirt":
+            from skills.primitives.tools import reach_patch  # noqa: PLC0415 - cleaning's reach
+
+            reach_patch(ctx, self)
+            return
+        kind = _kind(ctx, binding.object)
+        estimates = ctx.memory.setdefault("estimates", {})
+        for role in binding.scan:  # static targets first, seen with an empty gripper
+            estimates[role] = ctx.goals.locate(ctx, role)
+        est = ctx.goals.locate(ctx, binding.object)
+        estimates[binding.object] = est
+        quat = grasp_quat(ctx, est.yaw if kind.kind == "box" else None)
+        ctx.memory["grasp_quat"] = quat
+        above = est.position + np.array([0.0, 0.0, grasp_height(kind) + self.params["approach_height"]])
+        transport_to(ctx, self.dmps["transport"], above, quat, speed=self.params["speed"], gripper=0.0)
+
+
+class Pick(Skill):
+    """Descend to the grasp height, close, check the grasp and lift."""
+
+    name = "pick"
+    behaviour = "pick"
+    default_params = {"close_steps": 12, "lift": 0.12, "speed": 0.15, "timeout_s": 10.0}
+
+    def run(self, ctx: ExecutionContext, binding: Binding) -> None:
+        role = binding.object
+        est = ctx.memory.get("estimates", {}).get(role)
+        if est is None:
+            raise SkillFailure(f"pick before reach: {role} has not been located")
+        kind = _kind(ctx, role)
+        quat = ctx.memory["grasp_quat"]
+        grasp = est.position + np.array([0.0, 0.0, grasp_height(kind)])
+        transport_to(ctx, self.dmps["transport"], grasp, quat, speed=self.params["speed"], gripper=0.0)
+        ctx.wait(int(self.params["close_steps"]), gripper=1.0)
+        if ctx.opening < EMPTY_GRASP:
+            raise SkillFailure(f"grasp missed {role}: the gripper closed to {ctx.opening * 1000:.1f} mm")
+        lifted = ctx.target_pos + np.array([0.0, 0.0, self.params["lift"]])
+        transport_to(ctx, self.dmps["transport"], lifted, quat, speed=self.params["speed"], gripper=1.0)
+        require_held(ctx, role)
+        ctx.memory["held"] = role
+
+
+class Place(Skill):
+    """Lower the held object onto the target place, open the gripper and rise clear."""
+
+    name = "place"
+    behaviour = "place"
+    default_params = {"release_height": 0.008, "open_steps": 8, "rise": 0.1, "speed": 0.12, "timeout_s": 10.0}
+
+    def run(self, ctx: ExecutionContext, binding: Binding) -> None:
+        role, target = binding.object, binding.target
+        est = ctx.memory.get("estimates", {}).get(target)
+        if est is None:
+            raise SkillFailure(f"place target {target!r} has not been located (no move before place?)")
+        require_held(ctx, role)
+        kind = _kind(ctx, role)
+        down = np.array(
+            [est.position[0], est.position[1], grasp_height(kind) + self.params["release_height"]]
+        )
+        transport_to(
+            ctx, self.dmps["transport"], down, None, speed=self.params["speed"], gripper=1.0, tolerance=0.012
+        )
+        ctx.wait(int(self.params["open_steps"]), gripper=0.0)
+        up = ctx.target_pos + np.array([0.0, 0.0, self.params["rise"]])
+        transport_to(
+            ctx, self.dmps["transport"], up, None, speed=self.params["speed"], gripper=0.0, tolerance=0.01
+        )
+        ctx.memory.pop("held", None)

@@ -1,0 +1,245 @@
+"""Pour and wipe: the tool-use skills, and the geometry and demonstrations they are built on.
+
+**Pour.** The held bottle is tilted about the world x axis (perpendicular to the gripper's closing axis, so
+the pads' contact lines carry the load) by an orientation DMP learnt from a tilt-hold-return demonstration
+that goes just past horizontal (1.65 rad): the liquid particles are frictionless spheres, and a steeper
+bottle lets them slide out fast enough to fly over the cup. The pinch position follows from the DMP's
+tilt: the mouth is steered from a start point beside the cup (:func:`pour_start`) to a point slightly on
+the near side of the cup's centre (the particles leave the mouth moving away from the bottle) as the tilt
+grows, reaching it by half the tilt so nothing flows before it is over the cup, while the bottle body
+swings up and away from the rim. The bottle pours from the cup's +y or -y side (tilting about world +x or
+-x, the closing axis staying along y), whichever start is clearer of the other located objects.
+
+**Wipe.** ``reach`` locates the dirt spots (all of them, over several camera views), fits the patch (the
+direction along which the spots form two tight rows) and brings the mop head above the first row, turned along it;
+``wipe`` lowers the head onto the table and runs a Cartesian DMP learnt from a U-shaped sweep (along the
+first row, across, back along the second), mapped from its normalised frame onto the fitted patch.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from robosubtask_env.catalog import MOP_SHAPE, get_kind
+from skills.demos import minimum_jerk
+from skills.dmp import CartesianDMP
+from skills.dmp_orientation import (
+    OrientationDMP,
+    quat_conjugate,
+    quat_from_rotvec,
+    quat_multiply,
+    quat_to_rotvec,
+)
+from skills.primitives.base import Binding, ExecutionContext, Skill, SkillFailure
+from skills.primitives.goals import ObjectEstimate
+from skills.primitives.grasping import grasp_height, require_held
+from skills.primitives.motion import converge, follow, transport_to, yaw_rotation
+
+__all__ = [
+    "Pour",
+    "Wipe",
+    "fit_tilt_dmp",
+    "fit_wipe_dmp",
+    "pour_demo",
+    "pour_start",
+    "reach_patch",
+    "sweep_demo",
+]
+
+#: Mouth start point relative to the cup (m): horizontal offset towards +y and height above the rim.
+POUR_START_OFFSET = (0.095, 0.09)
+#: Mouth end point at full tilt: horizontal offset towards +y and height above the rim.
+POUR_END_OFFSET = (0.03, 0.05)
+#: Fraction of the full tilt by which the mouth has arrived over the cup (before the liquid can flow).
+MOUTH_LEAD = 0.5
+#: Camera views (pinch positions, world m) that the dirt search tries after the current view.
+PATCH_SURVEY = ((0.36, 0.0, 0.42), (0.36, 0.14, 0.42), (0.36, -0.14, 0.42), (0.46, 0.0, 0.45))
+
+
+def pour_demo(angle: float = 1.65, duration: float = 1.0, dt: float = 2e-3) -> tuple[NDArray, NDArray]:
+    """Quaternions of a pour demonstration: tilt about world x by ``angle``, hold, tilt back (minimum jerk)."""
+    t = dt * np.arange(int(round(duration / dt)) + 1)
+    u = t / duration
+    rise, back = minimum_jerk(u / 0.4), minimum_jerk((u - 0.7) / 0.3)
+    theta = angle * (rise - back)
+    return t, quat_from_rotvec(np.outer(theta, [1.0, 0.0, 0.0]))
+
+
+def fit_tilt_dmp(angle: float = 1.65, n_basis: int = 40) -> OrientationDMP:
+    """Orientation DMP of :func:`pour_demo`."""
+    t, q = pour_demo(angle)
+    return OrientationDMP(n_basis=n_basis).fit(t, q)
+
+
+def sweep_demo(duration: float = 1.0, dt: float = 2e-3) -> tuple[NDArray, NDArray]:
+    """A U-shaped sweep in a normalised patch frame: (-1, -1) -> (1, -1) -> (1, 1) -> (-1, 1), z = 0."""
+    corners = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
+    lengths = np.linalg.norm(np.diff(corners, axis=0), axis=1)
+    t = dt * np.arange(int(round(duration / dt)) + 1)
+    arc = minimum_jerk(t / duration) * lengths.sum()
+    bounds = np.concatenate([[0.0], np.cumsum(lengths)])
+    xy = np.empty((len(t), 2))
+    for i, s in enumerate(arc):
+        k = min(int(np.searchsorted(bounds, s, side="right")) - 1, len(lengths) - 1)
+        xy[i] = corners[k] + (corners[k + 1] - corners[k]) * (s - bounds[k]) / lengths[k]
+    return t, np.column_stack([xy, np.zeros(len(t))])
+
+
+def fit_wipe_dmp(n_basis: int = 60) -> CartesianDMP:
+    """Cartesian DMP of :func:`sweep_demo`."""
+    t, x = sweep_demo()
+    return CartesianDMP(n_basis=n_basis).fit(t, x)
+
+
+def _mouth_point(est: ObjectEstimate, cup_height: float, offset: tuple[float, float], side: float) -> NDArray:
+    return est.position + np.array([0.0, side * offset[0], cup_height + offset[1]])
+
+
+def _pour_side(ctx: ExecutionContext, role: str, cup: ObjectEstimate) -> float:
+    """+1 to pour from the cup's +y side, -1 from its -y side: whichever start is farther from the other
+    objects located so far (e.g. a distractor next to the cup)."""
+    bottle = get_kind(ctx.env.spec_task.objects[role])
+    clearance = {}
+    for side in (1.0, -1.0):
+        start = cup.position[:2] + [0.0, side * POUR_START_OFFSET[0]]
+        gaps = [np.inf]
+        for other, est in ctx.memory.get("estimates", {}).items():
+            kind = ctx.env.spec_task.objects.get(other)
+            if other in (role, cup.role) or kind is None:
+                continue
+            radius = get_kind(kind).footprint_radius
+            gaps.append(float(np.linalg.norm(start - est.position[:2])) - radius - bottle.footprint_radius)
+        clearance[side] = min(gaps)
+    return 1.0 if clearance[1.0] >= min(clearance[-1.0], 0.02) else -1.0
+
+
+def pour_start(ctx: ExecutionContext, role: str, cup: ObjectEstimate) -> tuple[NDArray, NDArray]:
+    """Pinch pose (world position, quaternion) with the held bottle upright and its mouth beside the cup."""
+    bottle = get_kind(ctx.env.spec_task.objects[role])
+    cup_kind = get_kind(ctx.env.spec_task.objects[cup.role])
+    side = _pour_side(ctx, role, cup)
+    mouth = _mouth_point(cup, cup_kind.height, POUR_START_OFFSET, side)
+    ctx.memory["pour"] = {"cup": cup, "mouth_offset": bottle.height - grasp_height(bottle), "side": side}
+    quat = ctx.memory.get("grasp_quat", ctx.home_quat)
+    return mouth - np.array([0.0, 0.0, bottle.height - grasp_height(bottle)]), quat
+
+
+class Pour(Skill):
+    """Tilt the held bottle over the cup along the tilt DMP, hold, and bring it back upright.
+
+    ``angle`` must be the tilt of the DMP's demonstration (rad): the mouth's progress is measured against it.
+    """
+
+    name = "pour"
+    behaviour = "pour"
+    default_params = {"duration": 7.0, "angle": 1.65, "timeout_s": 14.0}
+
+    def run(self, ctx: ExecutionContext, binding: Binding) -> None:
+        pour = ctx.memory.get("pour")
+        if pour is None or ctx.memory.get("held") != binding.object:
+            raise SkillFailure("pour needs the bottle held at the pour start pose (move to the cup first)")
+        require_held(ctx, binding.object)
+        cup = pour["cup"]
+        cup_height = get_kind(ctx.env.spec_task.objects[cup.role]).height
+        start_pos, q0 = ctx.target_pos.copy(), ctx.target_quat.copy()
+        dmp: OrientationDMP = self.dmps["tilt"]
+        _, quats, _, _ = dmp.rollout(start=q0, goal=q0, tau=self.params["duration"], dt=ctx.env.control_dt)
+        side = pour["side"]
+        mouth0 = _mouth_point(cup, cup_height, POUR_START_OFFSET, side)
+        mouth1 = _mouth_point(cup, cup_height, POUR_END_OFFSET, side)
+        positions, targets = np.empty((len(quats), 3)), np.empty((len(quats), 4))
+        for i, q in enumerate(quats):
+            rel = quat_to_rotvec(quat_multiply(q, quat_conjugate(q0)))
+            frac = float(minimum_jerk(rel[0] / (MOUTH_LEAD * self.params["angle"])))
+            # The demonstration tilts about world +x (top towards -y); from the -y side the same tilt is
+            # mirrored by a half turn about z, i.e. about -x.
+            turn = quat_from_rotvec(rel * np.array([side, side, 1.0]))
+            targets[i] = quat_multiply(turn, q0)
+            up = _rotate(turn, np.array([0.0, 0.0, 1.0]))
+            positions[i] = mouth0 + frac * (mouth1 - mouth0) - pour["mouth_offset"] * up
+        follow(ctx, positions[1:], targets[1:], gripper=1.0)
+        converge(ctx, start_pos, q0, tolerance=0.005, max_steps=20)
+        require_held(ctx, binding.object)
+
+
+def _rotate(q: NDArray, v: NDArray) -> NDArray:
+    return quat_multiply(quat_multiply(q, np.concatenate([[0.0], v])), quat_conjugate(q))[1:]
+
+
+def _fit_patch(points: NDArray) -> dict[str, object]:
+    """Patch frame from spot positions: the direction (1 degree steps) along which the spots form two rows
+    most tightly, the rows' offsets across it and the spots' extent along it."""
+    centre = points.mean(axis=0)
+    xy = points[:, :2] - centre[:2]
+    best = None
+    for yaw in np.deg2rad(np.arange(-90.0, 90.0, 1.0)):
+        rot = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
+        local = xy @ rot
+        order = np.sort(local[:, 1])
+        cut = order[int(np.argmax(np.diff(order)))] if len(order) > 1 else order[0]
+        rows = [local[local[:, 1] <= cut], local[local[:, 1] > cut]]
+        rows = [r if len(r) else local for r in rows]
+        spread = max(float(np.max(np.abs(r[:, 1] - r[:, 1].mean()))) for r in rows)
+        if best is None or spread < best[0] - 1e-4:
+            best = (spread, yaw, rot, rows)
+    _, yaw, rot, rows = best
+    return {
+        "centre": centre,
+        "yaw": float(yaw),
+        "rot": rot,
+        "b": (float(rows[0][:, 1].mean()), float(rows[1][:, 1].mean())),
+        "a": (min(float(r[:, 0].min()) for r in rows), max(float(r[:, 0].max()) for r in rows)),
+    }
+
+
+def _patch_to_world(patch: dict, local: NDArray, head_reach: float) -> NDArray:
+    """Map normalised sweep points (a_n, b_n in [-1, 1]) onto the patch (world x, y)."""
+    lo, hi = patch["a"]
+    mid, half = (lo + hi) / 2, max((hi - lo) / 2 - head_reach, 0.0)
+    b0, b1 = patch["b"]
+    a = mid + local[:, 0] * half
+    b = (b0 + b1) / 2 + local[:, 1] * (b1 - b0) / 2
+    return patch["centre"][:2] + np.column_stack([a, b]) @ patch["rot"].T
+
+
+def reach_patch(ctx: ExecutionContext, skill: Skill) -> None:
+    """Cleaning's reach: find every dirt spot, fit the patch, bring the mop head above the sweep's start."""
+    count = ctx.env.spec_task.dirt_count
+    ctx.memory["group_survey"] = PATCH_SURVEY
+    spots = ctx.goals.locate_group(ctx, "dirt", count)
+    patch = _fit_patch(np.array([s.position for s in spots]))
+    quat = yaw_rotation(ctx.home_quat, patch["yaw"])
+    start_xy = _patch_to_world(patch, np.array([[-1.0, -1.0]]), MOP_SHAPE.head_half[0] - 0.01)[0]
+    # The tool's calibration: the mop is held at its catalogue grasp height above the head's underside.
+    head = ctx.memory.setdefault("head_offset", get_kind(ctx.env.spec_task.objects["mop"]).grasp_height)
+    above = np.array([start_xy[0], start_xy[1], head + skill.params["approach_height"]])
+    ctx.memory["patch"] = patch
+    ctx.memory["patch_spots"] = len(spots)
+    transport_to(ctx, skill.dmps["transport"], above, quat, speed=skill.params["speed"])
+
+
+class Wipe(Skill):
+    """Press the mop head onto the patch and sweep it along the wipe DMP, then lift."""
+
+    name = "wipe"
+    behaviour = "wipe"
+    default_params = {"press": 0.008, "duration": 4.0, "lift": 0.06, "speed": 0.15, "timeout_s": 14.0}
+
+    def run(self, ctx: ExecutionContext, binding: Binding) -> None:
+        patch = ctx.memory.get("patch")
+        if patch is None:
+            raise SkillFailure("wipe needs the dirt patch located (reach first)")
+        head = ctx.memory["head_offset"]
+        z = head - self.params["press"]
+        quat = ctx.target_quat.copy()
+        dmp: CartesianDMP = self.dmps["sweep"]
+        _, local, _, _ = dmp.rollout(
+            start=[-1.0, -1.0, 0.0], goal=[-1.0, 1.0, 0.0], tau=self.params["duration"], dt=ctx.env.control_dt
+        )
+        xy = _patch_to_world(patch, local[:, :2], MOP_SHAPE.head_half[0] - 0.01)
+        path = np.column_stack([xy, np.full(len(xy), z)])
+        transport_to(ctx, self.dmps["transport"], path[0], quat, speed=self.params["speed"], tolerance=0.012)
+        follow(ctx, path[1:], None)
+        up = ctx.target_pos + np.array([0.0, 0.0, self.params["lift"]])
+        transport_to(ctx, self.dmps["transport"], up, quat, speed=self.params["speed"], tolerance=0.01)

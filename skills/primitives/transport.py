@@ -1,0 +1,129 @@
+"""Move, give and retract: carrying a held object somewhere, handing it over, and going home.
+
+``move`` carries the held object along the arc-shaped transport DMP to the next step's start: above a place
+marker (object base a few centimetres over it) or, when the target is a container, to the pour start pose
+(see :func:`skills.primitives.tools.pour_start`). ``give`` presents the object at the human hand and opens
+once it is there, so the hand takes it; ``retract`` returns the tool to the home pose and waits until the
+arm is still there.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from robosubtask_env.catalog import get_kind
+from skills.dmp_orientation import quat_conjugate, quat_multiply, quat_to_rotvec
+from skills.primitives.base import Binding, ExecutionContext, Skill, SkillFailure
+from skills.primitives.grasping import grasp_height, require_held
+from skills.primitives.motion import transport_to
+
+__all__ = ["Give", "Move", "Retract"]
+
+
+def _located(ctx: ExecutionContext, role: str):
+    """The estimate of a static role made earlier in the episode (see ``Binding.scan``), else a new one."""
+    estimates = ctx.memory.setdefault("estimates", {})
+    if role not in estimates:
+        estimates[role] = ctx.goals.locate(ctx, role)
+    return estimates[role]
+
+
+class Move(Skill):
+    """Carry the held object to above the target place, or to the pour start pose beside a container.
+
+    A held object whose base is below ``safe_height`` is first lifted straight up to it; the pour start is
+    approached from above, at that height, so the bottle never sweeps into the cup.
+    """
+
+    name = "move"
+    behaviour = "move"
+    default_params = {"clearance": 0.03, "safe_height": 0.13, "speed": 0.22, "timeout_s": 12.0}
+
+    def run(self, ctx: ExecutionContext, binding: Binding) -> None:
+        role, target = binding.object, binding.target
+        if role is None or target is None:
+            raise SkillFailure("move needs an object and a target")
+        if ctx.memory.get("held") != role:
+            raise SkillFailure(f"move: {role} is not held")
+        kind = get_kind(ctx.env.spec_task.objects[role])
+        target_kind = ctx.env.spec_task.objects.get(target)
+        est = _located(ctx, target)
+        require_held(ctx, role)
+        base_z = ctx.target_pos[2] - grasp_height(kind)
+        if base_z < self.params["safe_height"]:  # first straight up, clear of containers next to the object
+            up = ctx.target_pos + np.array([0.0, 0.0, self.params["safe_height"] - base_z])
+            transport_to(
+                ctx, self.dmps["transport"], up, None, speed=self.params["speed"], gripper=1.0, tolerance=0.01
+            )
+        if target_kind is not None and get_kind(target_kind).container is not None:
+            from skills.primitives.tools import pour_start  # noqa: PLC0415
+
+            goal, quat = pour_start(ctx, role, est)
+            above = goal.copy()
+            above[2] = max(goal[2], self.params["safe_height"] + grasp_height(kind))
+            transport_to(ctx, self.dmps["transport"], above, quat, speed=self.params["speed"], gripper=1.0)
+        else:
+            goal = est.position + np.array([0.0, 0.0, grasp_height(kind) + self.params["clearance"]])
+            quat = None
+        transport_to(ctx, self.dmps["transport"], goal, quat, speed=self.params["speed"], gripper=1.0)
+        require_held(ctx, role)
+
+
+class Give(Skill):
+    """Present the held object at the human hand, open so that the hand takes it, back away."""
+
+    name = "give"
+    behaviour = "give"
+    default_params = {"open_steps": 8, "back_off": 0.1, "speed": 0.2, "timeout_s": 14.0}
+
+    def run(self, ctx: ExecutionContext, binding: Binding) -> None:
+        role = binding.object
+        if ctx.memory.get("held") != role:
+            raise SkillFailure(f"give: {role} is not held")
+        hand = _located(ctx, "hand")
+        require_held(ctx, role)
+        kind = get_kind(ctx.env.spec_task.objects[role])
+        goal = hand.position + np.array([0.0, 0.0, grasp_height(kind)])
+        transport_to(ctx, self.dmps["transport"], goal, None, speed=self.params["speed"], gripper=1.0)
+        ctx.wait(int(self.params["open_steps"]), gripper=0.0)
+        ctx.memory.pop("held", None)
+        # Back away from the hand (it lies on the -y side) towards the robot and up.
+        away = ctx.target_pos + self.params["back_off"] * np.array([0.0, 0.8, 0.6])
+        transport_to(
+            ctx, self.dmps["transport"], away, None, speed=self.params["speed"], gripper=0.0, tolerance=0.03
+        )
+
+
+class Retract(Skill):
+    """Return the tool to its home pose and wait until the arm is still there.
+
+    Post-condition (proprioceptive): the pinch site within ``pos_tolerance`` m and ``rot_tolerance`` rad of
+    the home pose and every joint slower than ``rest_speed`` rad/s; the IK's posture task meanwhile draws
+    the redundant elbow back towards the home configuration.
+    """
+
+    name = "retract"
+    behaviour = "retract"
+    default_params = {
+        "speed": 0.3,
+        "pos_tolerance": 0.01,
+        "rot_tolerance": 0.1,
+        "rest_speed": 0.1,
+        "timeout_s": 10.0,
+    }
+
+    def run(self, ctx: ExecutionContext, binding: Binding) -> None:
+        transport_to(ctx, self.dmps["transport"], ctx.home_pos, ctx.home_quat, speed=self.params["speed"])
+        pos_err = rot_err = np.inf
+        for _ in range(80):
+            pos_err = float(np.linalg.norm(ctx.ee_pos - ctx.home_pos))
+            rot_err = float(
+                np.linalg.norm(quat_to_rotvec(quat_multiply(ctx.ee_quat, quat_conjugate(ctx.home_quat))))
+            )
+            still = np.max(np.abs(ctx.obs["robot"]["qvel"])) <= self.params["rest_speed"]
+            if pos_err <= self.params["pos_tolerance"] and rot_err <= self.params["rot_tolerance"] and still:
+                return
+            ctx.act(ctx.home_pos, ctx.home_quat)
+        raise SkillFailure(
+            f"the tool did not come to rest at the home pose ({pos_err * 1000:.1f} mm, {rot_err:.3f} rad off)"
+        )

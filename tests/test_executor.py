@@ -1,0 +1,92 @@
+"""The dispatcher's execution: plans run through env.step, judged by the env's own predicates."""
+
+from __future__ import annotations
+
+import pytest
+
+from robosubtask_env.env import RoboSubtaskEnv
+from robosubtask_env.subtasks import TASK_SEQUENCES
+from skills.executor import execute_plan
+from skills.library import default_library
+from skills.plan import PlanError, make_plan
+
+
+@pytest.fixture(scope="module")
+def library():
+    return default_library()
+
+
+class CountingEnv(RoboSubtaskEnv):
+    """The env, counting its steps and resets (to show that nothing runs for an invalid plan)."""
+
+    n_steps = 0
+    n_resets = 0
+
+    def step(self, action):
+        self.n_steps += 1
+        return super().step(action)
+
+    def reset(self, **kwargs):
+        self.n_resets += 1
+        return super().reset(**kwargs)
+
+
+@pytest.mark.parametrize("task", sorted(TASK_SEQUENCES))
+def test_ground_truth_plan_succeeds_through_env_step(task, library):
+    env = CountingEnv(task, action_mode="ee_abs")
+    labels = [s for s in TASK_SEQUENCES[task] for _ in range(3)]  # frame-level labels, repeated
+    plan = make_plan(labels)
+    result = execute_plan(env, plan, seed=11, library=library, perception="ground_truth")
+    assert result.success, result.failure
+    assert result.failure is None and result.failed_step is None
+    assert [o.skill for o in result.outcomes] == list(TASK_SEQUENCES[task])
+    assert all(o.ok and o.steps > 0 for o in result.outcomes)
+    assert result.control_steps == env.n_steps == sum(o.steps for o in result.outcomes)
+    assert result.control_steps <= env.spec_task.max_episode_steps
+    assert result.predicates["retracted"] is True and "success" not in result.predicates
+    as_dict = result.to_dict()
+    assert as_dict["success"] is True and len(as_dict["steps"]) == len(plan.steps)
+    env.close()
+
+
+def test_same_seed_same_result(library):
+    env = RoboSubtaskEnv("pick_give", action_mode="ee_abs")
+    runs = [
+        execute_plan(env, TASK_SEQUENCES["pick_give"], seed=3, library=library, perception="ground_truth")
+    ]
+    runs.append(
+        execute_plan(env, TASK_SEQUENCES["pick_give"], seed=3, library=library, perception="ground_truth")
+    )
+    a, b = (r.to_dict() for r in runs)
+    for d in (a, b):
+        d.pop("wall_s")
+        for step in d["steps"]:
+            step.pop("wall_s")
+    assert a == b
+    env.close()
+
+
+def test_invalid_plans_execute_nothing(library):
+    env = CountingEnv("pick_place", action_mode="ee_abs")
+    with pytest.raises(PlanError, match="step 1: unknown sub-task label 'juggle'"):
+        execute_plan(env, ["reach", "juggle", "move", "place", "retract"], library=library)
+    with pytest.raises(PlanError, match="impossible transition reach -> place"):
+        execute_plan(env, ["reach", "place", "retract"], library=library)
+    with pytest.raises(ValueError, match="plan is for task 'cleaning'"):
+        execute_plan(env, make_plan(["reach", "wipe", "retract"]), library=library)
+    with pytest.raises(ValueError, match="unknown perception"):
+        execute_plan(env, TASK_SEQUENCES["pick_place"], library=library, perception="lidar")
+    assert env.n_steps == 0 and env.n_resets == 0
+    env.close()
+
+
+def test_failure_cause_names_the_step(library):
+    env = RoboSubtaskEnv("pick_pour", action_mode="ee_abs")
+    result = execute_plan(
+        env, TASK_SEQUENCES["pick_pour"], seed=0, library=library, perception="ground_truth", max_steps=60
+    )
+    assert not result.success
+    assert result.failed_step is not None and result.failure.startswith(f"step {result.failed_step[0]}")
+    assert "step budget" in result.failure
+    assert result.control_steps == 60
+    env.close()
