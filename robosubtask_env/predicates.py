@@ -92,9 +92,8 @@ def particle_fractions(
     in_target = points_in_container(data, pts, target_body, target_radius, target_height)
     in_source = points_in_container(data, pts, source_body, source_radius, source_height) & ~in_target
     n = len(pts)
-    f_target = float(in_target.sum()) / n
-    f_source = float(in_source.sum()) / n
-    return f_target, f_source, 1.0 - f_target - f_source
+    spilled = ~(in_target | in_source)  # counted, not 1 - the others: no rounding at thresholds
+    return float(in_target.sum()) / n, float(in_source.sum()) / n, float(spilled.sum()) / n
 
 
 def weld_active(data: mujoco.MjData, eq_id: int) -> bool:

@@ -29,7 +29,7 @@ DIRT_RADIUS = 0.012
 #: The fixed demonstration camera: mounted beside the robot's base, looking over its shoulder at the workspace.
 DEMO_CAMERA_POS = (-0.12, 0.42, 0.78)
 DEMO_CAMERA_TARGET = (0.5, -0.05, 0.02)
-PLACE_RGBA = (0.2, 0.8, 0.3, 0.6)
+PLACE_RGBA = (0.95, 0.95, 0.95, 0.8)  # white: no object shares its colour
 DIRT_RGBA = (0.35, 0.22, 0.1, 1.0)
 
 

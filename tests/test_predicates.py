@@ -85,6 +85,12 @@ def test_particle_fractions_count_cup_bottle_and_table() -> None:
     settle(env)
     f_in, f_src, f_spill = P.particle_fractions(env.data, *args)
     assert f_in == pytest.approx(0.75) and f_src == 0.0 and f_spill == pytest.approx(0.25)
+    for i, adr in enumerate(idx.particle_qpos[:3]):  # 3 of 20 out: exactly 0.15, no rounding above it
+        set_free_pose(env.data, int(adr), cup + [0.3, 0.1 * i, 0.01], np.array([1.0, 0, 0, 0]))
+    for adr in idx.particle_qpos[3:]:
+        set_free_pose(env.data, int(adr), cup + [0.0, 0.0, 0.03], np.array([1.0, 0, 0, 0]))
+    settle(env)
+    assert P.particle_fractions(env.data, *args)[2] <= 0.15
     # Containers are judged at their current pose: lift the cup away and the particles are no longer in it.
     put(env, "target", cup + [0, 0, 0.2], yaw_quat(0.0))
     assert P.particle_fractions(env.data, *args)[0] == 0.0
