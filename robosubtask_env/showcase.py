@@ -32,7 +32,9 @@ def _motion(env: RoboSubtaskEnv, obs) -> dict:
         move(env, target + [0, 0, 0.003], quat, 1.0, min_steps=10)
         move(env, target + [0, 0, 0.003], quat, 0.0, min_steps=12, max_steps=12)
         approach = env.data.site_xmat[env.index.pinch_site].reshape(3, 3)[:, 2]
-        move(env, target - 0.1 * approach + [0, 0, 0.01], quat, 0.0, min_steps=10, speed=0.1)  # back off slowly
+        move(
+            env, target - 0.1 * approach + [0, 0, 0.01], quat, 0.0, min_steps=10, speed=0.1
+        )  # back off slowly
     else:  # pick_give
         hand = env.data.site_xpos[env.index.hand_grasp_site].copy()
         move(env, obs["robot"]["ee_pos"] + [0, 0, 0.15], quat, 1.0, min_steps=10)
