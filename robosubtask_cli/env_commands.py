@@ -1,4 +1,4 @@
-"""Simulator commands: ``bench-env`` (speed table) and ``render`` (each task's start and a scripted motion)."""
+"""Simulator commands: ``bench-env`` (speed table) and ``render`` (each task's start and an executed plan)."""
 
 from __future__ import annotations
 
@@ -19,7 +19,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     bench.add_argument("--json", type=Path, default=None, help="write the results here")
     bench.set_defaults(func=_bench_env)
 
-    render = sub.add_parser("render", help="render each task's start (PNG) and a short scripted motion (MP4)")
+    render = sub.add_parser(
+        "render", help="render each task's start (PNG) and its plan executed by the skill library (MP4)"
+    )
     render.add_argument("--out", type=Path, default=Path("out/render"), help="output folder")
     render.add_argument("--task", default="all", help="a task name or 'all'")
     render.add_argument("--seed", type=int, default=0)
@@ -68,10 +70,23 @@ def _write_json(path: Path, payload: dict) -> None:
 
 
 def _render(args: argparse.Namespace) -> int:
-    from robosubtask_env.showcase import render_task
+    """Each task's start and its ground-truth plan executed by the skill library with camera perception."""
+    from robosubtask_env.env import RoboSubtaskEnv
+    from robosubtask_env.showcase import write_start_and_motion
+    from robosubtask_env.subtasks import TASK_SEQUENCES
+    from skills.executor import execute_plan
 
-    args.out.mkdir(parents=True, exist_ok=True)
     for task in _tasks(None if args.task == "all" else [args.task]):
-        png, mp4, frames = render_task(task, args.out, seed=args.seed, size=tuple(args.size))
-        print(f"{task:<12} start {png}  motion {mp4} ({frames} frames)")
+        env = RoboSubtaskEnv(
+            task, action_mode="ee_abs", render_mode="rgb_array", render_size=tuple(args.size)
+        )
+        env.reset(seed=args.seed)
+        frames = [env.render()]
+        result = execute_plan(
+            env, TASK_SEQUENCES[task], seed=args.seed, on_step=lambda e, out=frames: out.append(e.render())
+        )
+        env.close()
+        png, mp4 = write_start_and_motion(frames, args.out, task, env.metadata["render_fps"])
+        cause = "" if result.success else f" ({result.failure})"
+        print(f"{task:<12} success={result.success}{cause}  start {png}  motion {mp4} ({len(frames)} frames)")
     return 0
