@@ -51,6 +51,7 @@ __all__ = [
     "apply_keyframe",
     "arm_qpos_indices",
     "attach_gen3",
+    "copy_physics_option",
     "gripper_opening",
     "load_gen3_model",
     "load_gen3_spec",
@@ -134,6 +135,15 @@ def load_gen3_model() -> mujoco.MjModel:
     return load_gen3_spec().compile()
 
 
+def copy_physics_option(source: mujoco.MjSpec, scene: mujoco.MjSpec) -> None:
+    """Write ``source``'s timestep, integrator, friction cone and impratio (what friction grasps rely on) into
+    ``scene.option``; ``source`` is usually :func:`load_gen3_spec`'s."""
+    scene.option.timestep = source.option.timestep
+    scene.option.integrator = source.option.integrator
+    scene.option.cone = source.option.cone
+    scene.option.impratio = source.option.impratio
+
+
 def attach_gen3(
     scene: mujoco.MjSpec,
     pos: Sequence[float] = (0.0, 0.0, 0.0),
@@ -159,10 +169,7 @@ def attach_gen3(
         raise ValueError(f"quat must be 4 finite numbers with non-zero norm, got {quat!r}")
     arm = load_gen3_spec()
     if copy_option:  # before attaching, so MuJoCo sees no option conflict
-        scene.option.timestep = arm.option.timestep
-        scene.option.integrator = arm.option.integrator
-        scene.option.cone = arm.option.cone
-        scene.option.impratio = arm.option.impratio
+        copy_physics_option(arm, scene)
     frame = scene.worldbody.add_frame(pos=pos_arr, quat=quat_arr / np.linalg.norm(quat_arr))
     if prefix:
         return frame.attach_body(arm.body(BASE_BODY), prefix, "")

@@ -58,11 +58,7 @@ def compose_scene(spec: TaskSpec, with_robot: bool = True) -> mujoco.MjSpec:
     if with_robot:
         gen3.attach_gen3(scene, pos=ARM_BASE_POS)
     else:
-        arm = gen3.load_gen3_spec()
-        scene.option.timestep = arm.option.timestep
-        scene.option.integrator = arm.option.integrator
-        scene.option.cone = arm.option.cone
-        scene.option.impratio = arm.option.impratio
+        gen3.copy_physics_option(gen3.load_gen3_spec(), scene)
     scene.option.enableflags |= mujoco.mjtEnableBit.mjENBL_SLEEP
     scene.visual.global_.offwidth = 640
     scene.visual.global_.offheight = 480

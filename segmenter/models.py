@@ -51,13 +51,13 @@ class ModelConfig:
         return cls(name=name, input_dim=input_dim, num_classes=num_classes, **base)
 
 
-class SingleStage(nn.Module):
-    """1x1 conv in, a stack of dilated residual layers, 1x1 conv to class logits."""
+class _Stage(nn.Module):
+    """1x1 conv in, a stack of residual layers, 1x1 conv to class logits (all masked)."""
 
-    def __init__(self, in_dim: int, num_classes: int, dilations: list[int], channels: int, dropout: float):
+    def __init__(self, in_dim: int, num_classes: int, layers: list[nn.Module], channels: int):
         super().__init__()
         self.conv_in = nn.Conv1d(in_dim, channels, 1)
-        self.layers = nn.ModuleList(DilatedResidualLayer(d, channels, dropout) for d in dilations)
+        self.layers = nn.ModuleList(layers)
         self.conv_out = nn.Conv1d(channels, num_classes, 1)
 
     def forward(self, x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
@@ -67,22 +67,23 @@ class SingleStage(nn.Module):
         return self.conv_out(out) * mask
 
 
-class PredictionGeneration(nn.Module):
+class SingleStage(_Stage):
+    """An MS-TCN stage: dilated residual layers with the given dilations."""
+
+    def __init__(self, in_dim: int, num_classes: int, dilations: list[int], channels: int, dropout: float):
+        super().__init__(
+            in_dim, num_classes, [DilatedResidualLayer(d, channels, dropout) for d in dilations], channels
+        )
+
+
+class PredictionGeneration(_Stage):
     """MS-TCN++ first stage: layer i fuses dilations 2^(L-1-i) and 2^i."""
 
     def __init__(self, in_dim: int, num_classes: int, num_layers: int, channels: int, dropout: float):
-        super().__init__()
-        self.conv_in = nn.Conv1d(in_dim, channels, 1)
-        self.layers = nn.ModuleList(
+        layers = [
             DualDilatedLayer(2 ** (num_layers - 1 - i), 2**i, channels, dropout) for i in range(num_layers)
-        )
-        self.conv_out = nn.Conv1d(channels, num_classes, 1)
-
-    def forward(self, x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-        out = self.conv_in(x) * mask
-        for layer in self.layers:
-            out = layer(out, mask)
-        return self.conv_out(out) * mask
+        ]
+        super().__init__(in_dim, num_classes, layers, channels)
 
 
 class MultiStageModel(nn.Module):

@@ -15,13 +15,10 @@ from robosubtask_env.env import RoboSubtaskEnv
 IDS = list(robosubtask_env.ENV_IDS)
 
 
-def flatten(obs) -> np.ndarray:
-    return (
-        gym.spaces.flatten(gym.spaces.Dict({}), {})
-        if obs is None
-        else np.concatenate(
-            [np.ravel(v) if not isinstance(v, dict) else flatten(v) for _, v in sorted(obs.items())]
-        )
+def flatten(obs: dict) -> np.ndarray:
+    """All arrays of a (nested) observation dict, in key order, as one vector."""
+    return np.concatenate(
+        [flatten(v) if isinstance(v, dict) else np.ravel(v) for _, v in sorted(obs.items())]
     )
 
 
