@@ -1,5 +1,10 @@
 """Training: AdamW, linear warm-up then cosine decay, gradient clipping, mixed precision on CUDA, early
-stopping on the validation loss, keeping the weights with the best validation F1@50."""
+stopping on the validation loss, keeping the weights with the best validation F1@50.
+
+F1@50 saturates early on an easy validation set (every segment found while the boundaries are still
+loose), so ties are broken by the validation Edit score and then the frame accuracy: of the epochs with the
+best F1@50, the one that also places the boundaries best is kept, not simply the first one.
+"""
 
 from __future__ import annotations
 
@@ -58,6 +63,11 @@ def lr_factor(step: int, warmup_steps: int, total_steps: int) -> float:
     span = max(1, total_steps - warmup_steps)
     progress = min(1.0, (step - warmup_steps) / span)
     return 0.5 * (1.0 + math.cos(math.pi * progress))
+
+
+def selection_key(scores: dict[str, float]) -> tuple[float, float, float]:
+    """Order of validation epochs for keeping a checkpoint: F1@50, then Edit, then Acc (higher is better)."""
+    return (scores["F1@50"], scores["Edit"], scores["Acc"])
 
 
 def _validate(model, videos, cfg, loss_cfg, weights, forbidden, device):
@@ -123,7 +133,7 @@ def train_segmenter(
     use_amp = config.amp and device.type == "cuda"
     scaler = torch.amp.GradScaler("cuda", enabled=use_amp)
 
-    best_f1, best_state, best_epoch, best_scores = -1.0, None, -1, {}
+    best_key, best_state, best_epoch, best_scores = (-1.0,), None, -1, {}
     best_loss, stale = math.inf, 0
     history: list[dict] = []
     bar = range(config.epochs)
@@ -154,8 +164,9 @@ def train_segmenter(
             bar.set_postfix(
                 loss=f"{row['train_loss']:.3f}", val=f"{val_loss:.3f}", f1=f"{val_scores['F1@50']:.1f}"
             )
-        if val_scores["F1@50"] > best_f1:
-            best_f1, best_epoch, best_scores = val_scores["F1@50"], epoch + 1, val_scores
+        key = selection_key(val_scores)
+        if key > best_key:
+            best_key, best_epoch, best_scores = key, epoch + 1, val_scores
             best_state = copy.deepcopy({k: v.detach().cpu() for k, v in model.state_dict().items()})
         if val_loss < best_loss - 1e-6:
             best_loss, stale = val_loss, 0

@@ -15,7 +15,7 @@ from segmenter.losses import LOSS_PRESETS
 from segmenter.metrics import evaluate
 from segmenter.models import ModelConfig
 from segmenter.postprocess import collapse_repetitions, median_filter_labels
-from segmenter.train import TrainConfig, lr_factor, train_segmenter
+from segmenter.train import TrainConfig, lr_factor, selection_key, train_segmenter
 
 CFG = TrainConfig(epochs=12, batch_size=4, lr=5e-3, warmup_epochs=2, patience=100, progress=False)
 
@@ -47,11 +47,25 @@ def test_lr_schedule():
     assert lr_factor(20, 4, 20) == pytest.approx(0.0)
 
 
+def test_selection_key_breaks_f1_ties_by_edit_then_acc():
+    rows = [
+        {"F1@50": 100.0, "Edit": 99.0, "Acc": 97.0},
+        {"F1@50": 100.0, "Edit": 100.0, "Acc": 91.0},
+        {"F1@50": 100.0, "Edit": 100.0, "Acc": 95.0},
+        {"F1@50": 98.0, "Edit": 100.0, "Acc": 99.0},
+    ]
+    assert max(rows, key=selection_key) is rows[2]
+
+
 def test_training_learns_and_keeps_best_f1(trained, splits):
     classes, _, _, test = splits
     best = max(row["F1@50"] for row in trained.history)
     assert trained.payload["val_scores"]["F1@50"] == best
-    assert trained.history[trained.payload["best_epoch"] - 1]["F1@50"] == best
+    kept = trained.history[trained.payload["best_epoch"] - 1]
+    assert kept["F1@50"] == best
+    # Among the epochs tied at the best F1@50, the kept one has the best (Edit, Acc).
+    tied = [row for row in trained.history if row["F1@50"] == best]
+    assert (kept["Edit"], kept["Acc"]) == max((row["Edit"], row["Acc"]) for row in tied)
     assert trained.history[-1]["train_loss"] < trained.history[0]["train_loss"]
     seg = Segmenter(trained.payload)
     preds = seg.predict_videos(test)
