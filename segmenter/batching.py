@@ -9,9 +9,25 @@ import torch
 
 from .data import Video
 
+#: Z-scores are clipped to +-Z_CLIP, and channels whose training standard deviation is below DEAD_STD (they
+#: never vary on the training split, e.g. flow in a corner where nothing moved) are set to 0. Without this one
+#: unseen value in such a channel becomes a z-score in the tens of thousands and wrecks the whole video (a
+#: held-out demonstration whose sleeve crossed a never-visited corner of the frame: Acc 42 % -> see
+#: docs/segmenter.md).
+Z_CLIP = 10.0
+DEAD_STD = 1e-4
+
+
+def standardise(features: np.ndarray, mean: np.ndarray, std: np.ndarray) -> np.ndarray:
+    """(D, T) features z-scored per channel with the training ``mean``/``std``, clipped, dead channels 0."""
+    z = (features - mean[:, None]) / std[:, None]
+    np.clip(z, -Z_CLIP, Z_CLIP, out=z)
+    z[std < DEAD_STD] = 0.0
+    return z.astype(np.float32, copy=False)
+
 
 def normalise(video: Video, mean: np.ndarray, std: np.ndarray, sample_rate: int = 1) -> Video:
-    """Z-score the features of ``video`` per channel and keep every ``sample_rate``-th frame.
+    """Z-score the features of ``video`` (:func:`standardise`) and keep every ``sample_rate``-th frame.
 
     Raises:
         ValueError: if the feature size differs from the statistics' or ``sample_rate`` < 1.
@@ -22,8 +38,8 @@ def normalise(video: Video, mean: np.ndarray, std: np.ndarray, sample_rate: int 
         raise ValueError(
             f"video {video.name}: {video.features.shape[0]} feature channels, model expects {mean.shape[0]}"
         )
-    feats = (video.features[:, ::sample_rate] - mean[:, None]) / std[:, None]
-    return Video(video.name, feats.astype(np.float32), video.labels[::sample_rate])
+    feats = standardise(video.features[:, ::sample_rate], mean, std)
+    return Video(video.name, feats, video.labels[::sample_rate])
 
 
 def collate(videos: Sequence[Video], device: torch.device | str = "cpu"):

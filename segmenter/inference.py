@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from .batching import standardise
 from .checkpoint import load_checkpoint
 from .data import Video
 from .models import MultiStageModel, build_model
@@ -71,7 +72,7 @@ class Segmenter:
         if not np.isfinite(features).all():
             raise ValueError(f"{name}: features contain NaN or infinite values")
         length = features.shape[1]
-        x = (features[:, :: self.sample_rate] - self.mean[:, None]) / self.std[:, None]
+        x = standardise(features[:, :: self.sample_rate], self.mean, self.std)
         xt = torch.from_numpy(np.ascontiguousarray(x, dtype=np.float32))[None].to(self.device)
         mask = torch.ones(1, 1, xt.shape[2], device=self.device)
         pred = self.model(xt, mask)[-1, 0].argmax(dim=0).cpu().numpy()

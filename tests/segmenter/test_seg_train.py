@@ -7,6 +7,7 @@ import pytest
 import torch
 from segtest_helpers import TASKS
 
+from segmenter.batching import Z_CLIP, standardise
 from segmenter.checkpoint import load_checkpoint, save_checkpoint
 from segmenter.data import load_split, read_mapping
 from segmenter.grammar import transition_mask_from_sequences
@@ -135,3 +136,28 @@ def test_median_filter_removes_spikes():
     assert collapse_repetitions([1, 1, 2, 2, 1]) == [1, 2, 1]
     with pytest.raises(ValueError, match="odd"):
         median_filter_labels(x, 4)
+
+
+def test_standardise_clips_and_silences_channels_that_never_varied():
+    mean = np.array([0.0, 0.5, 0.0], dtype=np.float32)
+    std = np.array([1.0, 0.1, 1e-6], dtype=np.float32)
+    x = np.array([[3.0, -50.0], [0.5, 10.0], [0.0, 1.0]], dtype=np.float32)
+    z = standardise(x, mean, std)
+    assert z.dtype == np.float32
+    assert z[0].tolist() == [3.0, -Z_CLIP]
+    assert z[1].tolist() == [0.0, Z_CLIP]
+    assert z[2].tolist() == [0.0, 0.0]  # would be 1e6 without the dead-channel rule
+
+
+def test_an_unseen_value_in_a_dead_channel_does_not_change_the_prediction(trained, splits):
+    _, _, _, test = splits
+    payload = dict(trained.payload)
+    std = payload["std"].clone()
+    std[3] = 1e-7  # as if channel 3 never varied on the training split
+    payload["std"] = std
+    seg = Segmenter(payload)
+    clean = test[0].features.copy()
+    clean[3] = payload["mean"][3].item()
+    spiked = clean.copy()
+    spiked[3, 5:9] = 1e3
+    assert seg.predict_indices(spiked).tolist() == seg.predict_indices(clean).tolist()
