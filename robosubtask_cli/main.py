@@ -18,6 +18,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "robosubtask_cli.skill_commands",
     "robosubtask_cli.rollout_commands",
     "robosubtask_cli.data_commands",
+    "robosubtask_cli.imitate_commands",
 )
 
 

@@ -1,0 +1,129 @@
+"""``robosubtask imitate``: from a demonstration video to a robot execution.
+
+For every video: extract the features, segment them with a trained checkpoint (median filter, then
+repetition collapse), turn the frame labels into a plan checked against the task grammar (the task is
+inferred from the steps), execute the plan with the skill library in that task's env on a seeded layout and
+report whether the env's predicates judge it a success. A video whose labels make no valid plan is reported
+with the reason and nothing is executed for it.
+
+This is the one module that joins the segmenter (torch) and the world (MuJoCo).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv", ".webm")
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``imitate`` command to the ``robosubtask`` parser."""
+    p = subparsers.add_parser(
+        "imitate",
+        help="segment demonstration videos, plan, and execute each plan on the robot",
+        description=(
+            "For each demonstration video (or each video in a folder): features, segmentation with the "
+            "checkpoint, plan (task inferred from the steps, checked against the grammar), execution with "
+            "the skill library on the layout of --seed (+ i for the i-th video), success judged by the env."
+        ),
+    )
+    p.add_argument("videos", nargs="+", metavar="VIDEO", help="video files, or folders of videos")
+    p.add_argument("--checkpoint", required=True, help="segmenter checkpoint (robosubtask train)")
+    p.add_argument("--seed", type=int, default=0, help="layout seed of the first video (default 0)")
+    p.add_argument("--perception", choices=("camera", "ground_truth"), default="camera")
+    p.add_argument("--extractor", default="grid", help="feature extractor the checkpoint was trained on")
+    p.add_argument("--median-window", type=int, default=3)
+    p.add_argument("--library", default=None, metavar="DIR", help="skill library folder (default: built-in)")
+    p.add_argument("--json", default=None, metavar="PATH", help="write the per-video report here")
+    p.set_defaults(func=run_imitate)
+
+
+def collect_videos(inputs: list[str]) -> list[Path]:
+    """Video files named directly or found (sorted) in the named folders.
+
+    Raises:
+        FileNotFoundError: for a path that does not exist or a folder without videos.
+        ValueError: for a file that is not a video.
+    """
+    out: list[Path] = []
+    for name in inputs:
+        path = Path(name)
+        if path.is_dir():
+            found = sorted(p for p in path.iterdir() if p.suffix.lower() in VIDEO_SUFFIXES)
+            if not found:
+                raise FileNotFoundError(f"no video ({', '.join(VIDEO_SUFFIXES)}) in {path}")
+            out.extend(found)
+        elif path.is_file():
+            if path.suffix.lower() not in VIDEO_SUFFIXES:
+                raise ValueError(f"{path} is not a video ({', '.join(VIDEO_SUFFIXES)})")
+            out.append(path)
+        else:
+            raise FileNotFoundError(f"video not found: {path}")
+    return out
+
+
+def imitate_video(video: Path, segmenter: Any, seed: int, args: argparse.Namespace, library: Any) -> dict:
+    """Segment, plan and execute one video; the report row (``success`` False with ``error`` if no plan)."""
+    from robosubtask_cli.segmenter_commands import _video_features
+    from robosubtask_env.env import RoboSubtaskEnv
+    from skills.executor import execute_plan
+    from skills.plan import PlanError, make_plan
+
+    t0 = time.perf_counter()
+    seg = segmenter.segment(_video_features(video, args.extractor), args.median_window, str(video))
+    row: dict[str, Any] = {"video": str(video), "seed": seed, "sequence": seg.sequence}
+    try:
+        plan = make_plan(seg.frame_labels)
+    except PlanError as exc:
+        row.update(task=None, success=False, error=f"no valid plan: {exc}")
+        row["wall_s"] = time.perf_counter() - t0
+        return row
+    env = RoboSubtaskEnv(plan.task, action_mode="ee_abs")
+    try:
+        result = execute_plan(env, plan, seed=seed, library=library, perception=args.perception)
+    finally:
+        env.close()
+    row.update(task=plan.task, success=result.success, error=result.failure, execution=result.to_dict())
+    row["wall_s"] = time.perf_counter() - t0
+    return row
+
+
+def run_imitate(args: argparse.Namespace) -> int:
+    """Run every video, print one line each and a total; 0 on completion, 2 on bad input."""
+    if args.json is not None and not Path(args.json).resolve().parent.is_dir():
+        print(f"error: folder for --json does not exist: {Path(args.json).resolve().parent}", file=sys.stderr)
+        return 2
+    from robosubtask_cli.rollout_commands import _write_json
+    from segmenter.inference import Segmenter
+    from skills.library import SkillLibrary, default_library
+
+    videos = collect_videos(args.videos)
+    segmenter = Segmenter.from_checkpoint(args.checkpoint)
+    library = SkillLibrary.load(args.library) if args.library else default_library()
+    rows = []
+    print(f"{'video':<28} {'task':<11} {'success':>7} {'wall s':>6}  sequence / failure")
+    for i, video in enumerate(videos):
+        row = imitate_video(video, segmenter, args.seed + i, args, library)
+        rows.append(row)
+        note = row["error"] or " -> ".join(row["sequence"])
+        print(
+            f"{video.name:<28} {row['task'] or '-':<11} {str(row['success']):>7} {row['wall_s']:>6.1f}  {note}",
+            flush=True,
+        )
+    successes = sum(r["success"] for r in rows)
+    print(f"{successes}/{len(rows)} videos executed successfully")
+    if args.json:
+        report = {
+            "checkpoint": str(args.checkpoint),
+            "perception": args.perception,
+            "videos": len(rows),
+            "successes": successes,
+            "success_rate": successes / len(rows),
+            "rows": rows,
+        }
+        _write_json(Path(args.json), report)
+    return 0

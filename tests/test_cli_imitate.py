@@ -1,0 +1,94 @@
+"""``robosubtask imitate``: video -> features -> segmentation -> plan -> execution, and its bad input.
+
+The segmenter is a stand-in that returns fixed frame labels (a trained checkpoint for the 1536-d grid
+features would take minutes to make); everything else is real: feature extraction from an mp4, the plan
+check, the skill library in the task's env, the env's success predicate.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from robosubtask_cli import imitate_commands
+from robosubtask_cli.main import main
+from robosubtask_env.demonstrator.video_writer import write_video
+from segmenter.inference import Segmentation
+
+
+class FixedSegmenter:
+    """Labels every video with the same frame-level sequence, checking the features it is given."""
+
+    def __init__(self, labels: list[str]) -> None:
+        self.labels = labels
+        self.calls: list[tuple[int, int]] = []
+
+    def segment(self, features: np.ndarray, median_window: int = 3, name: str = "input") -> Segmentation:
+        assert features.ndim == 2 and np.isfinite(features).all()
+        self.calls.append(features.shape)
+        n = features.shape[1]
+        per = np.array_split(np.arange(n), len(self.labels))
+        labels = [lab for lab, idx in zip(self.labels, per, strict=True) for _ in idx]
+        out = []
+        for lab in labels:
+            if not out or out[-1] != lab:
+                out.append(lab)
+        return Segmentation(labels, out)
+
+
+@pytest.fixture()
+def video(tmp_path):
+    rng = np.random.default_rng(0)
+    frames = rng.integers(0, 255, size=(24, 48, 64, 3), dtype=np.uint8)
+    path = tmp_path / "demo.mp4"
+    write_video(path, frames)
+    return path
+
+
+def _use(monkeypatch, labels):
+    fake = FixedSegmenter(labels)
+    monkeypatch.setattr("segmenter.inference.Segmenter.from_checkpoint", classmethod(lambda cls, p: fake))
+    return fake
+
+
+def test_imitate_executes_the_inferred_plan(monkeypatch, video, tmp_path, capsys):
+    fake = _use(monkeypatch, ["reach", "wipe", "retract"])
+    report = tmp_path / "imitate.json"
+    args = ["imitate", str(video), "--checkpoint", "unused.pt", "--perception", "ground_truth", "--seed", "3"]
+    assert main([*args, "--json", str(report)]) == 0
+    assert fake.calls and fake.calls[0][1] == 24  # features of every frame of the video
+    data = json.loads(report.read_text())
+    assert data["videos"] == 1 and data["successes"] == 1
+    row = data["rows"][0]
+    assert row["task"] == "cleaning" and row["seed"] == 3 and row["success"] is True
+    assert [s["skill"] for s in row["execution"]["steps"]] == ["reach", "wipe", "retract"]
+    assert "1/1 videos executed successfully" in capsys.readouterr().out
+
+
+def test_imitate_reports_an_invalid_plan_without_executing(monkeypatch, video, tmp_path, capsys):
+    _use(monkeypatch, ["reach", "pour", "retract"])  # reach -> pour breaks every task's grammar
+    report = tmp_path / "bad.json"
+    assert main(["imitate", str(video), "--checkpoint", "x.pt", "--json", str(report)]) == 0
+    row = json.loads(report.read_text())["rows"][0]
+    assert row["success"] is False and row["task"] is None and "no valid plan" in row["error"]
+    assert "execution" not in row
+    assert "0/1" in capsys.readouterr().out
+
+
+def test_imitate_bad_input_is_named(tmp_path, capsys):
+    assert main(["imitate", str(tmp_path / "missing.mp4"), "--checkpoint", "x.pt"]) == 2
+    assert "missing.mp4" in capsys.readouterr().err
+    (tmp_path / "notes.txt").write_text("x")
+    assert main(["imitate", str(tmp_path / "notes.txt"), "--checkpoint", "x.pt"]) == 2
+    assert "not a video" in capsys.readouterr().err
+    (tmp_path / "empty").mkdir()
+    assert main(["imitate", str(tmp_path / "empty"), "--checkpoint", "x.pt"]) == 2
+    assert "no video" in capsys.readouterr().err
+
+
+def test_imitate_missing_checkpoint_and_folder_input(video, tmp_path, capsys):
+    assert imitate_commands.collect_videos([str(video.parent)]) == [video]
+    assert main(["imitate", str(video.parent), "--checkpoint", str(tmp_path / "none.pt")]) == 2
+    assert "none.pt" in capsys.readouterr().err
