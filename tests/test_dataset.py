@@ -9,6 +9,8 @@ import pytest
 
 from robosubtask_cli.main import main
 from robosubtask_env.demonstrator import DatasetConfig, assign_splits, generate_dataset
+from robosubtask_env.demonstrator.augment import view_change
+from robosubtask_env.demonstrator.dataset import AUGMENTED_SUFFIXES
 from robosubtask_env.subtasks import SUBTASKS, TASK_SEQUENCES
 from segmenter.data import load_split, read_bundle, read_mapping
 from segmenter.extract import read_video
@@ -45,16 +47,17 @@ def test_config_rejects_bad_values():
 def test_layout_mapping_and_splits(dataset):
     assert read_mapping(dataset / "mapping.txt") == list(SUBTASKS)
     bundles = {s: read_bundle(dataset / "splits" / f"{s}.split1.bundle") for s in ("train", "val", "test")}
-    assert len(bundles["test"]) == 1 and len(bundles["val"]) == 1 and len(bundles["train"]) == 3
+    assert len(bundles["test"]) == 1 and len(bundles["val"]) == 1 and len(bundles["train"]) == 4
     stems = {s: {n[:-4] for n in names} for s, names in bundles.items()}
     assert not (stems["test"] & stems["train"]) and not (stems["val"] & stems["train"])
-    original = [s for s in stems["train"] if not s.endswith(("_flip", "_bright"))]
+    original = [s for s in stems["train"] if not s.endswith(AUGMENTED_SUFFIXES)]
     assert len(original) == 1 and stems["train"] == {
         original[0],
         f"{original[0]}_flip",
         f"{original[0]}_bright",
+        f"{original[0]}_view",
     }
-    assert not any(s.endswith(("_flip", "_bright")) for s in stems["test"] | stems["val"])
+    assert not any(s.endswith(AUGMENTED_SUFFIXES) for s in stems["test"] | stems["val"])
     for names in bundles.values():
         for name in names:
             stem = name[:-4]
@@ -68,13 +71,36 @@ def test_layout_mapping_and_splits(dataset):
 
 def test_flip_copy_is_the_mirror_image(dataset):
     train = [n[:-4] for n in read_bundle(dataset / "splits" / "train.split1.bundle")]
-    base = next(s for s in train if not s.endswith(("_flip", "_bright")))
+    base = next(s for s in train if not s.endswith(AUGMENTED_SUFFIXES))
     orig = read_video(dataset / "videos" / f"{base}.mp4").astype(float)
     flip = read_video(dataset / "videos" / f"{base}_flip.mp4").astype(float)
     bright = read_video(dataset / "videos" / f"{base}_bright.mp4").astype(float)
     assert np.abs(flip - orig[:, :, ::-1]).mean() < 0.3 * np.abs(flip - orig).mean()
     ratio = bright.mean() / orig.mean()
     assert abs(ratio - 1.0) > 0.02 and 0.5 < ratio < 1.5
+    view = read_video(dataset / "videos" / f"{base}_view.mp4").astype(float)
+    assert view.shape == orig.shape and np.abs(view - orig).mean() > 3.0
+
+
+def test_view_change_is_one_seeded_similarity_transform_plus_noise():
+    rng = np.random.default_rng(0)
+    frames = np.zeros((3, 40, 60, 3), dtype=np.uint8)
+    frames[:, 18:22, 28:32] = 255  # a bright square at the centre
+    a = view_change(frames, np.random.default_rng(7))
+    b = view_change(frames, np.random.default_rng(7))
+    assert a.shape == frames.shape and a.dtype == np.uint8 and np.array_equal(a, b)
+    # Noise only, no geometry: the square stays where it was in every frame.
+    still = view_change(frames, rng, zoom=(1.0, 1.0), roll_deg=0.0, shift_px=0.0, noise=2.0)
+    assert np.abs(still.astype(float) - frames).mean() < 2.5
+    # A pure shift moves the square by the same amount in every frame (one transform per clip).
+    moved = view_change(frames, rng, zoom=(1.0, 1.0), roll_deg=0.0, shift_px=8.0, noise=0.0)
+    centres = [np.argwhere(f[..., 0] > 128).mean(axis=0) for f in moved]
+    assert np.allclose(centres[0], centres[1]) and np.allclose(centres[0], centres[2])
+    assert np.linalg.norm(centres[0] - np.array([19.5, 29.5])) > 0.5
+    with pytest.raises(ValueError, match="uint8"):
+        view_change(frames.astype(float), rng)
+    with pytest.raises(ValueError, match="zoom"):
+        view_change(frames, rng, zoom=(1.2, 1.1))
 
 
 def test_resume_renders_only_what_is_missing_and_identically(dataset):
@@ -95,7 +121,7 @@ def test_features_command_feeds_the_segmenter_loader(dataset):
     out = dataset / "stride2"
     classes = read_mapping(out / "mapping.txt")
     videos = load_split(out, "train", classes) + load_split(out, "test", classes)
-    assert len(videos) == 4
+    assert len(videos) == 5  # 1 train demonstration x (original + 3 copies) + 1 test
     for v in videos:
         assert v.features.shape[0] == 1536 and v.features.shape[1] == len(v.labels)
         assert np.isfinite(v.features).all()

@@ -9,7 +9,8 @@ Video ids are ``<task>_<k>`` (k = 0000, 0001, ...); video k of a task is drawn f
 ``(seed, task, k)`` alone, so the same seed gives the same dataset for any worker count and any
 interruption. Per task, a seeded shuffle holds out ``test_fraction`` of the videos as the test split and
 ``val_fraction`` as the validation split, neither augmented; each training video also gets a horizontally
-flipped copy (``<id>_flip``) and a brightness-scaled copy (``<id>_bright``), as in the paper. Every file is
+flipped copy (``<id>_flip``) and a brightness-scaled copy (``<id>_bright``), as in the paper, and a copy
+seen from a changed camera view (``<id>_view``, :func:`~robosubtask_env.demonstrator.augment.view_change`). Every file is
 written under a temporary name and renamed; a video counts as done once its ground-truth file(s) exist, so an
 interrupted run resumes where it stopped.
 """
@@ -42,7 +43,7 @@ class DatasetConfig:
         tasks: tasks to include.
         width, height: video resolution (even numbers).
         test_fraction, val_fraction: held-out fractions per task.
-        augment: add flipped and brightness-scaled copies of training videos.
+        augment: add flipped, brightness-scaled and view-changed copies of training videos.
         brightness: range of the brightness factor of the ``_bright`` copy.
         workers: processes rendering in parallel.
     """
@@ -105,9 +106,17 @@ def video_seed(seed: int, task: str, k: int) -> int:
     return int(np.random.SeedSequence([seed, sum(map(ord, task)), k]).generate_state(1)[0])
 
 
+#: Name endings of the augmented copies of a training video.
+AUGMENTED_SUFFIXES = ("_flip", "_bright", "_view")
+
+
 def output_ids(vid: str, split: str, augment: bool) -> list[str]:
     """Ids written for one demonstration: the original, plus its augmented copies when it is for training."""
-    return [vid, f"{vid}_flip", f"{vid}_bright"] if (augment and split == "train") else [vid]
+    return (
+        [vid, *(f"{vid}{suffix}" for suffix in AUGMENTED_SUFFIXES)]
+        if (augment and split == "train")
+        else [vid]
+    )
 
 
 def _atomic_text(path: Path, text: str) -> None:
@@ -125,6 +134,7 @@ def _is_done(out: Path, ids: list[str]) -> bool:
 def _render_job(job: tuple) -> tuple[str, float, dict]:
     """Worker: render, augment and write one demonstration (videos first, ground truth last)."""
     out, task, k, seed, split, cfg = job
+    from robosubtask_env.demonstrator.augment import view_change
     from robosubtask_env.demonstrator.demonstrate import record_demonstration
     from robosubtask_env.demonstrator.video_writer import write_video
 
@@ -137,6 +147,7 @@ def _render_job(job: tuple) -> tuple[str, float, dict]:
         factor = float(rng.uniform(*cfg["brightness"]))
         copies[f"{vid}_flip"] = np.ascontiguousarray(demo.frames[:, :, ::-1])
         copies[f"{vid}_bright"] = np.clip(demo.frames.astype(np.float32) * factor, 0, 255).astype(np.uint8)
+        copies[f"{vid}_view"] = view_change(demo.frames, rng)
     for name, frames in copies.items():
         write_video(out / "videos" / f"{name}.mp4", frames)
     meta = {"id": vid, "task": task, "split": split, "seed": demo.seed, "outcome": demo.outcome, **demo.info}
