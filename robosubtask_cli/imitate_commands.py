@@ -17,8 +17,6 @@ import time
 from pathlib import Path
 from typing import Any
 
-VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv", ".webm")
-
 
 def register(subparsers: Any) -> None:
     """Add the ``imitate`` command to the ``robosubtask`` parser."""
@@ -49,6 +47,8 @@ def collect_videos(inputs: list[str]) -> list[Path]:
         FileNotFoundError: for a path that does not exist or a folder without videos.
         ValueError: for a file that is not a video.
     """
+    from segmenter.extract.video import VIDEO_SUFFIXES
+
     out: list[Path] = []
     for name in inputs:
         path = Path(name)

@@ -150,6 +150,7 @@ def _segment_inputs(inputs: list[str], extractor: str = "grid"):
     """(name, features) pairs from one .npy, an RGB + flow .npy pair, a folder of .npy files, or a video (its
     features are extracted first with ``extractor``)."""
     from segmenter.data import feature_layout, load_feature_file, load_feature_pair, load_video_features
+    from segmenter.extract.video import VIDEO_SUFFIXES
 
     paths = [Path(p) for p in inputs]
     if len(paths) == 2 and all(p.suffix == ".npy" for p in paths):
@@ -169,7 +170,7 @@ def _segment_inputs(inputs: list[str], extractor: str = "grid"):
         if not files:
             raise FileNotFoundError(f"no .npy feature files in {p}")
         return [(f.stem, load_feature_file(f)) for f in files]
-    if p.suffix.lower() in {".mp4", ".avi", ".mov", ".mkv", ".webm"}:
+    if p.suffix.lower() in VIDEO_SUFFIXES:
         return [(p.stem, _video_features(p, extractor))]
     return [(p.stem, load_feature_file(p))]
 

@@ -7,6 +7,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+#: File endings treated as videos (decoded with OpenCV's FFmpeg backend).
+VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv", ".webm")
+
 
 def read_video(path: str | Path, max_width: int | None = None) -> np.ndarray:
     """All frames of a video as a (T, H, W, 3) uint8 RGB array.
