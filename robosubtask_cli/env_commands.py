@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 from pathlib import Path
+
+from robosubtask_cli.jsonio import write_json
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -56,17 +57,10 @@ def _bench_env(args: argparse.Namespace) -> int:
             "cpus": os.cpu_count(),
             "python": platform.python_version(),
         }
-        _write_json(
+        write_json(
             args.json, {"tasks": rows, **ik, "camera": rows[0]["camera"] if rows else "", "machine": machine}
         )
     return 0
-
-
-def _write_json(path: Path, payload: dict) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(payload, indent=2))
-    tmp.replace(path)
 
 
 def _render(args: argparse.Namespace) -> int:

@@ -97,7 +97,7 @@ def run_imitate(args: argparse.Namespace) -> int:
     if args.json is not None and not Path(args.json).resolve().parent.is_dir():
         print(f"error: folder for --json does not exist: {Path(args.json).resolve().parent}", file=sys.stderr)
         return 2
-    from robosubtask_cli.rollout_commands import _write_json
+    from robosubtask_cli.jsonio import write_json
     from segmenter.inference import Segmenter
     from skills.library import SkillLibrary, default_library
 
@@ -125,5 +125,5 @@ def run_imitate(args: argparse.Namespace) -> int:
             "success_rate": successes / len(rows),
             "rows": rows,
         }
-        _write_json(Path(args.json), report)
+        write_json(args.json, report, make_parents=False, indent=1)
     return 0

@@ -12,15 +12,15 @@ Also ``robosubtask perception-error`` (camera estimates against the simulator's 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import sys
-import tempfile
 import time
 from collections import Counter
 from pathlib import Path
 from typing import Any
+
+from robosubtask_cli.jsonio import write_json
 
 TASK_CHOICES = ("pick_place", "pick_pour", "pick_give", "cleaning", "all")
 
@@ -77,19 +77,6 @@ def register(subparsers: Any) -> None:
 
 def _video_path(base: Path, task: str, several: bool) -> Path:
     return base.with_name(f"{base.stem}_{task}{base.suffix or '.mp4'}") if several else base
-
-
-def _write_json(path: Path, report: dict[str, Any]) -> None:
-    if not path.parent.is_dir():
-        raise FileNotFoundError(f"folder for the JSON report does not exist: {path.parent}")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            json.dump(report, fh, indent=1)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _run_task(task: str, args: argparse.Namespace, library: Any, video: Path | None) -> dict[str, Any]:
@@ -196,7 +183,7 @@ def run_rollout(args: argparse.Namespace) -> int:
         )
     report["total_wall_s"] = time.perf_counter() - t0
     if args.json:
-        _write_json(Path(args.json), report)
+        write_json(args.json, report, make_parents=False, indent=1)
     return 0
 
 
@@ -265,5 +252,10 @@ def run_perception_error(args: argparse.Namespace) -> int:
         }
         print(f"{key:<22} {len(errs):>4} {arr.mean():>8.2f} {arr.max():>8.2f} {misses[key]:>6}")
     if args.json:
-        _write_json(Path(args.json), {"episodes": args.episodes, "seed": args.seed, "roles": table})
+        write_json(
+            args.json,
+            {"episodes": args.episodes, "seed": args.seed, "roles": table},
+            make_parents=False,
+            indent=1,
+        )
     return 0

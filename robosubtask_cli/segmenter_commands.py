@@ -8,19 +8,9 @@ stored in each checkpoint. torch and the segmenter are imported inside the comma
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import tempfile
 from pathlib import Path
 
-
-def _write_json(path: str | Path, data: object) -> None:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "w") as fh:
-        json.dump(data, fh, indent=2)
-    os.replace(tmp, path)
+from robosubtask_cli.jsonio import write_json
 
 
 def grammar_mask(classes: list[str]):
@@ -97,6 +87,7 @@ def _model_overrides(args: argparse.Namespace) -> dict:
         "layers": args.layers,
         "channels": args.channels,
         "dilations": args.dilations,
+        "fusion_dim": args.fusion_dim,
     }
 
 
@@ -195,7 +186,7 @@ def cmd_segment(args: argparse.Namespace) -> int:
         out[name] = {"frame_labels": res.frame_labels, "sequence": res.sequence}
         print(f"{name}: {' -> '.join(res.sequence)} ({len(res.frame_labels)} frames)")
     if args.json:
-        _write_json(args.json, out)
+        write_json(args.json, out)
     return 0
 
 
@@ -230,7 +221,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     for label, row in scores.per_class().items():
         print(f"| {label} | " + " | ".join(f"{row[k]:.2f}" if k in row else "-" for k in keys) + " |")
     if args.json:
-        _write_json(args.json, overall)
+        write_json(args.json, overall)
     return 0
 
 
@@ -249,23 +240,37 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
                 f"unknown --models {sorted(unknown)}; choose from mstcn, mstcnpp, robosubtasknet"
             )
         variants = tuple(v for v in variants if v.model in wanted)
+    extra = {name: load_split(args.data, name, classes, args.split) for name in args.extra_splits}
     cfg = _train_config(args)
     report = run_benchmark(
-        train, val, test, classes, grammar_mask(classes), args.seeds, cfg, variants, _model_overrides(args)
+        train,
+        val,
+        test,
+        classes,
+        grammar_mask(classes),
+        args.seeds,
+        cfg,
+        variants,
+        _model_overrides(args),
+        extra=extra,
     )
     report.update({"data": str(args.data), "split": args.split, "videos": [len(train), len(val), len(test)]})
+    report["extra_videos"] = {name: len(v) for name, v in extra.items()}
     print(
         f"\ntest split {args.split}: {len(test)} videos; train {len(train)}, val {len(val)}; "
         f"seeds {args.seeds}"
     )
     print(format_table(report))
+    for name, vids in extra.items():
+        print(f"\nsplit {name}: {len(vids)} videos")
+        print(format_table(report, name))
     if args.plot:
         from segmenter.plot import plot_segmentation
 
         ex = report["example"]
         plot_segmentation(args.plot, ex["truth"], ex["predictions"], classes, f"test video {ex['video']}")
     if args.json:
-        _write_json(args.json, report)
+        write_json(args.json, report)
     return 0
 
 
@@ -283,6 +288,13 @@ def _add_training_options(p: argparse.ArgumentParser, epochs: int) -> None:
     p.add_argument("--layers", type=int, default=None, help="override layers per stage")
     p.add_argument("--channels", type=int, default=None, help="override feature maps per layer")
     p.add_argument("--dilations", choices=("exp", "fib-paper", "fib-release"), default=None)
+    p.add_argument(
+        "--fusion-dim",
+        type=int,
+        default=None,
+        help="RoboSubtaskNet: project both streams to this size before the gate (default 64; 0: gate the raw "
+        "feature streams, as the paper writes it)",
+    )
     p.add_argument("--threads", type=int, default=None, help="CPU threads for torch (default: torch's)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -345,6 +357,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seeds", type=int, default=3)
     p.add_argument("--json", default=None)
     p.add_argument("--no-ablation", action="store_true", help="skip the loss ablation rows")
+    p.add_argument(
+        "--extra-splits",
+        nargs="+",
+        default=[],
+        help="further held-out splits every model is scored on too (e.g. test_shift from `shift-split`)",
+    )
     p.add_argument("--models", default=None, help="comma-separated subset, e.g. robosubtasknet")
     p.add_argument("--plot", default=None, help="PNG: first test video, ground truth above each model")
     p.set_defaults(func=cmd_benchmark)

@@ -77,8 +77,12 @@ def run_benchmark(
     variants: tuple[Variant, ...] = MODEL_VARIANTS + ABLATION_VARIANTS[:2],
     model_overrides: dict | None = None,
     log: Callable[[str], None] = print,
+    extra: dict[str, list[Video]] | None = None,
 ) -> dict:
     """Train every variant with seeds 0..seeds-1 and return per-run and aggregated results.
+
+    ``extra`` names further held-out splits (e.g. a distribution-shifted copy of the test split) that every
+    trained model is also scored on; their aggregates are under ``results[label]["extra"][name]``.
 
     ``example`` in the report holds the first test video's ground truth and each variant's seed-0
     prediction (label names), for a segmentation plot.
@@ -100,6 +104,9 @@ def run_benchmark(
             res = train_segmenter(train, val, classes, mc, loss, transition_mask, cfg)
             seg = Segmenter(res.payload, device=cfg.device)
             metrics = score(seg, test, cfg.median_window)
+            extra_metrics = {
+                name: score(seg, vids, cfg.median_window) for name, vids in (extra or {}).items()
+            }
             if seed == 0:
                 pred = seg.predict_indices(test[0].features, cfg.median_window, test[0].name)
                 example["predictions"][var.label] = [classes[i] for i in pred]
@@ -110,17 +117,19 @@ def run_benchmark(
                     "epochs": len(res.history),
                     "best_epoch": res.payload["best_epoch"],
                     **metrics,
+                    "extra": extra_metrics,
                 }
             )
             log(
                 f"{var.label:32s} seed {seed}: "
                 + " ".join(f"{k} {metrics[k]:.2f}" for k in METRIC_KEYS)
                 + f"  ({res.seconds:.0f} s, {len(res.history)} epochs)"
+                + "".join(
+                    f"; {name}: " + " ".join(f"{k} {m[k]:.2f}" for k in METRIC_KEYS)
+                    for name, m in extra_metrics.items()
+                )
             )
-        agg = {
-            k: [float(np.mean([r[k] for r in runs])), float(np.std([r[k] for r in runs]))]
-            for k in METRIC_KEYS
-        }
+        agg = _mean_std(runs)
         results[var.label] = {
             "model": var.model,
             "loss": var.loss,
@@ -128,17 +137,27 @@ def run_benchmark(
             "train_s": float(np.mean([r["train_s"] for r in runs])),
             "infer_750_s": inference_seconds(mc),
             "mean_std": agg,
+            "extra": {name: _mean_std([r["extra"][name] for r in runs]) for name in extra or {}},
             "runs": runs,
         }
     return {"seeds": seeds, "train_config": train_config.to_dict(), "results": results, "example": example}
 
 
-def format_table(report: dict) -> str:
-    """Markdown table of a :func:`run_benchmark` report (mean ± std over seeds)."""
+def _mean_std(runs: list[dict]) -> dict[str, list[float]]:
+    """[mean, std] over runs of every metric."""
+    return {
+        k: [float(np.mean([r[k] for r in runs])), float(np.std([r[k] for r in runs]))] for k in METRIC_KEYS
+    }
+
+
+def format_table(report: dict, split: str | None = None) -> str:
+    """Markdown table of a :func:`run_benchmark` report (mean ± std over seeds): the test split, or the extra
+    split ``split``."""
     head = "| variant | " + " | ".join(METRIC_KEYS) + " | params | train s | infer 750 (ms) |"
     lines = [head, "|" + "---|" * (len(METRIC_KEYS) + 4)]
     for label, r in report["results"].items():
-        cells = [f"{r['mean_std'][k][0]:.2f} ± {r['mean_std'][k][1]:.2f}" for k in METRIC_KEYS]
+        agg = r["mean_std"] if split is None else r["extra"][split]
+        cells = [f"{agg[k][0]:.2f} ± {agg[k][1]:.2f}" for k in METRIC_KEYS]
         lines.append(
             f"| {label} | "
             + " | ".join(cells)

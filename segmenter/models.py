@@ -18,6 +18,9 @@ from .layers import DilatedResidualLayer, DualDilatedLayer, dilation_schedule
 #: Model names accepted by :func:`build_model`.
 MODEL_NAMES: tuple[str, ...] = ("mstcn", "mstcnpp", "robosubtasknet")
 
+#: RoboSubtaskNet's default: both streams projected to 64 channels before the gate (docs/segmenter.md).
+DEFAULT_FUSION_DIM = 64
+
 
 @dataclass
 class ModelConfig:
@@ -32,6 +35,7 @@ class ModelConfig:
     dropout: float = 0.5
     dilations: str = "exp"
     pg_layers: int = 11  # MS-TCN++ prediction-generation layers
+    fusion_dim: int | None = None  # RoboSubtaskNet: project each stream to this size before the gate
 
     def to_dict(self) -> dict:
         """Plain-dict form for checkpoints."""
@@ -46,8 +50,14 @@ class ModelConfig:
         """
         if name not in MODEL_NAMES:
             raise ValueError(f"unknown model {name!r}; choose from {', '.join(MODEL_NAMES)}")
-        base = {"mstcn": {}, "mstcnpp": {"stages": 4}, "robosubtasknet": {"dilations": "fib-release"}}[name]
+        base = {
+            "mstcn": {},
+            "mstcnpp": {"stages": 4},
+            "robosubtasknet": {"dilations": "fib-release", "fusion_dim": DEFAULT_FUSION_DIM},
+        }[name]
         base.update({k: v for k, v in overrides.items() if v is not None})
+        if base.get("fusion_dim") == 0:  # 0: the gate acts on the raw feature streams
+            base["fusion_dim"] = None
         return cls(name=name, input_dim=input_dim, num_classes=num_classes, **base)
 
 
@@ -100,8 +110,8 @@ class MultiStageModel(nn.Module):
         if c.name == "robosubtasknet":
             if c.input_dim % 2:
                 raise ValueError(f"fusion needs an even input size (two streams), got {c.input_dim}")
-            self.fusion = AttentionFusion(c.input_dim // 2)
-            in_dim = c.input_dim // 2
+            self.fusion = AttentionFusion(c.input_dim // 2, c.fusion_dim)
+            in_dim = self.fusion.out_dim
         dil = dilation_schedule(c.dilations, c.layers)
         if c.name == "mstcnpp":
             first: nn.Module = PredictionGeneration(in_dim, c.num_classes, c.pg_layers, c.channels, c.dropout)

@@ -1,11 +1,12 @@
-"""Image-space augmentation of demonstration videos: a changed camera view.
+"""Augmentation of demonstration videos: a changed camera view, a changed speed, an occluder.
 
 :func:`view_change` moves the whole clip through one random similarity transform of the image plane (zoom
 about the centre, a small roll, a shift; the border reflected) and adds Gaussian pixel noise, as if the same
 demonstration had been filmed by a camera placed a little differently. The segmenter's default grid features
 tie every channel to an image cell, so without such copies a model trained on one camera pose fails on
 another (docs/benchmarks.md: a 15 % zoom and a few pixels of shift halve the test accuracy; with these copies
-in training it is back to 96 %).
+in training it is back to 96 %). :func:`time_warp` and :func:`occlude` make held-out clips harder than any
+training copy (``robosubtask shift-split``).
 """
 
 from __future__ import annotations
@@ -51,4 +52,43 @@ def view_change(
         warped = cv2.warpAffine(frame, matrix, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT)
         noisy = warped.astype(np.float32) + noise * rng.standard_normal(warped.shape, dtype=np.float32)
         out[k] = np.clip(noisy, 0, 255).astype(np.uint8)
+    return out
+
+
+def time_warp(frames: np.ndarray, labels: list[str], factor: float) -> tuple[np.ndarray, list[str]]:
+    """The clip played ``factor`` times faster (< 1: slower), frames and per-frame labels resampled together.
+
+    Output frame ``i`` shows source frame ``floor(i * factor)``, so a faster clip drops frames and a slower one
+    repeats them, as a camera filming a quicker or slower demonstrator at the same frame rate would.
+
+    Raises:
+        ValueError: for a non-positive factor or labels that do not match the frames.
+    """
+    if factor <= 0:
+        raise ValueError(f"speed factor must be positive, got {factor}")
+    if len(labels) != len(frames):
+        raise ValueError(f"{len(labels)} labels for {len(frames)} frames")
+    n = max(1, round(len(frames) / factor))
+    src = np.minimum((np.arange(n) * factor).astype(int), len(frames) - 1)
+    return np.ascontiguousarray(frames[src]), [labels[i] for i in src]
+
+
+def occlude(frames: np.ndarray, rng: np.random.Generator, area: float) -> np.ndarray:
+    """``frames`` with one static grey box of ``area`` (fraction of the image) at a random place, as if
+    something stood between the camera and part of the table for the whole clip.
+
+    Raises:
+        ValueError: for an area outside [0, 0.5].
+    """
+    if not 0.0 <= area <= 0.5:
+        raise ValueError(f"occluder area must be within [0, 0.5], got {area}")
+    out = np.array(frames, copy=True)
+    if area == 0.0:
+        return out
+    h, w = out.shape[1:3]
+    aspect = float(rng.uniform(0.5, 2.0))
+    bh = min(h, max(1, round(np.sqrt(area * h * w / aspect))))
+    bw = min(w, max(1, round(area * h * w / bh)))
+    y, x = int(rng.integers(0, h - bh + 1)), int(rng.integers(0, w - bw + 1))
+    out[:, y : y + bh, x : x + bw] = np.uint8(rng.integers(60, 200))
     return out

@@ -111,11 +111,22 @@ def test_benchmark_command(workdir, capsys):
     assert png.read_bytes()[:4] == b"\x89PNG"
 
 
-def test_benchmark_model_subset(workdir):
+def test_benchmark_model_subset(workdir, capsys):
     out = workdir / "bench_rsn.json"
-    argv = ["benchmark-segmenter", "--data", workdir / "data", "--seeds", "1", "--epochs", "1", "--json", out]
-    assert run([*argv, "--models", "robosubtasknet", "--dilations", "fib-paper", *TINY_ARCH]) == 0
+    data = workdir / "data"
+    # An extra held-out split: the first two validation videos under another split name.
+    extra = data / "splits" / "heldout.split1.bundle"
+    extra.write_text("".join(f"{n}\n" for n in read_bundle(data / "splits" / "val.split1.bundle")[:2]))
+    argv = ["benchmark-segmenter", "--data", data, "--seeds", "1", "--epochs", "1", "--json", out]
+    assert run([*argv, "--models", "robosubtasknet", "--dilations", "fib-paper", "--fusion-dim", "4",
+                "--extra-splits", "heldout", *TINY_ARCH]) == 0  # fmt: skip
     report = json.loads(out.read_text())
     assert list(report["results"]) == ["RoboSubtaskNet", "RoboSubtaskNet CE", "RoboSubtaskNet CE+T-MSE"]
+    assert report["extra_videos"] == {"heldout": 2}
+    for row in report["results"].values():
+        assert set(row["extra"]["heldout"]) == {"F1@10", "F1@25", "F1@50", "Edit", "Acc"}
+        assert 0 <= row["runs"][0]["extra"]["heldout"]["Acc"] <= 100
+    assert "split heldout: 2 videos" in capsys.readouterr().out
+    extra.unlink()
     with pytest.raises(ValueError, match="unknown --models"):
         run([*argv, "--models", "tcn", *TINY_ARCH])

@@ -54,7 +54,7 @@ def test_model_specific_structure():
     ]
     rsn = build_model(small("robosubtasknet"))
     assert [layer.conv_dilated.dilation[0] for layer in rsn.stages[1].layers] == [1, 2, 3, 5]
-    assert rsn.stages[0].conv_in.in_channels == 6  # fused D, not 2D
+    assert rsn.stages[0].conv_in.in_channels == rsn.fusion.out_dim == 64  # fused D (projected), not 2D
     ms = build_model(small("mstcn"))
     assert [layer.conv_dilated.dilation[0] for layer in ms.stages[0].layers] == [1, 2, 4, 8]
     assert count_parameters(rsn) > count_parameters(ms)
@@ -84,4 +84,27 @@ def test_attention_fusion_is_a_convex_gate():
     torch.testing.assert_close(fusion(x, mask), flow)
     model = build_model(small("robosubtasknet"))
     model(torch.randn(1, 12, 7), torch.ones(1, 1, 7))
-    assert model.last_alpha.shape == (1, 6, 7)
+    assert model.last_alpha.shape == (1, 64, 7)
+
+
+def test_projected_fusion_gates_the_stream_projections():
+    fusion = AttentionFusion(6, fusion_dim=3)
+    x, mask = torch.randn(2, 12, 5), torch.ones(2, 1, 5)
+    out = fusion(x, mask)
+    assert out.shape == (2, 3, 5) and fusion.last_alpha.shape == (2, 3, 5)
+    rgb, flow = fusion.project[0](x[:, :6]), fusion.project[1](x[:, 6:])
+    a = fusion.last_alpha
+    torch.testing.assert_close(out, a * rgb + (1 - a) * flow)
+    assert ModelConfig.defaults("robosubtasknet", 64, 5).fusion_dim == 64
+    assert ModelConfig.defaults("mstcn", 64, 5).fusion_dim is None
+    raw = build_model(
+        ModelConfig.defaults("robosubtasknet", 64, 5, fusion_dim=0, stages=2, layers=3, channels=8)
+    )
+    projected = build_model(
+        ModelConfig.defaults("robosubtasknet", 64, 5, fusion_dim=4, stages=2, layers=3, channels=8)
+    )
+    assert raw.fusion.project is None and raw.fusion.out_dim == raw.stages[0].conv_in.in_channels == 32
+    assert count_parameters(projected) < count_parameters(raw)
+    assert projected(torch.randn(1, 64, 9), torch.ones(1, 1, 9)).shape[-1] == 9
+    with pytest.raises(ValueError, match="fusion_dim"):
+        AttentionFusion(6, fusion_dim=0)
