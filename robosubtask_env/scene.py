@@ -1,7 +1,8 @@
 """Scene composition: table + Gen3 + a task's objects, markers, particles and human hand, built with MjSpec.
 
 :func:`compose_scene` turns a :class:`~robosubtask_env.task.TaskSpec` into an ``MjSpec``; :class:`SceneIndex`
-resolves every id the env, the predicates and the skills need from the compiled model, once.
+resolves every id the env, the predicates and the skills need from the compiled model, once; its task part,
+:class:`TaskIds`, is shared with the robot-free demonstration scene.
 """
 
 from __future__ import annotations
@@ -31,6 +32,8 @@ DEMO_CAMERA_POS = (-0.12, 0.42, 0.78)
 DEMO_CAMERA_TARGET = (0.5, -0.05, 0.02)
 PLACE_RGBA = (0.95, 0.95, 0.95, 0.8)  # white: no object shares its colour
 DIRT_RGBA = (0.35, 0.22, 0.1, 1.0)
+#: The (initially off) weld by which the simulated human takes an object the robot hands over.
+HUMAN_GRASP_WELD = "human_grasp"
 
 
 def _look_at_quat(pos: np.ndarray, target: np.ndarray) -> list[float]:
@@ -95,7 +98,7 @@ def compose_scene(spec: TaskSpec, with_robot: bool = True) -> mujoco.MjSpec:
     if spec.hand_region is not None:
         add_human_hand(world)
         scene.add_equality(
-            name="human_grasp",
+            name=HUMAN_GRASP_WELD,
             type=mujoco.mjtEq.mjEQ_WELD,
             name1="human_hand",
             name2="object",
@@ -133,8 +136,53 @@ def compile_scene(spec: TaskSpec, with_robot: bool = True) -> mujoco.MjModel:
 
 
 @dataclass
-class SceneIndex:
-    """Ids into one compiled scene model, resolved by name once."""
+class TaskIds:
+    """Ids of a task's objects, markers, particles, dirt and human hand in a compiled scene, with or without
+    the arm (the env's :class:`SceneIndex` and the demonstrator's world both start from these)."""
+
+    bodies: dict[str, int] = field(default_factory=dict)
+    geoms: dict[str, np.ndarray] = field(default_factory=dict)
+    free_qpos: dict[str, int] = field(default_factory=dict)
+    markers: dict[str, int] = field(default_factory=dict)
+    particles: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    particle_qpos: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    dirt_mocap: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    hand_mocap: int = -1
+    hand_grasp_site: int = -1
+    weld_eq: int = -1
+
+    @staticmethod
+    def resolve(model: mujoco.MjModel, spec: TaskSpec) -> dict[str, object]:
+        """Every id of ``spec``'s roles looked up by name in ``model`` (KeyError for a missing name), as keyword
+        arguments of this class or a subclass."""
+        ids = TaskIds()
+        for role in spec.objects:
+            bid = model.body(role).id
+            ids.bodies[role] = bid
+            ids.geoms[role] = np.arange(
+                model.body_geomadr[bid], model.body_geomadr[bid] + model.body_geomnum[bid]
+            )
+            ids.free_qpos[role] = int(model.jnt_qposadr[model.body_jntadr[bid]])
+        for role in spec.markers:
+            if role != "dirt":
+                ids.markers[role] = int(model.body_mocapid[model.body(role).id])
+        if spec.particles:
+            ids.particles = np.asarray([model.body(f"particle{i}").id for i in range(spec.particles)])
+            ids.particle_qpos = model.jnt_qposadr[model.body_jntadr[ids.particles]].copy()
+        if spec.dirt_count:
+            ids.dirt_mocap = np.asarray(
+                [model.body_mocapid[model.body(f"dirt{i}").id] for i in range(spec.dirt_count)]
+            )
+        if spec.hand_region is not None:
+            ids.hand_mocap = int(model.body_mocapid[model.body("human_hand").id])
+            ids.hand_grasp_site = model.site("human_hand_grasp").id
+            ids.weld_eq = model.equality(HUMAN_GRASP_WELD).id
+        return {name: getattr(ids, name) for name in TaskIds.__dataclass_fields__}
+
+
+@dataclass(kw_only=True)
+class SceneIndex(TaskIds):
+    """Ids into one compiled scene model, resolved by name once: the arm's and, inherited, the task's."""
 
     spec: TaskSpec
     arm_qpos: np.ndarray
@@ -149,16 +197,6 @@ class SceneIndex:
     robot_geoms: np.ndarray
     gripper_geoms: np.ndarray
     table_geom: int
-    bodies: dict[str, int] = field(default_factory=dict)
-    geoms: dict[str, np.ndarray] = field(default_factory=dict)
-    free_qpos: dict[str, int] = field(default_factory=dict)
-    markers: dict[str, int] = field(default_factory=dict)
-    particles: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
-    particle_qpos: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
-    dirt_mocap: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
-    hand_mocap: int = -1
-    hand_grasp_site: int = -1
-    weld_eq: int = -1
     home_q: np.ndarray = field(default_factory=lambda: np.zeros(7))
     retract_q: np.ndarray = field(default_factory=lambda: np.zeros(7))
     home_pinch_pos: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -191,28 +229,8 @@ class SceneIndex:
             robot_geoms=geoms_of_subtree(base),
             gripper_geoms=geoms_of_subtree(model.body(gen3.GRIPPER_BODY).id),
             table_geom=model.geom("table_top").id,
+            **TaskIds.resolve(model, spec),
         )
-        for role in spec.objects:
-            bid = body(role)
-            index.bodies[role] = bid
-            index.geoms[role] = np.arange(
-                model.body_geomadr[bid], model.body_geomadr[bid] + model.body_geomnum[bid]
-            )
-            index.free_qpos[role] = int(model.jnt_qposadr[model.body_jntadr[bid]])
-        for role in spec.markers:
-            if role != "dirt":
-                index.markers[role] = int(model.body_mocapid[body(role)])
-        if spec.particles:
-            index.particles = np.asarray([body(f"particle{i}") for i in range(spec.particles)])
-            index.particle_qpos = model.jnt_qposadr[model.body_jntadr[index.particles]].copy()
-        if spec.dirt_count:
-            index.dirt_mocap = np.asarray(
-                [model.body_mocapid[body(f"dirt{i}")] for i in range(spec.dirt_count)]
-            )
-        if spec.hand_region is not None:
-            index.hand_mocap = int(model.body_mocapid[body("human_hand")])
-            index.hand_grasp_site = model.site("human_hand_grasp").id
-            index.weld_eq = model.equality("human_grasp").id
         index.home_q = model.key("home").qpos[index.arm_qpos].copy()
         index.retract_q = model.key("retract").qpos[index.arm_qpos].copy()
         scratch = mujoco.MjData(model)

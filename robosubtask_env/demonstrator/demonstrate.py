@@ -82,11 +82,11 @@ class _Player:
             w.data.eq_active[w.welds[event.role]] = 0
             self.held = None
         elif event.kind == "handover":
-            w.activate_weld(w.receiver_weld)
+            w.activate_weld(w.weld_eq)
             w.data.eq_active[w.welds[event.role]] = 0
             self.held = None
             self.withdraw_start = t
-            self.receiver_start = w.data.mocap_pos[w.receiver_mocap].copy()
+            self.receiver_start = w.data.mocap_pos[w.hand_mocap].copy()
         else:
             raise ValueError(f"unknown demonstrator event {event.kind!r}")
 
@@ -108,7 +108,7 @@ class _Player:
             if self.withdraw_start is not None:
                 dist, span = RECEIVER_WITHDRAW
                 u = float(np.clip((t - self.withdraw_start) / span, 0.0, 1.0))
-                data.mocap_pos[w.receiver_mocap] = self.receiver_start + dist * u * RECEIVER_DIRECTION
+                data.mocap_pos[w.hand_mocap] = self.receiver_start + dist * u * RECEIVER_DIRECTION
             mujoco.mj_step(model, data)
             if self.dirt is not None:
                 self.dirt.update(model, data)
@@ -143,7 +143,7 @@ def _outcome(world: DemoWorld) -> dict[str, float | bool]:
         )
         out.update(fraction_in_target=f_in, fraction_in_source=f_src, fraction_spilled=f_spill)
     if spec.hand_region is not None:
-        out["held_by_human"] = P.weld_active(data, world.receiver_weld)
+        out["held_by_human"] = P.weld_active(data, world.weld_eq)
     if spec.dirt_count:
         out["fraction_cleared"] = P.cleared_fraction(data, slice(0, spec.dirt_count))
     return out
@@ -180,7 +180,9 @@ def record_demonstration(
         objects={role: world.object_pos(role) for role in spec.objects},
         markers={role: world.data.mocap_pos[mid].copy() for role, mid in world.markers.items()},
         dirt_centre=layout.poses.get("dirt"),
-        receiver_site=world.data.site_xpos[world.receiver_site].copy() if world.receiver_site >= 0 else None,
+        receiver_site=world.data.site_xpos[world.hand_grasp_site].copy()
+        if world.hand_grasp_site >= 0
+        else None,
     )
     traj, rest = build_trajectory(task, facts, variation, rng)
     world.hand.set_palm(world.data, rest.pos, rest.quat)

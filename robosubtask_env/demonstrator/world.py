@@ -3,8 +3,9 @@
 :func:`build_demo_world` composes the scene with ``compose_scene(spec, with_robot=False)``, adds the hand
 (:mod:`~robosubtask_env.demonstrator.hand`), one disabled weld per graspable object (palm -> object), the
 video's distractors, then applies the lighting and camera jitter of the :class:`Variation` and a physics step
-that divides a video frame exactly. :class:`DemoWorld` resolves the ids the demonstrator needs (the world's
-``SceneIndex`` requires the arm, so it cannot be used on this scene) and writes the layout into the state.
+that divides a video frame exactly. :class:`DemoWorld` holds the ids the demonstrator needs (the task's part
+from :class:`~robosubtask_env.scene.TaskIds`, as the env's ``SceneIndex``; the palm welds and dirt discs on top)
+and writes the layout into the state.
 """
 
 from __future__ import annotations
@@ -18,12 +19,11 @@ from robosubtask_env.catalog import get_kind
 from robosubtask_env.demonstrator.hand import PALM_BODY, HandPoser, add_demo_hand
 from robosubtask_env.demonstrator.variation import Distractor, Variation
 from robosubtask_env.placement import dirt_positions, particle_positions, set_free_pose, yaw_quat
-from robosubtask_env.scene import compose_scene
+from robosubtask_env.scene import TaskIds, compose_scene
 from robosubtask_env.task import Layout, TaskSpec
 
 #: Largest physics step (s) of the demonstration; the actual step divides a video frame exactly.
 MAX_TIMESTEP = 0.002
-RECEIVER_WELD = "human_grasp"
 
 
 def weld_name(role: str) -> str:
@@ -89,47 +89,29 @@ def build_demo_model(
     return model
 
 
-@dataclass
-class DemoWorld:
-    """A compiled demonstration model, its state and the ids the demonstrator uses."""
+@dataclass(kw_only=True)
+class DemoWorld(TaskIds):
+    """A compiled demonstration model, its state and the ids the demonstrator uses (the task's, inherited)."""
 
     spec: TaskSpec
     model: mujoco.MjModel
     data: mujoco.MjData
     hand: HandPoser
-    bodies: dict[str, int] = field(default_factory=dict)
-    free_qpos: dict[str, int] = field(default_factory=dict)
     welds: dict[str, int] = field(default_factory=dict)
-    markers: dict[str, int] = field(default_factory=dict)
-    particles: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
-    dirt_mocap: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     dirt_discs: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
-    receiver_mocap: int = -1
-    receiver_site: int = -1
-    receiver_weld: int = -1
 
     @classmethod
     def create(cls, spec: TaskSpec, model: mujoco.MjModel, variation: Variation) -> DemoWorld:
-        world = cls(spec=spec, model=model, data=mujoco.MjData(model), hand=HandPoser(model, variation.style))
-        for role in spec.objects:
-            bid = model.body(role).id
-            world.bodies[role] = bid
-            world.free_qpos[role] = int(model.jnt_qposadr[model.body_jntadr[bid]])
-            world.welds[role] = model.equality(weld_name(role)).id
-        for role in spec.markers:
-            if role != "dirt":
-                world.markers[role] = int(model.body_mocapid[model.body(role).id])
-        if spec.particles:
-            world.particles = np.array([model.body(f"particle{i}").id for i in range(spec.particles)])
+        world = cls(
+            spec=spec,
+            model=model,
+            data=mujoco.MjData(model),
+            hand=HandPoser(model, variation.style),
+            welds={role: model.equality(weld_name(role)).id for role in spec.objects},
+            **TaskIds.resolve(model, spec),
+        )
         if spec.dirt_count:
-            world.dirt_mocap = np.array(
-                [model.body_mocapid[model.body(f"dirt{i}").id] for i in range(spec.dirt_count)]
-            )
             world.dirt_discs = np.array([model.geom(f"dirt{i}_disc").id for i in range(spec.dirt_count)])
-        if spec.hand_region is not None:
-            world.receiver_mocap = int(model.body_mocapid[model.body("human_hand").id])
-            world.receiver_site = model.site("human_hand_grasp").id
-            world.receiver_weld = model.equality(RECEIVER_WELD).id
         return world
 
     def apply_layout(self, layout: Layout, extra: dict[str, tuple[float, float, float]], rng) -> None:
@@ -154,8 +136,8 @@ class DemoWorld:
             data.mocap_pos[self.dirt_mocap, 2] = 0.0
             data.userdata[: spec.dirt_count] = 0.0
         if layout.hand is not None:
-            data.mocap_pos[self.receiver_mocap] = layout.hand
-            data.mocap_quat[self.receiver_mocap] = [0.0, 0.0, 0.0, 1.0]
+            data.mocap_pos[self.hand_mocap] = layout.hand
+            data.mocap_quat[self.hand_mocap] = [0.0, 0.0, 0.0, 1.0]
         mujoco.mj_forward(self.model, data)
 
     def object_pos(self, role: str) -> np.ndarray:
