@@ -4,7 +4,10 @@ For every video: extract the features, segment them with a trained checkpoint (m
 repetition collapse), turn the frame labels into a plan checked against the task grammar (the task is
 inferred from the steps), execute the plan with the skill library in that task's env on a seeded layout and
 report whether the env's predicates judge it a success. A video whose labels make no valid plan is reported
-with the reason and nothing is executed for it.
+with the reason and nothing is executed for it. When the video sits in a dataset folder
+(``DIR/videos/<id>.mp4`` with ``DIR/groundTruth/<id>.txt``), the plan is also compared with the plan of the
+true labels: ``imitated`` is True only for a successful execution of the demonstrated sub-task sequence (a
+wrong task executed well is a success of the robot, not an imitation).
 
 This is the one module that joins the segmenter (torch) and the world (MuJoCo).
 """
@@ -66,8 +69,18 @@ def collect_videos(inputs: list[str]) -> list[Path]:
     return out
 
 
-def imitate_video(video: Path, segmenter: Any, seed: int, args: argparse.Namespace, library: Any) -> dict:
-    """Segment, plan and execute one video; the report row (``success`` False with ``error`` if no plan)."""
+def imitate_video(
+    video: Path,
+    segmenter: Any,
+    seed: int,
+    args: argparse.Namespace,
+    library: Any,
+    demo: tuple[str, list[str]] | None = None,
+) -> dict:
+    """Segment, plan and execute one video; the report row (``success`` False with ``error`` if no plan).
+
+    ``demo``: the demonstrated (task, steps), from :func:`demonstrated_plan`, to judge ``imitated`` by.
+    """
     from robosubtask_cli.segmenter_commands import _video_features
     from robosubtask_env.env import RoboSubtaskEnv
     from skills.executor import execute_plan
@@ -76,10 +89,14 @@ def imitate_video(video: Path, segmenter: Any, seed: int, args: argparse.Namespa
     t0 = time.perf_counter()
     seg = segmenter.segment(_video_features(video, args.extractor), args.median_window, str(video))
     row: dict[str, Any] = {"video": str(video), "seed": seed, "sequence": seg.sequence}
+    if demo is not None:
+        row["demo_task"], row["demo_sequence"] = demo
     try:
         plan = make_plan(seg.frame_labels)
     except PlanError as exc:
         row.update(task=None, success=False, error=f"no valid plan: {exc}")
+        if demo is not None:
+            row["imitated"] = False
         row["wall_s"] = time.perf_counter() - t0
         return row
     env = RoboSubtaskEnv(plan.task, action_mode="ee_abs")
@@ -88,8 +105,29 @@ def imitate_video(video: Path, segmenter: Any, seed: int, args: argparse.Namespa
     finally:
         env.close()
     row.update(task=plan.task, success=result.success, error=result.failure, execution=result.to_dict())
+    if demo is not None:
+        row["imitated"] = bool(result.success and (plan.task, list(plan.steps)) == demo)
     row["wall_s"] = time.perf_counter() - t0
     return row
+
+
+def demonstrated_plan(video: Path) -> tuple[str, list[str]] | None:
+    """(task, sub-task names) of the true labels of a dataset video, or None when it has no ground truth.
+
+    Raises:
+        ValueError: if the ground-truth labels make no valid plan.
+    """
+    from segmenter.data import read_ground_truth
+    from skills.plan import PlanError, make_plan
+
+    truth = video.parent.parent / "groundTruth" / f"{video.stem}.txt"
+    if video.parent.name != "videos" or not truth.is_file():
+        return None
+    try:
+        plan = make_plan(read_ground_truth(truth))
+    except PlanError as exc:
+        raise ValueError(f"{truth}: the ground-truth labels make no valid plan ({exc})") from exc
+    return plan.task, list(plan.steps)
 
 
 def run_imitate(args: argparse.Namespace) -> int:
@@ -102,12 +140,13 @@ def run_imitate(args: argparse.Namespace) -> int:
     from skills.library import SkillLibrary, default_library
 
     videos = collect_videos(args.videos)
+    demos = [demonstrated_plan(v) for v in videos]  # bad ground truth fails here, before any execution
     segmenter = Segmenter.from_checkpoint(args.checkpoint)
     library = SkillLibrary.load(args.library) if args.library else default_library()
     rows = []
     print(f"{'video':<28} {'task':<11} {'success':>7} {'wall s':>6}  sequence / failure")
     for i, video in enumerate(videos):
-        row = imitate_video(video, segmenter, args.seed + i, args, library)
+        row = imitate_video(video, segmenter, args.seed + i, args, library, demos[i])
         rows.append(row)
         note = row["error"] or " -> ".join(row["sequence"])
         print(
@@ -116,6 +155,12 @@ def run_imitate(args: argparse.Namespace) -> int:
         )
     successes = sum(r["success"] for r in rows)
     print(f"{successes}/{len(rows)} videos executed successfully")
+    judged = [r for r in rows if "imitated" in r]
+    imitated = sum(r["imitated"] for r in judged)
+    if judged:
+        print(
+            f"{imitated}/{len(judged)} executed the demonstrated sub-task sequence (videos with ground truth)"
+        )
     if args.json:
         report = {
             "checkpoint": str(args.checkpoint),
@@ -123,6 +168,8 @@ def run_imitate(args: argparse.Namespace) -> int:
             "videos": len(rows),
             "successes": successes,
             "success_rate": successes / len(rows),
+            "with_ground_truth": len(judged),
+            "imitated": imitated,
             "rows": rows,
         }
         write_json(args.json, report, make_parents=False, indent=1)

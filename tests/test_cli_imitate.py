@@ -92,3 +92,34 @@ def test_imitate_missing_checkpoint_and_folder_input(video, tmp_path, capsys):
     assert imitate_commands.collect_videos([str(video.parent)]) == [video]
     assert main(["imitate", str(video.parent), "--checkpoint", str(tmp_path / "none.pt")]) == 2
     assert "none.pt" in capsys.readouterr().err
+
+
+def test_imitate_compares_the_plan_with_the_ground_truth_of_a_dataset_video(monkeypatch, tmp_path, capsys):
+    rng = np.random.default_rng(1)
+    (tmp_path / "videos").mkdir()
+    (tmp_path / "groundTruth").mkdir()
+    for name in ("clean", "give"):
+        write_video(
+            tmp_path / "videos" / f"{name}.mp4", rng.integers(0, 255, (24, 48, 64, 3), dtype=np.uint8)
+        )
+    (tmp_path / "groundTruth" / "clean.txt").write_text(
+        "\n".join(["reach"] * 8 + ["wipe"] * 8 + ["retract"] * 8)
+    )
+    (tmp_path / "groundTruth" / "give.txt").write_text(
+        "\n".join(lab for lab in ("reach", "pick", "give", "retract") for _ in range(6))
+    )
+    _use(monkeypatch, ["reach", "wipe", "retract"])
+    report = tmp_path / "r.json"
+    argv = ["imitate", str(tmp_path / "videos"), "--checkpoint", "x.pt", "--seed", "3", "--json", str(report)]
+    assert main(argv) == 0
+    data = json.loads(report.read_text())
+    clean, give = data["rows"]
+    assert clean["demo_task"] == "cleaning" and clean["imitated"] is True
+    # The robot executes a cleaning plan well, but the demonstration was a hand-over: not an imitation.
+    assert give["success"] is True and give["demo_task"] == "pick_give" and give["imitated"] is False
+    assert data["with_ground_truth"] == 2 and data["imitated"] == 1
+    assert "1/2 executed the demonstrated sub-task sequence" in capsys.readouterr().out
+    (tmp_path / "groundTruth" / "give.txt").write_text("retract\nreach\n")
+    assert main(argv) == 2
+    out = capsys.readouterr()
+    assert "give.txt" in out.err and "clean.mp4" not in out.out  # refused before anything ran
