@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 
 import numpy as np
 import pytest
@@ -104,3 +105,18 @@ def test_shift_split_rejects_bad_names_and_missing_splits(tiny_dataset, capsys):
     assert main(["shift-split", "--data", str(tiny_dataset), "--split", "val"]) == 2
     err = capsys.readouterr().err
     assert "plain word" in err and "val.split1.bundle" in err
+
+
+def test_shift_split_is_deterministic_for_a_seed(tiny_dataset, tmp_path):
+    twin = tmp_path / "twin"
+    shutil.copytree(tiny_dataset, twin)
+    other = tmp_path / "other"
+    shutil.copytree(tiny_dataset, other)
+    for root, seed in ((tiny_dataset, "4"), (twin, "4"), (other, "5")):
+        assert main(["shift-split", "--data", str(root), "--seed", seed]) == 0
+    for k in range(2):
+        a, b, c = (read_video(r / "videos" / f"v{k}_test_shift.mp4") for r in (tiny_dataset, twin, other))
+        assert np.array_equal(a, b)
+        assert a.shape != c.shape or not np.array_equal(a, c)
+        truth = f"groundTruth/v{k}_test_shift.txt"
+        assert (tiny_dataset / truth).read_text() == (twin / truth).read_text()
