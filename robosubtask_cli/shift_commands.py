@@ -59,6 +59,7 @@ def write_shifted_split(
     """
     import numpy as np
 
+    from robosubtask_env.demonstrator.dataset import atomic_text
     from robosubtask_env.demonstrator.video_writer import write_video
     from segmenter.data import read_bundle, read_ground_truth, split_path
     from segmenter.extract.video import read_video
@@ -79,14 +80,9 @@ def write_shifted_split(
             rng = np.random.default_rng([seed, zlib.crc32(stem.encode())])
             out_frames, out_labels = shift_clip(frames, labels, rng, config)
             write_video(video, out_frames)
-            tmp = truth.with_name(f".{truth.name}.partial")
-            tmp.write_text("\n".join(out_labels) + "\n")
-            tmp.replace(truth)
+            atomic_text(truth, "\n".join(out_labels) + "\n")
         ids.append(new)
-    bundle = split_path(root, name, split_id)
-    tmp = bundle.with_name(f".{bundle.name}.partial")
-    tmp.write_text("".join(f"{i}.txt\n" for i in ids))
-    tmp.replace(bundle)
+    atomic_text(split_path(root, name, split_id), "".join(f"{i}.txt\n" for i in ids))
     return ids
 
 

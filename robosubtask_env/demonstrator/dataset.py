@@ -119,7 +119,8 @@ def output_ids(vid: str, split: str, augment: bool) -> list[str]:
     )
 
 
-def _atomic_text(path: Path, text: str) -> None:
+def atomic_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` under a hidden temporary name, then rename it into place."""
     tmp = path.with_name(f".{path.name}.partial")
     tmp.write_text(text)
     os.replace(tmp, path)
@@ -151,10 +152,10 @@ def _render_job(job: tuple) -> tuple[str, float, dict]:
     for name, frames in copies.items():
         write_video(out / "videos" / f"{name}.mp4", frames)
     meta = {"id": vid, "task": task, "split": split, "seed": demo.seed, "outcome": demo.outcome, **demo.info}
-    _atomic_text(out / "meta" / f"{vid}.json", json.dumps(meta, indent=1, default=float))
+    atomic_text(out / "meta" / f"{vid}.json", json.dumps(meta, indent=1, default=float))
     text = "\n".join(demo.labels) + "\n"
     for name in list(copies)[1:] + [vid]:  # the original's labels last: they mark the video as done
-        _atomic_text(out / "groundTruth" / f"{name}.txt", text)
+        atomic_text(out / "groundTruth" / f"{name}.txt", text)
     return vid, time.perf_counter() - start, demo.outcome
 
 
@@ -205,7 +206,7 @@ def generate_dataset(config: DatasetConfig, progress: bool = True) -> Generation
                 report.skipped.append(vid)
             else:
                 jobs.append((out, task, k, config.seed, splits[vid], cfg))
-    _atomic_text(settings, json.dumps({"content": config.content(), "tasks": list(config.tasks)}, indent=1))
+    atomic_text(settings, json.dumps({"content": config.content(), "tasks": list(config.tasks)}, indent=1))
     start = time.perf_counter()
     bar = None
     if progress:
@@ -237,7 +238,7 @@ def generate_dataset(config: DatasetConfig, progress: bool = True) -> Generation
 
 def _write_index(out: Path, config: DatasetConfig, splits: dict[str, str]) -> None:
     """mapping.txt and the split bundles (listing every id of the configured tasks)."""
-    _atomic_text(out / "mapping.txt", "".join(f"{i} {name}\n" for i, name in enumerate(SUBTASKS)))
+    atomic_text(out / "mapping.txt", "".join(f"{i} {name}\n" for i, name in enumerate(SUBTASKS)))
     for split in ("train", "val", "test"):
         names = [
             f"{i}.txt"
@@ -245,4 +246,4 @@ def _write_index(out: Path, config: DatasetConfig, splits: dict[str, str]) -> No
             if splits[vid] == split
             for i in output_ids(vid, split, config.augment)
         ]
-        _atomic_text(out / "splits" / f"{split}.split1.bundle", "".join(f"{n}\n" for n in names))
+        atomic_text(out / "splits" / f"{split}.split1.bundle", "".join(f"{n}\n" for n in names))
