@@ -5,9 +5,12 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from robosubtask_cli.jsonio import write_json
+from robosubtask_cli.progress import add_quiet_option, progress_bar
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -27,6 +30,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     render.add_argument("--task", default="all", help="a task name or 'all'")
     render.add_argument("--seed", type=int, default=0)
     render.add_argument("--size", type=int, nargs=2, default=(480, 360), metavar=("W", "H"))
+    add_quiet_option(render)
     render.set_defaults(func=_render)
 
 
@@ -63,6 +67,16 @@ def _bench_env(args: argparse.Namespace) -> int:
     return 0
 
 
+def _recorder(frames: list, bar) -> Callable[[Any], None]:
+    """An ``on_step`` callback that keeps each rendered frame and advances the progress bar."""
+
+    def record(env: Any) -> None:
+        frames.append(env.render())
+        bar.update()
+
+    return record
+
+
 def _render(args: argparse.Namespace) -> int:
     """Each task's start and its ground-truth plan executed by the skill library with camera perception."""
     from robosubtask_env.env import RoboSubtaskEnv
@@ -70,16 +84,21 @@ def _render(args: argparse.Namespace) -> int:
     from robosubtask_env.subtasks import TASK_SEQUENCES
     from skills.executor import execute_plan
 
-    for task in _tasks(None if args.task == "all" else [args.task]):
+    tasks = _tasks(None if args.task == "all" else [args.task])
+    for i, task in enumerate(tasks, start=1):
         env = RoboSubtaskEnv(
             task, action_mode="ee_abs", render_mode="rgb_array", render_size=tuple(args.size)
         )
         env.reset(seed=args.seed)
         frames = [env.render()]
-        result = execute_plan(
-            env, TASK_SEQUENCES[task], seed=args.seed, on_step=lambda e, out=frames: out.append(e.render())
-        )
-        env.close()
+        desc = f"render {task} ({i}/{len(tasks)})"
+        with progress_bar(env.spec_task.max_episode_steps, desc, args.quiet, unit="step") as bar:
+            try:
+                result = execute_plan(
+                    env, TASK_SEQUENCES[task], seed=args.seed, on_step=_recorder(frames, bar)
+                )
+            finally:
+                env.close()
         png, mp4 = write_start_and_motion(frames, args.out, task, env.metadata["render_fps"])
         cause = "" if result.success else f" ({result.failure})"
         print(f"{task:<12} success={result.success}{cause}  start {png}  motion {mp4} ({len(frames)} frames)")

@@ -4,7 +4,10 @@ For every video: extract the features, segment them with a trained checkpoint (m
 repetition collapse), turn the frame labels into a plan checked against the task grammar (the task is
 inferred from the steps), execute the plan with the skill library in that task's env on a seeded layout and
 report whether the env's predicates judge it a success. A video whose labels make no valid plan is reported
-with the reason and nothing is executed for it. When the video sits in a dataset folder
+with the reason and nothing is executed for it; so is a video that cannot be read, and the batch goes on.
+The JSON report is rewritten (atomically) after every video, so an interrupted batch keeps its finished
+rows. The exit status is 0 when every video was executed successfully, 1 when one was not, 2 on bad input
+found before the batch starts. When the video sits in a dataset folder
 (``DIR/videos/<id>.mp4`` with ``DIR/groundTruth/<id>.txt``), the plan is also compared with the plan of the
 true labels: ``imitated`` is True only for a successful execution of the demonstrated sub-task sequence (a
 wrong task executed well is a success of the robot, not an imitation).
@@ -32,15 +35,52 @@ def register(subparsers: Any) -> None:
             "the skill library on the layout of --seed (+ i for the i-th video), success judged by the env."
         ),
     )
-    p.add_argument("videos", nargs="+", metavar="VIDEO", help="video files, or folders of videos")
+    p.add_argument("videos", nargs="*", metavar="VIDEO", help="video files, or folders of videos")
+    p.add_argument(
+        "--data", default=None, metavar="DIR", help="take the videos of a dataset split (with --split)"
+    )
+    p.add_argument(
+        "--split", default="test", metavar="NAME", help="split of --data: DIR/splits/NAME.split1.bundle"
+    )
     p.add_argument("--checkpoint", required=True, help="segmenter checkpoint (robosubtask train)")
-    p.add_argument("--seed", type=int, default=0, help="layout seed of the first video (default 0)")
+    p.add_argument("--seed", type=int, default=0, help="layout seed of the first video")
     p.add_argument("--perception", choices=("camera", "ground_truth"), default="camera")
     p.add_argument("--extractor", default="grid", help="feature extractor the checkpoint was trained on")
     p.add_argument("--median-window", type=int, default=3)
     p.add_argument("--library", default=None, metavar="DIR", help="skill library folder (default: built-in)")
     p.add_argument("--json", default=None, metavar="PATH", help="write the per-video report here")
+    p.add_argument(
+        "--video", default=None, metavar="DIR", help="record each execution as DIR/<video name>.mp4"
+    )
     p.set_defaults(func=run_imitate)
+
+
+def checkpoint_path(args: argparse.Namespace) -> str:
+    """The checkpoint to load: ``--checkpoint`` (the shipped default goes here once it exists)."""
+    return args.checkpoint
+
+
+def split_videos(data: str | Path, split: str) -> list[Path]:
+    """The videos of ``split`` of the dataset folder ``data`` (``DIR/videos/<id>.<ext>`` for each
+    ``<id>.txt`` listed in ``DIR/splits/<split>.split1.bundle``).
+
+    Raises:
+        FileNotFoundError: for a missing bundle or a listed video that is not in ``DIR/videos``.
+        ValueError: for an empty bundle.
+    """
+    from segmenter.data import read_bundle, split_path, video_stem
+    from segmenter.extract.video import VIDEO_SUFFIXES
+
+    root = Path(data)
+    out = []
+    for entry in read_bundle(split_path(root, split)):
+        stem = video_stem(entry)
+        found = [root / "videos" / f"{stem}{ext}" for ext in VIDEO_SUFFIXES]
+        found = [f for f in found if f.is_file()]
+        if not found:
+            raise FileNotFoundError(f"video {stem} of split {split} not found in {root / 'videos'}")
+        out.append(found[0])
+    return out
 
 
 def collect_videos(inputs: list[str]) -> list[Path]:
@@ -87,23 +127,39 @@ def imitate_video(
     from skills.plan import PlanError, make_plan
 
     t0 = time.perf_counter()
-    seg = segmenter.segment(_video_features(video, args.extractor), args.median_window, str(video))
-    row: dict[str, Any] = {"video": str(video), "seed": seed, "sequence": seg.sequence}
+    row: dict[str, Any] = {"video": str(video), "seed": seed, "sequence": []}
     if demo is not None:
         row["demo_task"], row["demo_sequence"] = demo
     try:
+        seg = segmenter.segment(_video_features(video, args.extractor), args.median_window, str(video))
+        row["sequence"] = seg.sequence
         plan = make_plan(seg.frame_labels)
-    except PlanError as exc:
-        row.update(task=None, success=False, error=f"no valid plan: {exc}")
+    except (PlanError, ValueError, FileNotFoundError) as exc:
+        cause = "no valid plan" if isinstance(exc, PlanError) else "unreadable video"
+        row.update(task=None, success=False, error=f"{cause}: {exc}")
         if demo is not None:
             row["imitated"] = False
         row["wall_s"] = time.perf_counter() - t0
         return row
-    env = RoboSubtaskEnv(plan.task, action_mode="ee_abs")
+    record = getattr(args, "video", None) is not None
+    env = RoboSubtaskEnv(plan.task, action_mode="ee_abs", render_mode="rgb_array" if record else None)
+    frames: list[Any] = []
     try:
-        result = execute_plan(env, plan, seed=seed, library=library, perception=args.perception)
+        result = execute_plan(
+            env,
+            plan,
+            seed=seed,
+            library=library,
+            perception=args.perception,
+            on_step=(lambda e: frames.append(e.render())) if record else None,
+        )
     finally:
         env.close()
+    if record and frames:
+        from robosubtask_env.demonstrator.video_writer import write_video
+
+        row["recording"] = str(Path(args.video) / f"{video.stem}.mp4")
+        write_video(row["recording"], frames, env.metadata["render_fps"])
     row.update(task=plan.task, success=result.success, error=result.failure, execution=result.to_dict())
     if demo is not None:
         row["imitated"] = bool(result.success and (plan.task, list(plan.steps)) == demo)
@@ -130,8 +186,36 @@ def demonstrated_plan(video: Path) -> tuple[str, list[str]] | None:
     return plan.task, list(plan.steps)
 
 
+def _report(args: argparse.Namespace, rows: list[dict], total: int) -> dict[str, Any]:
+    """The JSON report of the rows done so far (``complete`` once all ``total`` videos are in)."""
+    successes = sum(r["success"] for r in rows)
+    judged = [r for r in rows if "imitated" in r]
+    return {
+        "checkpoint": str(checkpoint_path(args)),
+        "perception": args.perception,
+        "videos": len(rows),
+        "total_videos": total,
+        "complete": len(rows) == total,
+        "successes": successes,
+        "success_rate": successes / len(rows) if rows else 0.0,
+        "with_ground_truth": len(judged),
+        "imitated": sum(r["imitated"] for r in judged),
+        "rows": rows,
+    }
+
+
+def _inputs(args: argparse.Namespace) -> list[Path]:
+    """The videos named on the command line and those of ``--data``'s ``--split``."""
+    if not args.videos and args.data is None:
+        raise ValueError("name demonstration videos (VIDEO...) or a dataset split (--data DIR --split NAME)")
+    videos = collect_videos(args.videos) if args.videos else []
+    if args.data is not None:
+        videos.extend(split_videos(args.data, args.split))
+    return videos
+
+
 def run_imitate(args: argparse.Namespace) -> int:
-    """Run every video, print one line each and a total; 0 on completion, 2 on bad input."""
+    """Run every video, print one line each and a total; 0 if all succeeded, 1 if not, 2 on bad input."""
     if args.json is not None and not Path(args.json).resolve().parent.is_dir():
         print(f"error: folder for --json does not exist: {Path(args.json).resolve().parent}", file=sys.stderr)
         return 2
@@ -139,38 +223,29 @@ def run_imitate(args: argparse.Namespace) -> int:
     from segmenter.inference import Segmenter
     from skills.library import SkillLibrary, default_library
 
-    videos = collect_videos(args.videos)
+    videos = _inputs(args)
     demos = [demonstrated_plan(v) for v in videos]  # bad ground truth fails here, before any execution
-    segmenter = Segmenter.from_checkpoint(args.checkpoint)
+    segmenter = Segmenter.from_checkpoint(checkpoint_path(args))
     library = SkillLibrary.load(args.library) if args.library else default_library()
-    rows = []
+    if args.video is not None:
+        Path(args.video).mkdir(parents=True, exist_ok=True)
+    rows: list[dict[str, Any]] = []
     print(f"{'video':<28} {'task':<11} {'success':>7} {'wall s':>6}  sequence / failure")
     for i, video in enumerate(videos):
         row = imitate_video(video, segmenter, args.seed + i, args, library, demos[i])
         rows.append(row)
+        if args.json:
+            write_json(args.json, _report(args, rows, len(videos)), make_parents=False, indent=1)
         note = row["error"] or " -> ".join(row["sequence"])
         print(
             f"{video.name:<28} {row['task'] or '-':<11} {str(row['success']):>7} {row['wall_s']:>6.1f}  {note}",
             flush=True,
         )
-    successes = sum(r["success"] for r in rows)
-    print(f"{successes}/{len(rows)} videos executed successfully")
-    judged = [r for r in rows if "imitated" in r]
-    imitated = sum(r["imitated"] for r in judged)
-    if judged:
+    report = _report(args, rows, len(videos))
+    print(f"{report['successes']}/{len(rows)} videos executed successfully")
+    if report["with_ground_truth"]:
         print(
-            f"{imitated}/{len(judged)} executed the demonstrated sub-task sequence (videos with ground truth)"
+            f"{report['imitated']}/{report['with_ground_truth']} executed the demonstrated sub-task sequence "
+            "(videos with ground truth)"
         )
-    if args.json:
-        report = {
-            "checkpoint": str(args.checkpoint),
-            "perception": args.perception,
-            "videos": len(rows),
-            "successes": successes,
-            "success_rate": successes / len(rows),
-            "with_ground_truth": len(judged),
-            "imitated": imitated,
-            "rows": rows,
-        }
-        write_json(args.json, report, make_parents=False, indent=1)
-    return 0
+    return 0 if report["successes"] == len(rows) else 1

@@ -7,9 +7,11 @@ dependencies (MuJoCo, torch) inside the command functions so that ``robosubtask 
 from __future__ import annotations
 
 import argparse
+import copy
 import importlib
 import sys
 from collections.abc import Sequence
+from importlib.metadata import PackageNotFoundError, version
 
 #: Modules that contribute sub-commands. A module that fails to import (missing optional extra) is skipped.
 COMMAND_MODULES: tuple[str, ...] = (
@@ -20,12 +22,67 @@ COMMAND_MODULES: tuple[str, ...] = (
     "robosubtask_cli.data_commands",
     "robosubtask_cli.imitate_commands",
     "robosubtask_cli.shift_commands",
+    "robosubtask_cli.recipe",
+    "robosubtask_cli.run_commands",
+    "robosubtask_cli.benchmark_commands",
 )
 
 
+#: What ``robosubtask --help`` says the tool is.
+DESCRIPTION = (
+    "RoboSubtask: human demonstration video -> sub-task plan -> Kinova Gen3 execution, in MuJoCo. "
+    "Commands render and benchmark the task envs, generate demonstration datasets, train and run the "
+    "sub-task segmenter, and execute plans with the skill library. `robosubtask COMMAND --help` for one command."
+)
+#: Exit status of a command ended by Ctrl-C (128 + SIGINT, as shells report it).
+EXIT_INTERRUPTED = 130
+
+
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Every option's help ends with its default, unless the help states one or there is none to state.
+
+    Options written without a help text get one ("default: ..."), so that no default stays hidden.
+    """
+
+    @staticmethod
+    def _has_default(action: argparse.Action) -> bool:
+        default = action.default
+        return not (default is None or default is False or default == argparse.SUPPRESS or default == [])
+
+    def _format_action(self, action: argparse.Action) -> str:
+        if action.help is None and action.option_strings and self._has_default(action):
+            action = copy.copy(action)
+            action.help = "default: %(default)s"
+        return super()._format_action(action)
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if "default" in text.lower() or not self._has_default(action):
+            return text
+        return super()._get_help_string(action)
+
+
+class Parser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` whose help shows the defaults; ``add_subparsers`` makes its children of this
+    class too, so every command's ``--help`` does."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("formatter_class", HelpFormatter)
+        super().__init__(*args, **kwargs)
+
+
+def package_version() -> str:
+    """The installed ``robosubtask`` distribution's version (``unknown`` when run from a bare checkout)."""
+    try:
+        return version("robosubtask")
+    except PackageNotFoundError:
+        return "unknown"
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="robosubtask", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = Parser(prog="robosubtask", description=DESCRIPTION)
+    parser.add_argument("--version", action="version", version=f"%(prog)s {package_version()}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMAND_MODULES:
         try:
             module = importlib.import_module(name)
@@ -45,6 +102,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ValueError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"\ninterrupted: robosubtask {args.command} stopped by Ctrl-C", file=sys.stderr)
+        return EXIT_INTERRUPTED
     return int(code or 0)
 
 

@@ -8,6 +8,7 @@ check, the skill library in the task's env, the env's success predicate.
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,6 +16,7 @@ import pytest
 from robosubtask_cli import imitate_commands
 from robosubtask_cli.main import main
 from robosubtask_env.demonstrator.video_writer import write_video
+from segmenter.extract.video import read_video
 from segmenter.inference import Segmentation
 
 
@@ -70,7 +72,7 @@ def test_imitate_executes_the_inferred_plan(monkeypatch, video, tmp_path, capsys
 def test_imitate_reports_an_invalid_plan_without_executing(monkeypatch, video, tmp_path, capsys):
     _use(monkeypatch, ["reach", "pour", "retract"])  # reach -> pour breaks every task's grammar
     report = tmp_path / "bad.json"
-    assert main(["imitate", str(video), "--checkpoint", "x.pt", "--json", str(report)]) == 0
+    assert main(["imitate", str(video), "--checkpoint", "x.pt", "--json", str(report)]) == 1
     row = json.loads(report.read_text())["rows"][0]
     assert row["success"] is False and row["task"] is None and "no valid plan" in row["error"]
     assert "execution" not in row
@@ -123,3 +125,68 @@ def test_imitate_compares_the_plan_with_the_ground_truth_of_a_dataset_video(monk
     assert main(argv) == 2
     out = capsys.readouterr()
     assert "give.txt" in out.err and "clean.mp4" not in out.out  # refused before anything ran
+
+
+def test_an_unreadable_video_is_a_row_and_the_batch_goes_on(monkeypatch, video, tmp_path, capsys):
+    _use(monkeypatch, ["reach", "wipe", "retract"])
+    broken = tmp_path / "broken.mp4"
+    broken.write_bytes(b"not really an mp4")
+    report = tmp_path / "r.json"
+    argv = ["imitate", str(broken), str(video), "--checkpoint", "x.pt", "--perception", "ground_truth"]
+    assert main([*argv, "--json", str(report), "--video", str(tmp_path / "rec")]) == 1  # one video failed
+    data = json.loads(report.read_text())
+    bad, good = data["rows"]
+    assert bad["success"] is False and "unreadable video" in bad["error"] and "broken.mp4" in bad["error"]
+    assert good["success"] is True and data["complete"] is True and data["successes"] == 1
+    # --video DIR: the executed episode was recorded, the unreadable one has no recording
+    frames = read_video(good["recording"])
+    assert Path(good["recording"]).name == "demo.mp4" and len(frames) == good["execution"]["control_steps"]
+    assert frames.shape[1:] == (360, 480, 3) and frames[-1].std() > 5
+    assert "recording" not in bad and sorted(p.name for p in (tmp_path / "rec").iterdir()) == ["demo.mp4"]
+    assert "1/2 videos executed successfully" in capsys.readouterr().out
+
+
+def test_the_report_keeps_finished_rows_when_a_batch_is_interrupted(monkeypatch, video, tmp_path, capsys):
+    _use(monkeypatch, ["reach", "wipe", "retract"])
+    real = imitate_commands.imitate_video
+    calls = []
+
+    def second_interrupted(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(imitate_commands, "imitate_video", second_interrupted)
+    report = tmp_path / "r.json"
+    argv = ["imitate", str(video), str(video), "--checkpoint", "x.pt", "--perception", "ground_truth"]
+    assert main([*argv, "--json", str(report)]) == 130
+    data = json.loads(report.read_text())
+    assert data["complete"] is False and data["videos"] == 1 and data["total_videos"] == 2
+    assert data["rows"][0]["success"] is True
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []  # no temporary file left
+
+
+def test_imitate_takes_a_dataset_split(monkeypatch, tmp_path, capsys):
+    rng = np.random.default_rng(2)
+    for sub in ("videos", "groundTruth", "splits"):
+        (tmp_path / sub).mkdir()
+    for name in ("a", "b", "c"):
+        write_video(
+            tmp_path / "videos" / f"{name}.mp4", rng.integers(0, 255, (12, 32, 32, 3), dtype=np.uint8)
+        )
+        (tmp_path / "groundTruth" / f"{name}.txt").write_text(
+            "\n".join(["reach"] * 4 + ["wipe"] * 4 + ["retract"] * 4)
+        )
+    (tmp_path / "splits" / "test.split1.bundle").write_text("c.txt\na.txt\n")
+    fake = _use(monkeypatch, ["reach", "wipe", "retract"])
+    report = tmp_path / "r.json"
+    argv = ["imitate", "--data", str(tmp_path), "--split", "test", "--checkpoint", "x.pt"]
+    assert main([*argv, "--perception", "ground_truth", "--json", str(report)]) == 0
+    rows = json.loads(report.read_text())["rows"]
+    assert [Path(r["video"]).name for r in rows] == ["c.mp4", "a.mp4"] and len(fake.calls) == 2
+    assert all(r["imitated"] for r in rows)
+    assert main(["imitate", "--data", str(tmp_path), "--split", "val", "--checkpoint", "x.pt"]) == 2
+    assert "val.split1.bundle" in capsys.readouterr().err
+    assert main(["imitate", "--checkpoint", "x.pt"]) == 2
+    assert "--data DIR" in capsys.readouterr().err

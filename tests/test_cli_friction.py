@@ -1,0 +1,190 @@
+"""Friction a new user met: help texts and defaults, --version, Ctrl-C, plan from `segment --json`,
+unreadable checkpoints and cut-off feature files."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from importlib.metadata import version
+from pathlib import Path
+
+import pytest
+
+from robosubtask_cli.main import build_parser, main
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _subcommands() -> dict[str, argparse.ArgumentParser]:
+    parser = build_parser()
+    action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return dict(action.choices)
+
+
+def test_top_level_help_describes_the_tool_and_version_is_the_package_version(capsys) -> None:
+    with pytest.raises(SystemExit) as done:
+        main(["--help"])
+    assert done.value.code == 0
+    out = capsys.readouterr().out
+    assert "Entry point" not in out and "demonstration video" in out and "Kinova Gen3" in out
+    with pytest.raises(SystemExit) as done:
+        main(["--version"])
+    assert done.value.code == 0
+    assert capsys.readouterr().out.strip() == f"robosubtask {version('robosubtask')}"
+
+
+def test_every_command_help_shows_every_default() -> None:
+    commands = _subcommands()
+    assert {"render", "segment", "plan", "imitate", "execute"} <= set(commands)
+    for name, sub in commands.items():
+        text = " ".join(sub.format_help().split())
+        for action in sub._actions:
+            default = action.default
+            if not action.option_strings or default is None or default is False or default == []:
+                continue
+            if default == argparse.SUPPRESS:
+                continue
+            shown = str(default) if not isinstance(default, tuple | list) else str(default[0])
+            assert shown in text, f"`robosubtask {name} --help` hides the default of {action.dest}"
+        # an option whose help already names its default is not told it twice
+        assert "(default: 10) (default" not in text
+
+
+def test_ctrl_c_in_a_command_is_one_line_and_exit_130(monkeypatch, tmp_path, capsys) -> None:
+    def interrupted(self, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr("robosubtask_env.env.RoboSubtaskEnv.reset", interrupted)
+    assert main(["render", "--task", "cleaning", "--out", str(tmp_path), "--quiet"]) == 130
+    err = capsys.readouterr().err.strip()
+    assert err.splitlines() == ["interrupted: robosubtask render stopped by Ctrl-C"]
+    assert not list(tmp_path.iterdir())
+
+
+def test_ctrl_c_as_a_real_signal_in_a_subprocess(tmp_path) -> None:
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    cmd = [sys.executable, "-m", "robosubtask_cli.main", "rollout", "--task", "pick_pour", "--episodes", "50"]
+    proc = subprocess.Popen(
+        cmd, cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    try:
+        time.sleep(8.0)  # well inside the command (imports done, episodes running)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err
+    assert err.strip().splitlines()[-1] == "interrupted: robosubtask rollout stopped by Ctrl-C"
+
+
+CLEAN_FRAMES = ["Reach"] * 5 + ["wipe"] * 6 + ["Withdraw"] * 4
+GIVE_FRAMES = ["reach"] * 3 + ["pick"] * 3 + ["give"] * 3 + ["retract"] * 3
+
+
+def _segment_json(path: Path, videos: dict[str, list[str]]) -> Path:
+    """The JSON `robosubtask segment --json` writes: {name: {"frame_labels", "sequence"}}."""
+    data = {
+        name: {"frame_labels": labels, "sequence": sorted(set(labels))} for name, labels in videos.items()
+    }
+    path.write_text(json.dumps(data), encoding="utf-8")
+    return path
+
+
+def test_plan_reads_the_json_of_segment(tmp_path, capsys) -> None:
+    one = _segment_json(tmp_path / "seg.json", {"clean_07": CLEAN_FRAMES})
+    assert main(["plan", str(one)]) == 0
+    plan = json.loads(capsys.readouterr().out)
+    assert plan["task"] == "cleaning" and plan["steps"] == ["reach", "wipe", "retract"]
+    assert [s["start"] for s in plan["segments"]] == [0, 5, 11]
+
+    several = _segment_json(tmp_path / "two.json", {"clean_07": CLEAN_FRAMES, "give_02": GIVE_FRAMES})
+    assert main(["plan", str(several)]) == 2
+    err = capsys.readouterr().err
+    assert "2 videos" in err and "--video" in err and "give_02" in err
+    assert main(["plan", str(several), "--video", "give_02", "--task", "pick_give"]) == 0
+    assert json.loads(capsys.readouterr().out)["steps"] == ["reach", "pick", "give", "retract"]
+    assert main(["plan", str(several), "--video", "nope"]) == 2
+    assert "no video 'nope'" in capsys.readouterr().err
+
+    (tmp_path / "other.json").write_text('{"task": "cleaning"}')
+    assert main(["plan", str(tmp_path / "other.json")]) == 2
+    assert "segment --json" in capsys.readouterr().err
+    (tmp_path / "cut.json").write_text('{"clean_07": {"frame_labels": ["reach", ')
+    assert main(["plan", str(tmp_path / "cut.json")]) == 2
+    assert "not valid JSON" in capsys.readouterr().err
+    text = tmp_path / "labels.txt"
+    text.write_text("\n".join(CLEAN_FRAMES))
+    assert main(["plan", str(text)]) == 0  # plain label files as before
+    capsys.readouterr()
+    assert main(["plan", str(text), "--video", "x"]) == 2
+    assert "applies to the JSON" in capsys.readouterr().err
+
+
+def test_execute_runs_a_plan_file_and_reports(tmp_path, capsys) -> None:
+    labels = tmp_path / "labels.txt"
+    labels.write_text("\n".join(CLEAN_FRAMES))
+    assert main(["plan", str(labels)]) == 0
+    plan = tmp_path / "plan.json"
+    plan.write_text(capsys.readouterr().out)
+    report, video = tmp_path / "run.json", tmp_path / "run.mp4"
+    argv = ["execute", str(plan), "--seed", "4", "--perception", "ground_truth", "--quiet"]
+    assert main([*argv, "--json", str(report), "--video", str(video)]) == 0
+    out = capsys.readouterr().out
+    assert "cleaning seed 4: success=True" in out
+    data = json.loads(report.read_text())
+    assert data["success"] is True and data["seed"] == 4 and data["task"] == "cleaning"
+    assert [s["skill"] for s in data["steps"]] == ["reach", "wipe", "retract"]
+    from segmenter.extract.video import read_video
+
+    frames = read_video(video)
+    assert len(frames) == data["control_steps"] + 1 and frames[0].std() > 5
+
+
+def test_execute_exit_codes_for_a_failed_run_and_bad_input(tmp_path, capsys) -> None:
+    from skills.library import default_library
+    from skills.primitives import Retract
+
+    plan = tmp_path / "plan.json"
+    plan.write_text(json.dumps({"task": "pick_give", "steps": ["reach", "pick", "give", "retract"]}))
+    library = default_library()  # a reach that must finish in 0.1 s cannot: the run fails, exit 1
+    reach = library.get("reach")
+    library.add(type(reach)(dmps=reach.dmps, params={**reach.params, "timeout_s": 0.1}), replace=True)
+    assert isinstance(library.get("retract"), Retract)
+    library.save(tmp_path / "lib")
+    argv = ["execute", str(plan), "--perception", "ground_truth", "--library", str(tmp_path / "lib")]
+    assert main([*argv, "--json", str(tmp_path / "r.json")]) == 1
+    assert "success=False" in capsys.readouterr().out
+    data = json.loads((tmp_path / "r.json").read_text())
+    assert data["success"] is False and data["failed_step"] == "0:reach"
+
+    bad = tmp_path / "bad.json"
+    for content, message in (
+        ('{"task": "pick_give", "steps": ["reach", "give"]}', "bad.json"),
+        ('{"steps": "reach"}', "is not a plan"),
+        ("reach\npick\n", "is not a plan"),
+    ):
+        bad.write_text(content)
+        assert main(["execute", str(bad)]) == 2
+        assert message in capsys.readouterr().err
+    assert main(["execute", str(tmp_path / "missing.json")]) == 2
+    assert "plan file not found" in capsys.readouterr().err
+    assert main(["execute", str(plan), "--video", str(tmp_path / "no" / "x.mp4")]) == 2
+    assert "folder for --video" in capsys.readouterr().err
+
+
+def test_render_shows_progress_on_a_terminal_only(monkeypatch, tmp_path, capsys) -> None:
+    argv = ["render", "--task", "cleaning", "--out", str(tmp_path), "--size", "64", "48"]
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+    assert main(argv) == 0
+    assert "render cleaning (1/1)" in capsys.readouterr().err
+    assert main([*argv, "--quiet"]) == 0
+    assert capsys.readouterr().err == ""
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: False)  # piped: no bar either
+    assert main(argv) == 0
+    assert capsys.readouterr().err == ""
