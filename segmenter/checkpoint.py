@@ -42,6 +42,20 @@ def save_checkpoint(path: str | Path, payload: dict[str, Any]) -> Path:
     return path
 
 
+def _unreadable_reason(exc: Exception, path: Path) -> str:
+    """One line saying why ``torch.load`` could not read ``path`` as a checkpoint."""
+    if path.stat().st_size == 0:
+        return "the file is empty"
+    with path.open("rb") as fh:
+        if fh.read(6) == b"\x93NUMPY":
+            return "a NumPy .npy array, e.g. a feature file"
+    if isinstance(exc, RuntimeError) and "zip archive" in str(exc):
+        return "a cut-off or corrupt PyTorch file"
+    if "Weights only load failed" in str(exc):
+        return "a pickle of other objects than a checkpoint's tensors and plain values"
+    return f"not a PyTorch file: {type(exc).__name__}"
+
+
 def load_checkpoint(path: str | Path) -> dict[str, Any]:
     """Load and check a checkpoint written by :func:`save_checkpoint`.
 
@@ -55,7 +69,8 @@ def load_checkpoint(path: str | Path) -> dict[str, Any]:
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # noqa: BLE001 - any unpickling failure means "not a checkpoint"
-        raise ValueError(f"{path} is not a readable segmenter checkpoint: {exc}") from exc
+        # torch's own message is many lines and advises weights_only=False, i.e. running untrusted code.
+        raise ValueError(f"{path} is not a segmenter checkpoint ({_unreadable_reason(exc, path)})") from None
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise ValueError(f"{path} is not a segmenter checkpoint (format {FORMAT})")
     missing = [k for k in REQUIRED if k not in payload]

@@ -110,7 +110,18 @@ def load_feature_file(path: str | Path) -> np.ndarray:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"feature file not found: {path}")
-    arr = np.load(path)
+    try:
+        arr = np.load(path, allow_pickle=False)
+    except (ValueError, EOFError, OSError) as exc:  # numpy's messages do not name the file
+        if path.stat().st_size == 0:
+            what = "is empty"
+        elif "pickle" in str(exc):  # numpy would advise allow_pickle, i.e. running the file's code
+            what = "is not a .npy array"
+        else:
+            what = f"is cut off or not a .npy array ({exc})"
+        raise ValueError(f"feature file {path} {what}; re-run `robosubtask features` for it") from None
+    if not isinstance(arr, np.ndarray):
+        raise ValueError(f"feature file {path} is not one .npy array (an .npz archive?)")
     if arr.ndim != 2 or arr.shape[1] == 0:
         raise ValueError(f"{path}: features must have shape (D, T) with T > 0, got {arr.shape}")
     arr = arr.astype(np.float32, copy=False)
@@ -146,8 +157,9 @@ def split_path(root: str | Path, split: str, split_id: int = 1) -> Path:
 
 
 def has_split(root: str | Path, split: str, split_id: int = 1) -> bool:
-    """Whether the bundle of ``split`` exists."""
-    return split_path(root, split, split_id).is_file()
+    """Whether the bundle of ``split`` exists and lists a video (a tiny dataset may have an empty one)."""
+    path = split_path(root, split, split_id)
+    return path.is_file() and bool(path.read_text().strip())
 
 
 def load_split(root: str | Path, split: str, classes: list[str], split_id: int = 1) -> list[Video]:

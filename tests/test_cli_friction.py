@@ -188,3 +188,83 @@ def test_render_shows_progress_on_a_terminal_only(monkeypatch, tmp_path, capsys)
     monkeypatch.setattr(sys.stderr, "isatty", lambda: False)  # piped: no bar either
     assert main(argv) == 0
     assert capsys.readouterr().err == ""
+
+
+@pytest.fixture(scope="module")
+def tiny_dataset(tmp_path_factory) -> tuple[Path, Path]:
+    """A synthetic feature dataset and a one-epoch, tiny checkpoint trained on it."""
+    root = tmp_path_factory.mktemp("synth")
+    data, ckpt = root / "data", root / "tiny.pt"
+    assert main(["synth-data", "--out", str(data), "--per-task", "3"]) == 0
+    argv = [
+        "train",
+        "--data",
+        str(data),
+        "--epochs",
+        "1",
+        "--stages",
+        "1",
+        "--layers",
+        "2",
+        "--channels",
+        "8",
+    ]
+    assert main([*argv, "--quiet", "--out", str(ckpt)]) == 0
+    return data, ckpt
+
+
+def _cut(path: Path, keep: float) -> None:
+    data = path.read_bytes()
+    path.write_bytes(data[: int(len(data) * keep)])
+
+
+def test_cut_off_feature_files_are_named(tiny_dataset, tmp_path, capsys) -> None:
+    import shutil
+
+    data, ckpt = tiny_dataset
+    capsys.readouterr()
+    copy = tmp_path / "data"
+    shutil.copytree(data, copy)
+    test_video = (copy / "splits" / "test.split1.bundle").read_text().split()[0].removesuffix(".txt")
+    half = copy / "features" / f"{test_video}.npy"
+    _cut(half, 0.5)
+    assert main(["evaluate", "--data", str(copy), "--checkpoint", str(ckpt)]) == 2
+    err = capsys.readouterr().err
+    assert str(half) in err and "cut off" in err and len(err.strip().splitlines()) == 1
+    assert main(["segment", str(half), "--checkpoint", str(ckpt)]) == 2
+    assert str(half) in capsys.readouterr().err
+    half.write_bytes(b"")  # an empty file: was an uncaught EOFError
+    assert main(["segment", str(half), "--checkpoint", str(ckpt)]) == 2
+    assert f"feature file {half} is empty" in capsys.readouterr().err
+    train_video = (copy / "splits" / "train.split1.bundle").read_text().split()[0].removesuffix(".txt")
+    header_only = copy / "features" / f"{train_video}.npy"
+    _cut(header_only, 0.001)
+    assert (
+        main(["train", "--data", str(copy), "--epochs", "1", "--quiet", "--out", str(tmp_path / "x.pt")]) == 2
+    )
+    assert str(header_only) in capsys.readouterr().err
+    assert not (tmp_path / "x.pt").exists()
+
+
+def test_a_file_that_is_not_a_checkpoint_is_one_line_without_unsafe_advice(tiny_dataset, tmp_path, capsys):
+    import torch
+
+    data, _ = tiny_dataset
+    features = next((data / "features").glob("*.npy"))
+    notes, empty, other, cut = (tmp_path / n for n in ("notes.pt", "empty.pt", "other.pt", "cut.pt"))
+    notes.write_text("hello")
+    empty.write_bytes(b"")
+    torch.save({"model": argparse.Namespace(x=1)}, other)  # a pickle of arbitrary objects
+    cut.write_bytes(tiny_dataset[1].read_bytes()[:2000])
+    for path, reason in (
+        (notes, "not a PyTorch file"),
+        (empty, "empty"),
+        (other, "other objects"),
+        (cut, "cut-off or corrupt"),
+        (features, "NumPy .npy array"),
+    ):
+        assert main(["segment", str(features), "--checkpoint", str(path)]) == 2
+        err = capsys.readouterr().err
+        assert err.strip().splitlines() == [err.strip()], err
+        assert f"{path} is not a segmenter checkpoint" in err and reason in err
+        assert "weights_only" not in err and "allow_pickle" not in err
