@@ -327,7 +327,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "input",
         nargs="+",
-        help="a (2048, T) .npy, an RGB + flow .npy pair, a features folder, or a video (.mp4)",
+        help="a (D, T) .npy, an RGB + flow .npy pair, a features folder, or a video (.mp4). D is the "
+        "checkpoint's feature size: 1536 for the default grid extractor's RGB + flow features (768 + 768), "
+        "2048 for i3d (1024 + 1024) and for synth-data",
     )
     p.add_argument(
         "--extractor", default="grid", help="feature extractor for a video input (as for `features`)"
