@@ -29,6 +29,14 @@ def register(subparsers: Any) -> None:
     gen.add_argument("--test-fraction", type=float, default=0.2)
     gen.add_argument("--val-fraction", type=float, default=0.1)
     gen.add_argument("--no-augment", action="store_true", help="no flipped / brightened training copies")
+    gen.add_argument(
+        "--variation",
+        default="default",
+        help="variation profile: default (training ranges), heldout (outside them: camera moved 2-5 cm and "
+        "turned 2-4 deg, other light, 3-6 distractors, speed x0.7/x1.4, other skin, sleeve and table colours) "
+        "or a JSON file of ranges; other than default, the videos <task>_<k>_<profile> go only to the splits "
+        "<profile> and <profile>_val (--val-fraction of them)",
+    )
     gen.add_argument("--quiet", action="store_true", help="no progress bar")
     gen.set_defaults(func=run_generate)
 
@@ -83,6 +91,7 @@ def run_generate(args: argparse.Namespace) -> int:
         val_fraction=args.val_fraction,
         augment=not args.no_augment,
         workers=args.workers,
+        variation=args.variation,
     )
     report = generate_dataset(config, progress=not args.quiet)
     summary = {

@@ -14,22 +14,33 @@ from robosubtask_env.demonstrator.dataset import (
 )
 from robosubtask_env.demonstrator.demonstrate import FPS, Demonstration, record_demonstration
 from robosubtask_env.demonstrator.hand import HandStyle
+from robosubtask_env.demonstrator.profiles import HELDOUT_PROFILE, PROFILES, load_variation_profile
 from robosubtask_env.demonstrator.trajectory import HandPose, Segment, Trajectory, min_jerk
-from robosubtask_env.demonstrator.variation import Variation, sample_variation
+from robosubtask_env.demonstrator.variation import (
+    DEFAULT_PROFILE,
+    Variation,
+    VariationProfile,
+    sample_variation,
+)
 from robosubtask_env.demonstrator.video_writer import write_video
 
 __all__ = [
+    "DEFAULT_PROFILE",
     "FPS",
     "DatasetConfig",
     "Demonstration",
     "GenerationReport",
     "HandPose",
+    "HELDOUT_PROFILE",
     "HandStyle",
+    "PROFILES",
     "Segment",
     "Trajectory",
     "Variation",
+    "VariationProfile",
     "assign_splits",
     "generate_dataset",
+    "load_variation_profile",
     "min_jerk",
     "record_demonstration",
     "sample_variation",

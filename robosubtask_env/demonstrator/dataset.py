@@ -7,7 +7,11 @@
 
 Video ids are ``<task>_<k>`` (k = 0000, 0001, ...); video k of a task is drawn from the seed
 ``(seed, task, k)`` alone, so the same seed gives the same dataset for any worker count and any
-interruption. Per task, a seeded shuffle holds out ``test_fraction`` of the videos as the test split and
+interruption. Under a variation profile other than ``default`` (``variation``, e.g. ``heldout``) the videos
+are ``<task>_<k>_<profile>``, drawn from seeds of their own, with no augmented copies, and go only to the splits
+``<profile>`` and ``<profile>_val`` (``val_fraction`` of them), settings in ``dataset_<profile>.json``: such a
+set never feeds training or feature statistics and may share a folder with a training set. Otherwise, per
+task, a seeded shuffle holds out ``test_fraction`` of the videos as the test split and
 ``val_fraction`` as the validation split, neither augmented; each training video also gets a horizontally
 flipped copy (``<id>_flip``) and a brightness-scaled copy (``<id>_bright``), as in the paper, and a copy
 seen from a changed camera view (``<id>_view``, :func:`~robosubtask_env.demonstrator.augment.view_change`). Every file is
@@ -21,11 +25,15 @@ import json
 import multiprocessing as mp
 import os
 import time
+import zlib
 from dataclasses import asdict, dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
+from robosubtask_env.demonstrator.profiles import load_variation_profile
+from robosubtask_env.demonstrator.variation import DEFAULT_PROFILE, VariationProfile
 from robosubtask_env.subtasks import SUBTASKS, TASK_NAMES
 
 #: Settings that change the videos; resuming into a folder made with other values is refused.
@@ -46,6 +54,8 @@ class DatasetConfig:
         augment: add flipped, brightness-scaled and view-changed copies of training videos.
         brightness: range of the brightness factor of the ``_bright`` copy.
         workers: processes rendering in parallel.
+        variation: variation profile, a name (``default``, ``heldout``) or a JSON file (see
+            :mod:`~robosubtask_env.demonstrator.profiles`); other than ``default``: a held-out set.
     """
 
     out: Path
@@ -59,8 +69,10 @@ class DatasetConfig:
     augment: bool = True
     brightness: tuple[float, float] = (0.6, 1.4)
     workers: int = 1
+    variation: str = "default"
 
     def __post_init__(self) -> None:
+        self.profile  # noqa: B018 - loads (and checks) the profile now rather than in a worker
         if self.per_task < 1:
             raise ValueError(f"per_task must be >= 1, got {self.per_task}")
         unknown = [t for t in self.tasks if t not in TASK_NAMES]
@@ -75,21 +87,48 @@ class DatasetConfig:
         if not 0 < self.brightness[0] <= self.brightness[1]:
             raise ValueError(f"brightness range must be positive and ordered, got {self.brightness}")
 
+    @cached_property
+    def profile(self) -> VariationProfile:
+        return load_variation_profile(self.variation)
+
+    @property
+    def held_out(self) -> str | None:
+        """The profile's name when it is not the training one (its videos form a held-out set)."""
+        profile = self.profile
+        return None if profile == DEFAULT_PROFILE else profile.name
+
     def content(self) -> dict[str, object]:
         d = asdict(self)
-        return {k: (list(d[k]) if isinstance(d[k], tuple) else d[k]) for k in CONTENT_KEYS}
+        out = {k: (list(d[k]) if isinstance(d[k], tuple) else d[k]) for k in CONTENT_KEYS}
+        if self.held_out:  # only then, so folders written before profiles existed still resume
+            out["variation"] = json.loads(json.dumps(asdict(self.profile)))
+        return out
+
+    def split_names(self) -> tuple[str, ...]:
+        """The splits this configuration writes."""
+        return (self.held_out, f"{self.held_out}_val") if self.held_out else ("train", "val", "test")
 
 
-def video_id(task: str, k: int) -> str:
-    return f"{task}_{k:04d}"
+def video_id(task: str, k: int, held_out: str | None = None) -> str:
+    return f"{task}_{k:04d}" + (f"_{held_out}" if held_out else "")
 
 
 def assign_splits(config: DatasetConfig) -> dict[str, str]:
     """Video id -> ``train``, ``val`` or ``test``: one seeded shuffle per task (each task's split does not
     depend on which other tasks are generated). A task gets at least one test video once it has 2 videos and
-    at least one validation video once it has 3."""
+    at least one validation video once it has 3. A held-out profile's videos go to ``<profile>_val``
+    (``val_fraction`` of them, at least one once there are 2) and ``<profile>``."""
     out: dict[str, str] = {}
     n = config.per_task
+    name = config.held_out
+    if name:
+        for task in config.tasks:
+            rng = np.random.default_rng(np.random.SeedSequence([config.seed, sum(map(ord, task)), 7919]))
+            order = rng.permutation(n)
+            n_val = max(1, round(config.val_fraction * n)) if n >= 2 and config.val_fraction > 0 else 0
+            for rank, k in enumerate(order):
+                out[video_id(task, int(k), name)] = f"{name}_val" if rank < n_val else name
+        return out
     for task in config.tasks:
         rng = np.random.default_rng(np.random.SeedSequence([config.seed, sum(map(ord, task)), 7919]))
         order = rng.permutation(n)
@@ -101,9 +140,11 @@ def assign_splits(config: DatasetConfig) -> dict[str, str]:
     return out
 
 
-def video_seed(seed: int, task: str, k: int) -> int:
-    """The seed of video ``k`` of ``task``: a pure function of the master seed."""
-    return int(np.random.SeedSequence([seed, sum(map(ord, task)), k]).generate_state(1)[0])
+def video_seed(seed: int, task: str, k: int, held_out: str | None = None) -> int:
+    """The seed of video ``k`` of ``task``: a pure function of the master seed (and of a held-out profile's
+    name, so a held-out set never repeats a training video's draw)."""
+    salt = [zlib.crc32(held_out.encode())] if held_out else []
+    return int(np.random.SeedSequence([seed, sum(map(ord, task)), k, *salt]).generate_state(1)[0])
 
 
 #: Name endings of the augmented copies of a training video.
@@ -140,8 +181,11 @@ def _render_job(job: tuple) -> tuple[str, float, dict]:
     from robosubtask_env.demonstrator.video_writer import write_video
 
     start = time.perf_counter()
-    vid = video_id(task, k)
-    demo = record_demonstration(task, video_seed(seed, task, k), cfg["width"], cfg["height"])
+    profile, held_out = cfg["profile"], cfg["held_out"]
+    vid = video_id(task, k, held_out)
+    demo = record_demonstration(
+        task, video_seed(seed, task, k, held_out), cfg["width"], cfg["height"], profile=profile
+    )
     copies = {vid: demo.frames}
     if cfg["augment"] and split == "train":
         rng = np.random.default_rng(video_seed(seed, task, k) + 1)
@@ -183,7 +227,7 @@ def generate_dataset(config: DatasetConfig, progress: bool = True) -> Generation
     out = Path(config.out)
     for sub in ("videos", "groundTruth", "meta", "splits"):
         (out / sub).mkdir(parents=True, exist_ok=True)
-    settings = out / "dataset.json"
+    settings = out / (f"dataset_{config.held_out}.json" if config.held_out else "dataset.json")
     if settings.is_file():
         old = json.loads(settings.read_text())
         if old.get("content") != config.content():
@@ -198,10 +242,12 @@ def generate_dataset(config: DatasetConfig, progress: bool = True) -> Generation
         "height": config.height,
         "augment": config.augment,
         "brightness": config.brightness,
+        "profile": config.profile,
+        "held_out": config.held_out,
     }
     for task in config.tasks:
         for k in range(config.per_task):
-            vid = video_id(task, k)
+            vid = video_id(task, k, config.held_out)
             if _is_done(out, output_ids(vid, splits[vid], config.augment)):
                 report.skipped.append(vid)
             else:
@@ -239,7 +285,7 @@ def generate_dataset(config: DatasetConfig, progress: bool = True) -> Generation
 def _write_index(out: Path, config: DatasetConfig, splits: dict[str, str]) -> None:
     """mapping.txt and the split bundles (listing every id of the configured tasks)."""
     atomic_text(out / "mapping.txt", "".join(f"{i} {name}\n" for i, name in enumerate(SUBTASKS)))
-    for split in ("train", "val", "test"):
+    for split in config.split_names():
         names = [
             f"{i}.txt"
             for vid in sorted(splits)

@@ -19,7 +19,13 @@ from robosubtask_env.cameras import CameraRig
 from robosubtask_env.catalog import get_kind
 from robosubtask_env.demonstrator.plans import SceneFacts, build_trajectory
 from robosubtask_env.demonstrator.trajectory import Event, Trajectory
-from robosubtask_env.demonstrator.variation import Variation, sample_distractors, sample_variation
+from robosubtask_env.demonstrator.variation import (
+    DEFAULT_PROFILE,
+    Variation,
+    VariationProfile,
+    sample_distractors,
+    sample_variation,
+)
 from robosubtask_env.demonstrator.world import DemoWorld, build_demo_model
 from robosubtask_env.dirt import DirtTracker
 from robosubtask_env.task import sample_layout
@@ -51,6 +57,20 @@ class Demonstration:
     labels: list[str]
     outcome: dict[str, float | bool]
     info: dict[str, object] = field(default_factory=dict)
+
+
+def _profile_info(profile: VariationProfile, v: Variation) -> dict[str, object]:
+    """What a non-default profile drew (recorded in the dataset's meta files)."""
+    return {
+        "profile": profile.name,
+        "camera_shift_m": round(float(np.linalg.norm(v.camera_shift)), 4),
+        "camera_tilt_deg": round(float(np.rad2deg(np.linalg.norm(v.camera_tilt))), 3),
+        "light_scale": [round(x, 3) for x in v.light_scale],
+        "ambient": round(v.ambient, 3),
+        "skin_rgb": [round(x, 3) for x in v.style.skin_rgba[:3]],
+        "sleeve_rgb": [round(x, 3) for x in v.style.sleeve_rgba[:3]],
+        "table_rgb": None if v.table_rgba is None else [round(x, 3) for x in v.table_rgba[:3]],
+    }
 
 
 def _sample_mop_pose(
@@ -150,11 +170,18 @@ def _outcome(world: DemoWorld) -> dict[str, float | bool]:
 
 
 def record_demonstration(
-    task: str, seed: int, width: int = 160, height: int = 120, render: bool = True
+    task: str,
+    seed: int,
+    width: int = 160,
+    height: int = 120,
+    render: bool = True,
+    profile: VariationProfile = DEFAULT_PROFILE,
 ) -> Demonstration:
     """Simulate and render one demonstration of ``task`` drawn from ``seed``.
 
-    ``render=False`` runs the same simulation (same labels, same outcome) without images.
+    ``render=False`` runs the same simulation (same labels, same outcome) without images. ``profile`` gives
+    the ranges of the hand, speed, light, camera and clutter variation (default: the training ranges; see
+    :func:`~robosubtask_env.demonstrator.profiles.load_variation_profile`).
 
     Raises:
         ValueError: for an unknown task or an image size outside 16..640 x 16..480 (even numbers).
@@ -163,7 +190,7 @@ def record_demonstration(
     if not (16 <= width <= 640 and 16 <= height <= 480) or width % 2 or height % 2:
         raise ValueError(f"image size {width}x{height}: width 16-640 and height 16-480, both even")
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), sum(map(ord, task))]))
-    variation: Variation = sample_variation(rng)
+    variation: Variation = sample_variation(rng, profile)
     layout = sample_layout(spec, rng)
     extra = {"mop": _sample_mop_pose(layout.poses["dirt"], rng)} if spec.start_holding else {}
     poses = {**layout.poses, **extra}
@@ -217,6 +244,7 @@ def record_demonstration(
         "speed": variation.speed,
         "hand_scale": variation.style.scale,
         "distractors": len(distractors),
+        **(_profile_info(profile, variation) if profile != DEFAULT_PROFILE else {}),
         "spans": [(label, round(t0, 3), round(t1, 3)) for label, t0, t1 in traj.label_spans()],
     }
     return Demonstration(task, int(seed), frames, labels, _outcome(world), info)

@@ -81,6 +81,8 @@ def build_demo_model(
         model.light_diffuse[light] *= scale
         model.light_pos[light] += np.asarray(variation.light_shift)
     model.vis.headlight.ambient[:] = variation.ambient
+    if variation.table_rgba is not None:  # profiles other than the training one may recolour the table
+        model.geom_rgba[model.geom("table_top").id] = variation.table_rgba
     cam = model.camera("demo").id
     model.cam_pos[cam] += np.asarray(variation.camera_shift)
     quat = np.empty(4)
