@@ -127,7 +127,13 @@ def cmd_train(args: argparse.Namespace) -> int:
         loss = dataclasses.replace(loss, gamma=0.0)
     mc = ModelConfig.defaults(args.model, train[0].features.shape[0], len(classes), **_model_overrides(args))
     result = train_segmenter(train, val, classes, mc, loss, grammar_mask(classes), _train_config(args))
-    save_checkpoint(args.out, {**result.payload, "history": result.history})
+    from importlib.metadata import version
+
+    from segmenter.extract.pipeline import dataset_extractor
+
+    provenance = {"extractor": dataset_extractor(args.data), "version": version("robosubtask")}
+    extra = getattr(args, "payload_extra", None) or {}  # e.g. the recipe, from `make-checkpoint`
+    save_checkpoint(args.out, {**result.payload, "history": result.history, **provenance, **extra})
     best = result.payload["val_scores"]
     print(
         f"saved {args.out}: best epoch {result.payload['best_epoch']} of {len(result.history)}, validation "

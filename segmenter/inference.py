@@ -33,15 +33,33 @@ class Segmenter:
         self.std = np.asarray(payload["std"], dtype=np.float32)
         self.sample_rate = int(payload["sample_rate"])
         self.transition_mask = np.asarray(payload["transition_mask"], dtype=np.float32)
+        #: The feature extractor the model was trained on (checkpoints before this field: ``grid``).
+        self.extractor: str = str(payload.get("extractor", "grid"))
+        self.recipe: dict | None = payload.get("recipe")
         self.device = torch.device(device)
         self.model: MultiStageModel = build_model(dict(payload["model_config"]))
         self.model.load_state_dict(payload["state_dict"])
         self.model.to(self.device).eval()
 
     @classmethod
-    def from_checkpoint(cls, path: str | Path, device: str | torch.device = "cpu") -> Segmenter:
-        """Load a checkpoint file (see :func:`segmenter.checkpoint.load_checkpoint`)."""
-        return cls(load_checkpoint(path), device, source=str(path))
+    def from_checkpoint(
+        cls, path: str | Path | None = None, device: str | torch.device = "cpu", extractor: str | None = None
+    ) -> Segmenter:
+        """Load a checkpoint file (see :func:`segmenter.checkpoint.load_checkpoint`); ``None``: the shipped one.
+
+        Raises:
+            ValueError: if ``extractor`` is given and is not the one the checkpoint was trained on.
+        """
+        if path is None:
+            from .shipped import default_checkpoint
+
+            path = default_checkpoint()
+        seg = cls(load_checkpoint(path), device, source=str(path))
+        if extractor is not None and extractor != seg.extractor:
+            raise ValueError(
+                f"checkpoint {path} expects features of the {seg.extractor!r} extractor, not {extractor!r}"
+            )
+        return seg
 
     @property
     def input_dim(self) -> int:

@@ -14,8 +14,11 @@ def plot_segmentation(
     predictions: Mapping[str, Sequence[str]],
     classes: Sequence[str],
     title: str = "",
+    first_row: str = "ground truth",
 ) -> Path:
     """Write a PNG with one colour bar per row (ground truth first) and a legend of ``classes``.
+
+    ``first_row`` names the first bar (e.g. "demonstrated", or "prediction" when there is no truth).
 
     Raises:
         ValueError: if a prediction's length differs from the ground truth's.
@@ -29,7 +32,7 @@ def plot_segmentation(
     from matplotlib.patches import Patch
 
     index = {c: i for i, c in enumerate(classes)}
-    rows = [("ground truth", ground_truth), *predictions.items()]
+    rows = [(first_row, ground_truth), *predictions.items()]
     for name, seq in rows:
         if len(seq) != len(ground_truth):
             raise ValueError(f"prediction {name!r} has {len(seq)} frames, ground truth {len(ground_truth)}")

@@ -8,14 +8,23 @@ outcome and duration, and a failure cause.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 from skills.library import SkillLibrary, default_library
+from skills.monitor import check_postcondition
 from skills.plan import Plan, make_plan
-from skills.primitives import Binding, CameraGoals, ExecutionContext, GroundTruthGoals, SkillOutcome
+from skills.primitives import (
+    Binding,
+    CameraGoals,
+    ExecutionContext,
+    GroundTruthGoals,
+    SkillFailure,
+    SkillOutcome,
+)
 
 __all__ = ["PERCEPTION_MODES", "STEP_BINDINGS", "ExecutionResult", "execute_plan"]
 
@@ -52,6 +61,8 @@ class ExecutionResult:
     plan: tuple[str, ...]
     perception: str
     outcomes: list[SkillOutcome] = field(default_factory=list)
+    #: Per executed step, how many times it was retried (0 or 1).
+    retries: list[int] = field(default_factory=list)
     predicates: dict[str, Any] = field(default_factory=dict)
     success: bool = False
     failure: str | None = None
@@ -64,7 +75,9 @@ class ExecutionResult:
             "task": self.task,
             "plan": list(self.plan),
             "perception": self.perception,
-            "steps": [o.to_dict() for o in self.outcomes],
+            "steps": [
+                {**o.to_dict(), "retries": r} for o, r in zip(self.outcomes, self.retries, strict=True)
+            ],
             "predicates": {
                 k: (v if isinstance(v, bool | str) else float(v)) for k, v in self.predicates.items()
             },
@@ -85,6 +98,7 @@ def execute_plan(
     perception: str = "camera",
     on_step: Callable[[Any], None] | None = None,
     max_steps: int | None = None,
+    retry: bool = True,
 ) -> ExecutionResult:
     """Reset ``env`` with ``seed`` and execute ``plan`` in it.
 
@@ -95,6 +109,8 @@ def execute_plan(
         perception: ``"camera"`` (wrist RGB-D detection and servoing) or ``"ground_truth"`` (simulator poses).
         on_step: called with the env after every control step (e.g. to record video).
         max_steps: episode budget in control steps (default: the task's ``max_episode_steps``).
+        retry: when a step's skill fails or its post-condition (:mod:`skills.monitor`) does not hold,
+            re-perceive its roles and run it once more from the current state before giving up.
 
     Raises:
         PlanError: if ``plan`` is labels that do not validate; nothing is executed then.
@@ -126,8 +142,13 @@ def execute_plan(
     result = ExecutionResult(task=plan.task, plan=plan.steps, perception=perception)
     try:
         for i, (step, binding) in enumerate(zip(plan.steps, bindings, strict=True)):
-            outcome = library.get(step).execute(ctx, binding)
+            outcome = _monitored(library, step, ctx, binding)
+            retried = 0
+            if not outcome.ok and retry and ctx.steps < ctx.max_steps:
+                retried = 1
+                outcome = _retry(library, plan.steps[:i], bindings[:i], step, ctx, binding, outcome)
             result.outcomes.append(outcome)
+            result.retries.append(retried)
             if not outcome.ok:
                 result.failed_step = f"{i}:{step}"
                 result.failure = f"step {i} ({step}) failed: {outcome.reason}"
@@ -145,3 +166,52 @@ def execute_plan(
     result.control_steps = ctx.steps
     result.wall_s = time.perf_counter() - t0
     return result
+
+
+def _monitored(library: SkillLibrary, step: str, ctx: ExecutionContext, binding: Binding) -> SkillOutcome:
+    """Run one step and check its post-condition; a failed check turns the outcome into a failure."""
+    outcome = library.get(step).execute(ctx, binding)
+    if outcome.ok:
+        problem = check_postcondition(step, ctx, binding)
+        if problem is not None:
+            outcome = dataclasses.replace(outcome, ok=False, reason=f"post-condition: {problem}")
+    return outcome
+
+
+def _retry(
+    library: SkillLibrary,
+    done: Sequence[str],
+    done_bindings: Sequence[Binding],
+    step: str,
+    ctx: ExecutionContext,
+    binding: Binding,
+    first: SkillOutcome,
+) -> SkillOutcome:
+    """Re-perceive and run ``step`` once more; the outcome adds up both attempts' steps and times.
+
+    A pick starts above the object, where the reach left the gripper: its retry replays that reach (which
+    locates the object again) first. Other steps re-locate their free roles and run again.
+    """
+    estimates = ctx.memory.setdefault("estimates", {})
+    if step == "pick" and "reach" in done:
+        reach_binding = done_bindings[len(done) - 1 - list(reversed(done)).index("reach")]
+        prep = library.get("reach").execute(ctx, dataclasses.replace(reach_binding, scan=()))
+        second = _monitored(library, step, ctx, binding) if prep.ok else prep
+    else:
+        for role in (binding.object, binding.target):
+            if role in estimates and role != ctx.memory.get("held"):
+                try:
+                    estimates[role] = ctx.goals.locate(ctx, role)
+                except SkillFailure:
+                    pass  # keep the earlier estimate; the retry shows whether it still serves
+        prep = None
+        second = _monitored(library, step, ctx, binding)
+    extra = [o for o in (prep, second) if o is not None]
+    return SkillOutcome(
+        skill=step,
+        ok=second.ok,
+        steps=first.steps + sum(o.steps for o in extra),
+        duration_s=first.duration_s + sum(o.duration_s for o in extra),
+        wall_s=first.wall_s + sum(o.wall_s for o in extra),
+        reason=second.reason if not second.ok else f"retried after: {first.reason}",
+    )

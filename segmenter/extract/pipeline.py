@@ -5,16 +5,20 @@ For every ``videos/<id>.mp4`` with its ``groundTruth/<id>.txt`` this writes ``fe
 stacked, (2D, T'), the MS-TCN layout). With a temporal stride K > 1 the features are averaged over windows
 of K frames and the labels reduced by a majority vote per window; the result then goes to a separate,
 self-contained dataset folder (default ``<data>/stride<K>``) with its own ``groundTruth/``, ``mapping.txt``
-and ``splits/``, so the segmenter reads features and labels of equal length from either folder.
+and ``splits/``, so the segmenter reads features and labels of equal length from either folder. The videos are
+processed by ``map_jobs`` (the CLI passes its local process pool or Ray), else one by one in this process.
 """
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import time
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -23,6 +27,8 @@ from segmenter.extract.default import GridExtractor
 from segmenter.extract.video import read_video
 
 EXTRACTORS = ("grid", "i3d")
+#: Written beside the features: which extractor (and stride) made them; training copies it into the checkpoint.
+FEATURES_INFO = "features.json"
 
 
 def get_extractor(name: str, **options):
@@ -105,6 +111,32 @@ def extract_video(extractor, video: Path, labels: list[str] | None, stride: int)
     return pooled, (window_labels(labels, stride) if labels is not None else None)
 
 
+#: Extractors built in this process, by name and options: a worker builds each once, not once per video.
+_MODELS: dict[str, Any] = {}
+
+
+def _model(name: str, options: dict[str, Any]):
+    key = f"{name} {sorted(options.items())!r}"
+    if key not in _MODELS:
+        _MODELS[key] = get_extractor(name, **options)
+    return _MODELS[key]
+
+
+def _extract_job(job: tuple) -> tuple[str, float]:
+    """Worker: extract and write one video's features (and strided labels); returns its stem and seconds."""
+    name, options, video, ground_truth, targets, stride = job
+    labels = read_ground_truth(ground_truth)
+    start = time.perf_counter()
+    (rgb, flow), strided = extract_video(_model(name, options), video, labels, stride)
+    seconds = time.perf_counter() - start
+    _save_npy(targets[0], rgb)
+    _save_npy(targets[1], flow)
+    _save_npy(targets[2], np.concatenate([rgb, flow], axis=0))
+    if len(targets) > 3:
+        _save_text(targets[3], "\n".join(strided) + "\n")
+    return video.stem, seconds
+
+
 def extract_dataset(
     data: str | Path,
     extractor: str = "grid",
@@ -112,14 +144,22 @@ def extract_dataset(
     out: str | Path | None = None,
     overwrite: bool = False,
     progress: bool = True,
+    workers: int = 1,
+    map_jobs: Callable[..., Iterable[tuple[int, Any]]] | None = None,
     **options,
 ) -> FeatureReport:
     """Extract features for every video of the dataset folder ``data`` (see the module docstring).
 
+    ``map_jobs(fn, jobs, workers=workers)`` yields ``(index, fn(jobs[index]))`` pairs in any order
+    (``robosubtask_cli.parallel.run_jobs``); without it the videos are processed one by one here.
+
     Raises:
         FileNotFoundError: if ``data`` has no ``videos/`` folder or a video lacks its ground truth.
-        ValueError: for a bad stride, an empty/unreadable video or a label count that does not match.
+        ValueError: for a bad stride, an empty/unreadable video or a label count that does not match, or
+            ``workers > 1`` without a ``map_jobs``.
     """
+    if workers < 1 or (workers > 1 and map_jobs is None):
+        raise ValueError(f"workers={workers}: need at least 1, and a map_jobs to run more than 1")
     data = Path(data)
     videos_dir = data / "videos"
     if not videos_dir.is_dir():
@@ -141,14 +181,11 @@ def extract_dataset(
                 shutil.copyfile(data / name, out / name)
         if (data / "splits").is_dir():
             shutil.copytree(data / "splits", out / "splits", dirs_exist_ok=True)
-    model = get_extractor(extractor, **options)
+    _model(extractor, options)  # a bad name or option fails here, before any video
+    _save_text(out / FEATURES_INFO, json.dumps({"extractor": extractor, "stride": stride}) + "\n")
     report = FeatureReport(out=out)
-    iterator = videos
-    if progress:
-        from tqdm import tqdm
-
-        iterator = tqdm(videos, desc=f"features ({extractor}, stride {stride})", unit="video")
-    for video in iterator:
+    jobs = []
+    for video in videos:
         stem = video.stem
         targets = [dirs[n] / f"{stem}.npy" for n in ("features_rgb", "features_flow", "features")]
         if out != data:
@@ -156,14 +193,38 @@ def extract_dataset(
         if not overwrite and all(t.is_file() for t in targets):
             report.skipped.append(stem)
             continue
-        labels = read_ground_truth(data / "groundTruth" / f"{stem}.txt")
-        start = time.perf_counter()
-        (rgb, flow), strided = extract_video(model, video, labels, stride)
-        report.seconds[stem] = time.perf_counter() - start
-        _save_npy(targets[0], rgb)
-        _save_npy(targets[1], flow)
-        _save_npy(targets[2], np.concatenate([rgb, flow], axis=0))
-        if out != data:
-            _save_text(targets[3], "\n".join(strided) + "\n")
-        report.written.append(stem)
+        ground_truth = (data / "groundTruth" / f"{stem}.txt").resolve()  # absolute: workers may run elsewhere
+        outputs = [t.resolve() for t in targets]
+        jobs.append((extractor, options, video.resolve(), ground_truth, outputs, stride))
+    if map_jobs is None:
+        results = enumerate(map(_extract_job, jobs))
+    else:
+        results = map_jobs(_extract_job, jobs, workers=workers)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(jobs), desc=f"features ({extractor}, stride {stride})", unit="video")
+    done: dict[int, str] = {}
+    try:
+        for i, (stem, seconds) in results:
+            done[i] = stem
+            report.seconds[stem] = seconds
+            if bar is not None:
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    report.written = [done[i] for i in sorted(done)]
     return report
+
+
+def dataset_extractor(data: str | Path) -> str:
+    """The extractor named in ``data/features.json`` (``grid`` for folders written before that file existed)."""
+    info = Path(data) / FEATURES_INFO
+    if not info.is_file():
+        return "grid"
+    try:
+        return str(json.loads(info.read_text())["extractor"])
+    except (ValueError, KeyError, TypeError) as exc:
+        raise ValueError(f"{info}: not a features description ({exc})") from exc

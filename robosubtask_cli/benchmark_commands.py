@@ -1,0 +1,207 @@
+"""``robosubtask benchmark``: the success rate from a demonstration video, per task, over seeded episodes.
+
+Episode ``i`` of a task (seed ``--seed + i``) runs twice on the same robot layout: (a) the task's
+ground-truth plan through the skill library (``plan_success``), and (b) the whole ``run`` pipeline from a
+fresh simulated demonstration (``video_success``; ``imitated`` when the plan was the demonstrated one).
+Failures of (b) are counted by stage. Episodes are independent jobs (``--workers`` processes), so the table
+is identical for any worker count, timings aside. ``--min-video-success`` turns the table into a check
+(exit 1 when a task's from-video success falls under it), which CI uses.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import sys
+import tempfile
+import time
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robosubtask_cli.jsonio import write_json
+
+TASKS = ("pick_place", "pick_pour", "pick_give", "cleaning")
+#: Per worker process: the loaded segmenter and skill library, keyed by checkpoint path.
+_CACHE: dict[str, Any] = {}
+
+
+def register(subparsers: Any) -> None:
+    """Add ``benchmark`` to the ``robosubtask`` parser."""
+    p = subparsers.add_parser(
+        "benchmark",
+        help="success rate of the ground-truth plan and of the plan read from a fresh demonstration video",
+        description=(
+            "Per task and episode (seed, seed + 1, ...): execute the task's ground-truth plan, and run the "
+            "demonstration -> segmentation -> plan -> execution pipeline, on the same fresh robot layout. "
+            "Prints a table; --json writes it with every episode's row."
+        ),
+    )
+    p.add_argument("--episodes", type=int, default=50, help="episodes per task")
+    p.add_argument("--tasks", nargs="+", default=["all"], help="task names, or all")
+    p.add_argument("--workers", type=int, default=1, help="parallel episode processes")
+    p.add_argument("--backend", default="local", help="job backend (see robosubtask_cli.parallel)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the first episode")
+    p.add_argument("--checkpoint", default=None, help="segmenter checkpoint (default: the shipped one)")
+    p.add_argument("--perception", choices=("camera", "ground_truth"), default="camera")
+    p.add_argument("--no-retry", action="store_true", help="no re-perception and retry of a failed step")
+    p.add_argument(
+        "--min-video-success", type=float, default=None, help="exit 1 if a task's from-video success is lower"
+    )
+    p.add_argument("--json", type=Path, default=None, help="write the table and every episode here")
+    p.add_argument("--quiet", action="store_true", help="no progress on the terminal")
+    p.set_defaults(func=run_benchmark)
+
+
+def _tools(checkpoint: str | None) -> tuple[Any, Any]:
+    key = str(checkpoint)
+    if key not in _CACHE:
+        import torch
+
+        from segmenter.inference import Segmenter
+        from skills.library import default_library
+
+        torch.set_num_threads(1)  # one core per episode, and the same arithmetic for any worker count
+        _CACHE[key] = (Segmenter.from_checkpoint(checkpoint), default_library())
+    return _CACHE[key]
+
+
+def run_episode(job: tuple[str, int, str | None, str, bool]) -> dict[str, Any]:
+    """One benchmark episode (a module-level function: it runs in worker processes)."""
+    from robosubtask_cli.pipeline import Pipeline, execution_seed
+    from robosubtask_env.env import RoboSubtaskEnv
+    from robosubtask_env.subtasks import TASK_SEQUENCES
+    from skills.executor import execute_plan
+
+    task, seed, checkpoint, perception, retry = job
+    segmenter, library = _tools(checkpoint)
+    row: dict[str, Any] = {"task": task, "seed": seed}
+    t0 = time.perf_counter()
+    env = RoboSubtaskEnv(task, action_mode="ee_abs")
+    try:
+        gt = execute_plan(
+            env,
+            TASK_SEQUENCES[task],
+            seed=execution_seed(seed, task),
+            library=library,
+            perception=perception,
+            retry=retry,
+        )
+        row["plan_success"], row["plan_failure"] = gt.success, gt.failure
+    except Exception as exc:  # noqa: BLE001 - a crash is this episode's failure, not the benchmark's
+        row["plan_success"], row["plan_failure"] = False, f"system: {type(exc).__name__}: {exc}"
+    finally:
+        env.close()
+    row["plan_seconds"] = round(time.perf_counter() - t0, 3)
+    cpu0 = time.process_time()
+    with tempfile.TemporaryDirectory(prefix="robosubtask-bench-") as tmp:
+        report = Pipeline(segmenter, library, perception=perception, retry=retry).run(task, seed, Path(tmp))
+    row["cpu_seconds"] = round(time.process_time() - cpu0, 3)
+    row.update(
+        video_success=report.success,
+        imitated=bool(report.imitated),
+        failure=report.failure,
+        plan=report.plan,
+        timings=report.timings,
+        retried=[s["label"] for s in report.steps if s["retries"]],
+    )
+    return row
+
+
+def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """The per-task table of the benchmark's JSON from its episode rows."""
+    table: dict[str, Any] = {}
+    for task in dict.fromkeys(r["task"] for r in rows):
+        mine = [r for r in rows if r["task"] == task]
+        n = len(mine)
+        secs = np.array([r["timings"]["total"] for r in mine])
+        stages = Counter(r["failure"]["stage"] for r in mine if r["failure"])
+        table[task] = {
+            "episodes": n,
+            "plan_success": sum(r["plan_success"] for r in mine) / n,
+            "video_success": sum(r["video_success"] for r in mine) / n,
+            "imitated": sum(r["imitated"] for r in mine) / n,
+            "failures": dict(sorted(stages.items())),
+            "retried_episodes": sum(bool(r["retried"]) for r in mine),
+            "seconds_mean": round(float(secs.mean()), 3),
+            "seconds_p95": round(float(np.percentile(secs, 95)), 3),
+            "cpu_seconds_mean": round(float(np.mean([r["cpu_seconds"] for r in mine])), 3),
+            "plan_seconds_mean": round(float(np.mean([r["plan_seconds"] for r in mine])), 3),
+        }
+    return table
+
+
+def format_table(table: dict[str, Any]) -> str:
+    lines = [
+        f"{'task':<11} {'episodes':>8} {'plan':>6} {'video':>6} {'imitated':>8} {'s/ep':>6} {'p95':>6} "
+        f"{'cpu s':>6}  failures"
+    ]
+    for task, r in table.items():
+        fails = ", ".join(f"{k} {v}" for k, v in r["failures"].items()) or "-"
+        lines.append(
+            f"{task:<11} {r['episodes']:>8} {r['plan_success']:>6.2f} {r['video_success']:>6.2f} "
+            f"{r['imitated']:>8.2f} {r['seconds_mean']:>6.1f} {r['seconds_p95']:>6.1f} "
+            f"{r['cpu_seconds_mean']:>6.1f}  {fails}"
+        )
+    return "\n".join(lines)
+
+
+def run_benchmark(args: argparse.Namespace) -> int:
+    """Run every episode, print the table, write the JSON; 0 unless a floor is missed (1) or input is bad."""
+    from robosubtask_cli.parallel import run_jobs
+    from segmenter.checkpoint import load_checkpoint
+    from segmenter.shipped import default_checkpoint
+
+    if args.episodes < 1 or args.workers < 1:
+        raise ValueError("--episodes and --workers must be at least 1")
+    tasks = list(TASKS) if args.tasks == ["all"] else args.tasks
+    unknown = [t for t in tasks if t not in TASKS]
+    if unknown:
+        raise ValueError(f"unknown task(s) {unknown}; choose from {', '.join(TASKS)} or all")
+    if args.json is not None and not args.json.resolve().parent.is_dir():
+        raise FileNotFoundError(f"folder for --json does not exist: {args.json.resolve().parent}")
+    checkpoint = str(args.checkpoint or default_checkpoint())
+    load_checkpoint(checkpoint)  # a bad checkpoint fails here, before any episode
+    jobs = [
+        (t, args.seed + i, checkpoint, args.perception, not args.no_retry)
+        for t in tasks
+        for i in range(args.episodes)
+    ]
+    rows: list[dict[str, Any] | None] = [None] * len(jobs)
+    show = not args.quiet and sys.stderr.isatty()
+    t0 = time.perf_counter()
+    for done, (i, row) in enumerate(
+        run_jobs(run_episode, jobs, workers=args.workers, backend=args.backend), 1
+    ):
+        rows[i] = row
+        if show:
+            print(f"\r  episodes {done}/{len(jobs)} ({row['task']})   ", end="", file=sys.stderr, flush=True)
+    if show:
+        print(file=sys.stderr)
+    table = summarise([r for r in rows if r is not None])
+    print(format_table(table))
+    config = {
+        "episodes": args.episodes,
+        "seed": args.seed,
+        "tasks": tasks,
+        "workers": args.workers,
+        "backend": args.backend,
+        "checkpoint": checkpoint,
+        "perception": args.perception,
+        "retry": not args.no_retry,
+        "wall_s": round(time.perf_counter() - t0, 1),
+        "machine": f"{platform.machine()} {os.cpu_count()} cores, Python {platform.python_version()}",
+    }
+    if args.json is not None:
+        write_json(
+            args.json, {"tasks": table, "config": config, "episodes": rows}, make_parents=False, indent=1
+        )
+    if args.min_video_success is not None:
+        low = {t: r["video_success"] for t, r in table.items() if r["video_success"] < args.min_video_success}
+        if low:
+            print(f"from-video success under the floor {args.min_video_success}: {low}", file=sys.stderr)
+            return 1
+    return 0

@@ -1,0 +1,255 @@
+"""From a demonstration to a judged robot execution: the pipeline behind ``run``, ``benchmark`` and the example.
+
+Per episode (:meth:`Pipeline.run`):
+
+1. **demonstration**: without a video, the simulated human demonstrates the task in a layout drawn from
+   :func:`demo_seed` and the frames are written as an H.264 mp4 (so the segmenter reads what a user's
+   video would give it, compression included);
+2. **features** of that video with the extractor the checkpoint was trained on;
+3. **segmentation**: frame labels from the segmenter (model + post-processing);
+4. **plan**: the dispatcher's grammar check (against the task when it is known, else the task is inferred);
+5. **execution**: the skill library runs the plan on a fresh layout of that task drawn from
+   :func:`execution_seed` (another stream than the demonstration's, so the objects stand elsewhere and must
+   be perceived), with execution monitoring and one retry per step;
+6. the env's predicates give the verdict. ``imitated``: the demonstrated plan, executed successfully.
+
+The report (:class:`EpisodeReport`) names the failed stage: ``segmentation`` (the video could not be
+segmented), ``plan`` (no grammatical plan, or another task's), ``execution`` (a step or the final predicates
+failed) or ``system`` (anything unexpected, e.g. a crash inside a stage).
+"""
+
+from __future__ import annotations
+
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["STAGES", "EpisodeReport", "Pipeline", "dataset_truth", "demo_seed", "execution_seed"]
+
+#: The stages an episode goes through, in order (each has a timing in the report).
+STAGES = ("demonstration", "features", "segmentation", "plan", "execution")
+#: Stream tags that keep the demonstration's layout and the robot's layout independent for one seed.
+DEMO_STREAM, EXECUTION_STREAM = 0xD3A0, 0xE7EC
+
+
+def _stream(seed: int, task: str, tag: int) -> int:
+    return int(np.random.SeedSequence([int(seed), sum(map(ord, task)), tag]).generate_state(1)[0])
+
+
+def demo_seed(seed: int, task: str) -> int:
+    """Seed of the simulated demonstration of episode ``seed`` of ``task`` (never a training video's)."""
+    return _stream(seed, task, DEMO_STREAM)
+
+
+def execution_seed(seed: int, task: str) -> int:
+    """Seed of the robot's layout of episode ``seed`` of ``task``."""
+    return _stream(seed, task, EXECUTION_STREAM)
+
+
+class StageFailure(Exception):
+    """An episode stopped at ``stage`` for ``reason`` (an expected failure, reported, not raised)."""
+
+    def __init__(self, stage: str, reason: str) -> None:
+        super().__init__(reason)
+        self.stage, self.reason = stage, reason
+
+
+@dataclass
+class EpisodeReport:
+    """What one episode did; :meth:`to_dict` is the ``report.json`` schema."""
+
+    task: str | None
+    seed: int
+    video: str | None
+    labels: list[str] = field(default_factory=list)
+    plan: dict[str, Any] | None = None
+    demonstrated_plan: dict[str, Any] | None = None
+    demonstrated_labels: list[str] | None = None
+    steps: list[dict[str, Any]] = field(default_factory=list)
+    success: bool = False
+    imitated: bool | None = None
+    failure: dict[str, str] | None = None
+    timings: dict[str, float] = field(default_factory=dict)
+    predicates: dict[str, Any] = field(default_factory=dict)
+    execution_seed: int | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+class Pipeline:
+    """Demonstration -> features -> segmentation -> plan -> execution -> verdict, for one episode at a time.
+
+    Args:
+        segmenter: a loaded :class:`segmenter.inference.Segmenter`.
+        library: the skills (default: the built-in library).
+        perception: the executor's perception mode (``camera`` or ``ground_truth``).
+        retry: execution monitoring's one retry per failed step.
+        on_stage: called with ``(task, stage)`` when a stage starts (progress display).
+    """
+
+    def __init__(
+        self,
+        segmenter: Any,
+        library: Any = None,
+        perception: str = "camera",
+        retry: bool = True,
+        median_window: int = 3,
+        on_stage: Callable[[str, str], None] | None = None,
+    ) -> None:
+        from skills.library import default_library
+
+        self.segmenter = segmenter
+        self.library = library or default_library()
+        self.perception = perception
+        self.retry = retry
+        self.median_window = median_window
+        self.on_stage = on_stage or (lambda task, stage: None)
+
+    def run(
+        self,
+        task: str | None,
+        seed: int,
+        workdir: Path,
+        video: Path | None = None,
+        record: bool = False,
+        truth: tuple[str, list[str], list[str]] | None = None,
+    ) -> EpisodeReport:
+        """Run one episode; files (``demo.mp4``, ``execution.mp4`` if ``record``) go into ``workdir``.
+
+        ``truth``: (task, steps, frame labels) of a given ``video``, when known (a dataset video).
+        """
+        report = EpisodeReport(task=task, seed=seed, video=str(video) if video else None)
+        t_start = time.perf_counter()
+        try:
+            self._run(report, task, seed, workdir, video, record, truth)
+        except StageFailure as exc:
+            report.failure = {"stage": exc.stage, "reason": exc.reason}
+        except Exception as exc:  # noqa: BLE001 - an episode's crash is a reported system failure
+            stage = next((s for s in STAGES if s not in report.timings), "execution")
+            report.failure = {
+                "stage": "system",
+                "reason": f"{type(exc).__name__} in {stage}: {exc}",
+                "traceback": traceback.format_exc(limit=4),
+            }
+        report.timings["total"] = time.perf_counter() - t_start
+        report.timings = {k: round(v, 3) for k, v in report.timings.items()}
+        if report.demonstrated_plan is not None:
+            report.imitated = bool(report.success and report.plan == report.demonstrated_plan)
+        return report
+
+    def _timed(self, report: EpisodeReport, stage: str, fn: Callable[[], Any]) -> Any:
+        self.on_stage(report.task or "video", stage)
+        t0 = time.perf_counter()
+        try:
+            return fn()
+        finally:
+            report.timings[stage] = time.perf_counter() - t0
+
+    def _run(self, report, task, seed, workdir, video, record, truth) -> None:
+        from robosubtask_env.demonstrator import record_demonstration, write_video
+        from robosubtask_env.demonstrator.demonstrate import FPS
+        from skills.plan import PlanError, make_plan
+
+        if video is None:
+            demo = self._timed(
+                report, "demonstration", lambda: record_demonstration(task, demo_seed(seed, task))
+            )
+            video = workdir / "demo.mp4"
+            write_video(video, demo.frames, FPS)
+            truth = (task, list(make_plan(demo.labels, task=task).steps), list(demo.labels))
+        else:
+            report.timings["demonstration"] = 0.0
+        if truth is not None:
+            report.demonstrated_plan = {"task": truth[0], "steps": truth[1]}
+            report.demonstrated_labels = list(truth[2])
+        feats = self._timed(report, "features", lambda: self._features(video))
+        seg = self._timed(
+            report, "segmentation", lambda: self.segmenter.segment(feats, self.median_window, str(video))
+        )
+        report.labels = list(seg.frame_labels)
+
+        def plan_step():
+            try:
+                return make_plan(report.labels, task=task)
+            except PlanError as exc:
+                raise StageFailure("plan", f"no valid plan from the labels: {exc}") from exc
+
+        plan = self._timed(report, "plan", plan_step)
+        report.plan = {"task": plan.task, "steps": list(plan.steps)}
+        report.task = plan.task
+        self._timed(report, "execution", lambda: self._execute(report, plan, seed, workdir, record))
+
+    def _features(self, video: Path) -> np.ndarray:
+        from segmenter.extract.pipeline import extract_video, get_extractor
+
+        try:
+            (rgb, flow), _ = extract_video(get_extractor(self.segmenter.extractor), video, None, 1)
+        except (ValueError, FileNotFoundError) as exc:
+            raise StageFailure("segmentation", str(exc)) from exc
+        return np.concatenate([rgb, flow], axis=0)
+
+    def _execute(self, report: EpisodeReport, plan: Any, seed: int, workdir: Path, record: bool) -> None:
+        from robosubtask_env.env import RoboSubtaskEnv
+        from skills.executor import execute_plan
+
+        frames: list[np.ndarray] = []
+        env = RoboSubtaskEnv(plan.task, action_mode="ee_abs", render_mode="rgb_array" if record else None)
+        report.execution_seed = execution_seed(seed, plan.task)
+        try:
+            on_step = (lambda e: frames.append(e.render())) if record else None
+            result = execute_plan(
+                env,
+                plan,
+                seed=report.execution_seed,
+                library=self.library,
+                perception=self.perception,
+                on_step=on_step,
+                retry=self.retry,
+            )
+            fps = env.metadata["render_fps"]
+        finally:
+            env.close()
+        report.steps = [
+            {
+                "label": o.skill,
+                "ok": o.ok,
+                "seconds": round(o.duration_s, 3),
+                "retries": r,
+                "reason": o.reason,
+            }
+            for o, r in zip(result.outcomes, result.retries, strict=True)
+        ]
+        report.predicates = result.to_dict()["predicates"]
+        report.success = result.success
+        if frames:
+            from robosubtask_env.demonstrator import write_video
+
+            write_video(workdir / "execution.mp4", np.stack(frames), fps)
+        if not result.success:
+            raise StageFailure("execution", result.failure or "the task's predicates are not met")
+
+
+def dataset_truth(video: Path) -> tuple[str, list[str], list[str]] | None:
+    """(task, steps, frame labels) of a dataset video (``DIR/videos/<id>.mp4`` + ``DIR/groundTruth/<id>.txt``).
+
+    Raises:
+        ValueError: if its ground-truth labels make no valid plan.
+    """
+    from segmenter.data import read_ground_truth
+    from skills.plan import PlanError, make_plan
+
+    truth = video.parent.parent / "groundTruth" / f"{video.stem}.txt"
+    if video.parent.name != "videos" or not truth.is_file():
+        return None
+    labels = read_ground_truth(truth)
+    try:
+        plan = make_plan(labels)
+    except PlanError as exc:
+        raise ValueError(f"{truth}: the ground-truth labels make no valid plan ({exc})") from exc
+    return plan.task, list(plan.steps), list(labels)

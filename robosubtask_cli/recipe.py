@@ -1,0 +1,144 @@
+"""``robosubtask make-checkpoint``: the recipe that produces the shipped segmenter checkpoint.
+
+Three steps, each the same code path as its own command: ``generate`` (simulated human demonstrations),
+``features`` (the default grid extractor) and ``train`` (parsed by the real ``train`` parser, so the recipe
+cannot drift from the command). The checkpoint records the recipe (the equivalent commands, sizes, seeds and
+the seconds each step took), the project version and the feature extractor. Generation and features resume,
+so an interrupted recipe continues where it stopped.
+
+The shipped configuration: RoboSubtaskNet (attention fusion on 64-channel projections, Fibonacci dilations)
+trained with the class-weighted cross-entropy only. Chosen by measurement (docs/benchmarks.md: on the
+shifted held-out splits it was the best of every variant, 4-5 points of F1@50 above the T-MSE-trained ones);
+``--preset paper`` trains the paper's composite loss instead.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any
+
+__all__ = ["PRESETS", "Recipe", "build_checkpoint", "register"]
+
+
+@dataclass(frozen=True)
+class Recipe:
+    """Everything that decides the shipped checkpoint (model-size fields ``None`` = the model's default)."""
+
+    per_task: int = 40
+    data_seed: int = 0
+    model: str = "robosubtasknet"
+    loss: str = "ce"
+    sample_rate: int = 2
+    train_seed: int = 0
+    epochs: int = 50
+    stages: int | None = None
+    layers: int | None = None
+    channels: int | None = None
+
+    def train_argv(self, data: Path, out: Path, threads: int) -> list[str]:
+        """Arguments of the ``robosubtask train`` command this recipe runs."""
+        argv = ["train", "--data", str(data), "--out", str(out), "--model", self.model, "--loss", self.loss]
+        argv += ["--sample-rate", str(self.sample_rate), "--seed", str(self.train_seed)]
+        argv += ["--epochs", str(self.epochs), "--threads", str(threads), "--quiet"]
+        for name in ("stages", "layers", "channels"):
+            if getattr(self, name) is not None:
+                argv += [f"--{name}", str(getattr(self, name))]
+        return argv
+
+
+#: Named recipes: ``default`` is what ships; ``paper`` is the paper's loss (CE + T-MSE + transition).
+PRESETS: dict[str, Recipe] = {"default": Recipe(), "paper": Recipe(loss="full")}
+
+
+def build_checkpoint(
+    recipe: Recipe, work: Path, out: Path, *, workers: int = 1, threads: int = 1, progress: bool = False
+) -> Path:
+    """Generate, featurise and train into ``out`` following ``recipe``; returns ``out``.
+
+    Raises:
+        ValueError: if ``work`` holds a dataset generated with other settings.
+    """
+    from robosubtask_cli.main import build_parser
+    from robosubtask_env.demonstrator.dataset import DatasetConfig, generate_dataset
+    from segmenter.extract.pipeline import extract_dataset
+
+    seconds: dict[str, float] = {}
+    t0 = time.perf_counter()
+    generate_dataset(
+        DatasetConfig(out=work, per_task=recipe.per_task, seed=recipe.data_seed, workers=workers),
+        progress=progress,
+    )
+    seconds["generate"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    extract_dataset(work, extractor="grid", progress=progress)
+    seconds["features"] = time.perf_counter() - t0
+    argv = recipe.train_argv(work, out, threads)
+    args = build_parser().parse_args(argv)
+    commands = [
+        f"robosubtask generate --out {work} --per-task {recipe.per_task} --seed {recipe.data_seed} "
+        f"--workers {workers}",
+        f"robosubtask features --data {work}",
+        "robosubtask " + " ".join(argv),
+    ]
+    t0 = time.perf_counter()
+    args.payload_extra = {"recipe": {**asdict(recipe), "commands": commands, "seconds": seconds}}
+    seconds["train"] = 0.0  # filled in below, after training (the dict is shared with the payload)
+    args.func(args)
+    seconds["train"] = time.perf_counter() - t0
+    _rewrite_seconds(out, seconds)
+    return out
+
+
+def _rewrite_seconds(path: Path, seconds: dict[str, float]) -> None:
+    """Store the training time too (only known once the checkpoint is written)."""
+    from segmenter.checkpoint import load_checkpoint, save_checkpoint
+
+    payload = load_checkpoint(path)
+    payload["recipe"]["seconds"] = {k: round(v, 1) for k, v in seconds.items()}
+    save_checkpoint(path, payload)
+
+
+def register(subparsers: Any) -> None:
+    """Add ``make-checkpoint`` to the ``robosubtask`` parser."""
+    p = subparsers.add_parser(
+        "make-checkpoint",
+        help="produce a segmenter checkpoint with the shipped recipe (generate + features + train)",
+        description=(
+            "Render the recipe's demonstrations into WORK (resumable), extract grid features and train the "
+            "recipe's model into OUT; the checkpoint records the recipe, the version and the extractor."
+        ),
+    )
+    p.add_argument("--work", required=True, type=Path, help="dataset folder (created; resumable)")
+    p.add_argument("--out", required=True, type=Path, help="checkpoint path to write")
+    p.add_argument("--preset", choices=sorted(PRESETS), default="default", help="named recipe")
+    p.add_argument("--per-task", type=int, default=None, help="override: demonstrations per task")
+    p.add_argument("--epochs", type=int, default=None, help="override: training epochs")
+    p.add_argument("--stages", type=int, default=None, help="override: model stages")
+    p.add_argument("--layers", type=int, default=None, help="override: layers per stage")
+    p.add_argument("--channels", type=int, default=None, help="override: channels per layer")
+    p.add_argument("--workers", type=int, default=1, help="render processes")
+    p.add_argument("--threads", type=int, default=1, help="torch CPU threads for training")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.set_defaults(func=run_make_checkpoint)
+
+
+def run_make_checkpoint(args: argparse.Namespace) -> int:
+    """Build the checkpoint and print where it went and what it scored on validation."""
+    recipe = PRESETS[args.preset]
+    overrides = {
+        k: getattr(args, k)
+        for k in ("per_task", "epochs", "stages", "layers", "channels")
+        if getattr(args, k)
+    }
+    recipe = replace(recipe, **overrides)
+    if recipe.per_task < 1:
+        raise ValueError(f"--per-task must be at least 1, got {recipe.per_task}")
+    if not args.out.resolve().parent.is_dir():
+        raise FileNotFoundError(f"folder for --out does not exist: {args.out.resolve().parent}")
+    build_checkpoint(
+        recipe, args.work, args.out, workers=args.workers, threads=args.threads, progress=not args.quiet
+    )
+    return 0
