@@ -6,6 +6,7 @@ import warnings
 
 import mujoco
 import numpy as np
+import pinocchio as pin  # required: the test extra installs `pin`
 import pytest
 from dh_reference import gen3_flange_pose
 
@@ -67,7 +68,6 @@ def test_straight_up_height_and_tool_offset(mj):
 
 
 def test_pinocchio_parses_same_mjcf_and_agrees(mj):
-    pin = pytest.importorskip("pinocchio")
     model, data = mj
     pmodel = pin.buildModelFromMJCF(str(gen3.GEN3_XML))
     pdata = pmodel.createData()
