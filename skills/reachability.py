@@ -46,6 +46,9 @@ N_RANDOM_SEEDS: Final[int] = 8
 MAX_ITERATIONS: Final[int] = 100
 DAMPING: Final[float] = 1e-4
 MAX_JOINT_STEP: Final[float] = 0.4
+#: A seed is abandoned when its error has shrunk by less than 2 % over the last 10 iterations.
+STALL_WINDOW: Final[int] = 10
+STALL_RATIO: Final[float] = 0.98
 #: Joints whose frames must stay above the work surface in a solution (the forearm onwards; the shoulder sits on
 #: the table).
 CLEARANCE_JOINTS: Final[tuple[str, ...]] = ("joint_4", "joint_5", "joint_6", "joint_7")
@@ -183,6 +186,7 @@ class ReachabilityChecker:
     def _solve(self, target: pin.SE3, with_orientation: bool, q: NDArray[np.float64]) -> tuple:
         """Damped least squares from ``q``: returns (q, position residual, orientation residual, iterations)."""
         rows = slice(0, 6) if with_orientation else slice(0, 3)
+        history: list[float] = []
         for it in range(1, MAX_ITERATIONS + 1):
             pin.forwardKinematics(self.model, self.data, q)
             current = pin.updateFramePlacement(self.model, self.data, self.pinch)
@@ -203,12 +207,15 @@ class ReachabilityChecker:
                 pos_res, rot_res = float(np.linalg.norm(error)), 0.0
             if pos_res <= POSITION_TOLERANCE and rot_res <= ORIENTATION_TOLERANCE:
                 return q, pos_res, rot_res, it
+            history.append(float(np.linalg.norm(error)))
+            if it > STALL_WINDOW and history[-1] > STALL_RATIO * history[-1 - STALL_WINDOW]:
+                return q, pos_res, rot_res, it  # stuck at a limit or a reach boundary: next seed
             step = jac.T @ np.linalg.solve(jac @ jac.T + DAMPING * np.eye(jac.shape[0]), error)
             largest = float(np.max(np.abs(step)))
             if largest > MAX_JOINT_STEP:
                 step *= MAX_JOINT_STEP / largest
             q = np.clip(pin.integrate(self.model, q, step), self.lower, self.upper)
-        return q, pos_res, rot_res, MAX_ITERATIONS
+        return q, pos_res, rot_res, it
 
     # ------------------------------------------------------------------------------------------ verdicts
     def reachable(self, position: ArrayLike, quat: ArrayLike | None = None) -> ReachResult:

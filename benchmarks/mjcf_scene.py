@@ -1,0 +1,106 @@
+"""Scene composition with MuJoCo's MjSpec (what the project uses) against dm_control.mjcf: time and behaviour.
+
+Run: ``.venv/bin/python benchmarks/mjcf_scene.py [--repeats N] [--json out/mjcf_scene.json]``. Prints a table:
+
+- ``compile_scene`` (MjSpec): each task's whole scene, composed and compiled as the env does;
+- the arm's attachment alone, both ways: MjSpec ``attach_gen3`` + compile; mjcf ``from_path`` + ``attach`` +
+  XML round trip + compile (mjcf hands MuJoCo an XML string);
+- three behaviours of mjcf's ``attach`` that a switch would have to live with (checked, not assumed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import statistics
+import time
+from collections.abc import Callable
+
+import mujoco
+import numpy as np
+from dm_control import mjcf
+
+from robosubtask_env import gen3
+from robosubtask_env.scene import compile_scene, compose_scene
+from robosubtask_env.tasks import TASKS
+
+
+def _median_ms(build: Callable[[], object], repeats: int) -> float:
+    build()  # warm caches (file reads, imports)
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        build()
+        times.append(time.perf_counter() - start)
+    return 1e3 * statistics.median(times)
+
+
+def _mjspec_arm() -> mujoco.MjModel:
+    scene = mujoco.MjSpec()
+    gen3.attach_gen3(scene, prefix="gen3/")
+    return scene.compile()
+
+
+def _mjcf_arm() -> mujoco.MjModel:
+    root = mjcf.RootElement(model="scene")
+    root.attach(mjcf.from_path(str(gen3.GEN3_XML)))
+    return mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
+
+
+def _probe_mjcf() -> dict[str, str]:
+    """What mjcf's attach does with the project's needs: plain names, mocap markers, keyframes."""
+    facts: dict[str, str] = {}
+    arm = mjcf.from_path(str(gen3.GEN3_XML))
+    facts["attached joint name"] = _mjcf_arm().joint(0).name
+    arm.model = ""
+    root = mjcf.RootElement(model="scene")
+    try:
+        root.attach(arm)
+        mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
+        facts["attach without a name prefix"] = "works"
+    except ValueError as err:
+        facts["attach without a name prefix"] = f"fails: {str(err).splitlines()[0]}"
+    objects = mjcf.from_xml_string(compose_scene(TASKS["pick_place"], with_robot=False).to_xml())
+    root = mjcf.RootElement(model="scene")
+    root.attach(objects)
+    try:
+        mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
+        facts["attach a scene part with mocap markers"] = "works"
+    except ValueError as err:
+        facts["attach a scene part with mocap markers"] = f"fails: {str(err).splitlines()[0]}"
+    # The arm attached after the task's free objects: is its `home` keyframe still the arm's home posture?
+    objects = mjcf.from_xml_string(compose_scene(TASKS["pick_place"], with_robot=False).to_xml())
+    objects.attach(mjcf.from_path(str(gen3.GEN3_XML)))
+    model = mujoco.MjModel.from_xml_string(objects.to_xml_string(), objects.get_assets())
+    arm_q = model.key(0).qpos[gen3.arm_qpos_indices(model, prefix="kinova_gen3/")]
+    home = gen3.load_gen3_model().key("home").qpos[:7]
+    facts["arm keyframe when attached after free objects"] = (
+        "correct" if np.allclose(arm_q, home) else f"wrong (arm joints get {np.round(arm_q, 2).tolist()})"
+    )
+    return facts
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=20)
+    parser.add_argument("--json", type=pathlib.Path, default=None)
+    args = parser.parse_args()
+    rows = {}
+    for name, spec in TASKS.items():
+        rows[f"compile_scene {name} (MjSpec)"] = _median_ms(lambda s=spec: compile_scene(s), args.repeats)
+    rows["arm attach + compile (MjSpec)"] = _median_ms(_mjspec_arm, args.repeats)
+    rows["arm attach + XML round trip + compile (mjcf)"] = _median_ms(_mjcf_arm, args.repeats)
+    print(f"{'what':<52} {'median ms':>10}")
+    for name, ms in rows.items():
+        print(f"{name:<52} {ms:>10.2f}")
+    facts = _probe_mjcf()
+    for name, value in facts.items():
+        print(f"{name}: {value}")
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps({"median_ms": rows, "mjcf_behaviour": facts}, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
