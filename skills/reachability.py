@@ -6,7 +6,8 @@ optionally with an orientation (quaternion w, x, y, z). :meth:`ReachabilityCheck
 
 1. below the work surface (the table top, z = 0 in the task scenes), or, with an orientation, the tool flange
    below it: unreachable, no IK needed;
-2. farther from the shoulder (joint 2) than the chain's length to the pinch site: unreachable, no IK needed;
+2. farther from the shoulder (joint 2's height on joint 1's axis) than the chain's length to the pinch site:
+   unreachable, no IK needed;
 3. otherwise damped least-squares IK from the ``home`` posture and a few seeded random postures inside the
    joint limits (each step projected back into them). The goal is reachable if one run ends within the
    tolerances with the wrist and flange above the work surface; the result carries the residual and the joints.
@@ -185,7 +186,6 @@ class ReachabilityChecker:
 
     def _solve(self, target: pin.SE3, with_orientation: bool, q: NDArray[np.float64]) -> tuple:
         """Damped least squares from ``q``: returns (q, position residual, orientation residual, iterations)."""
-        rows = slice(0, 6) if with_orientation else slice(0, 3)
         history: list[float] = []
         for it in range(1, MAX_ITERATIONS + 1):
             pin.forwardKinematics(self.model, self.data, q)
@@ -193,17 +193,16 @@ class ReachabilityChecker:
             if with_orientation:
                 error_se3 = current.actInv(target)  # the goal seen from the current pinch frame
                 error = pin.log6(error_se3).vector
+                # d(error)/dq up to its sign (the step below follows Pinocchio's own IK example).
                 local_jac = pin.computeFrameJacobian(self.model, self.data, q, self.pinch)
-                jac = (
-                    pin.Jlog6(error_se3.inverse()) @ local_jac
-                )  # d(error)/dq up to sign, as in Pinocchio's IK
+                jac = pin.Jlog6(error_se3.inverse()) @ local_jac
                 pos_res = float(np.linalg.norm(target.translation - current.translation))
                 rot_res = float(np.linalg.norm(error[3:]))
             else:
                 error = target.translation - current.translation
                 jac = pin.computeFrameJacobian(
                     self.model, self.data, q, self.pinch, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-                )[rows]
+                )[:3]
                 pos_res, rot_res = float(np.linalg.norm(error)), 0.0
             if pos_res <= POSITION_TOLERANCE and rot_res <= ORIENTATION_TOLERANCE:
                 return q, pos_res, rot_res, it
