@@ -4,8 +4,17 @@ from __future__ import annotations
 
 import argparse
 import json
+from functools import partial
 from pathlib import Path
 from typing import Any
+
+from robosubtask_cli.parallel import BACKENDS, run_jobs
+
+#: ``--backend`` help, shared by both commands.
+BACKEND_HELP = (
+    "local: this machine's process pool; ray: the Ray cluster at RAY_ADDRESS, else a local Ray with --workers "
+    "CPUs (the output folder must then be the same path on every node)"
+)
 
 
 def register(subparsers: Any) -> None:
@@ -23,6 +32,7 @@ def register(subparsers: Any) -> None:
     gen.add_argument("--per-task", required=True, type=int, help="demonstrations per task")
     gen.add_argument("--seed", type=int, default=0)
     gen.add_argument("--workers", type=int, default=1, help="parallel render processes")
+    gen.add_argument("--backend", choices=BACKENDS, default="local", help=BACKEND_HELP)
     gen.add_argument("--tasks", nargs="+", default=None, help="subset of tasks (default: all four)")
     gen.add_argument("--width", type=int, default=160)
     gen.add_argument("--height", type=int, default=120)
@@ -54,6 +64,8 @@ def register(subparsers: Any) -> None:
     feat.add_argument("--stride", type=int, default=1, help="frames per feature (I3D's native stride is 8)")
     feat.add_argument("--out", type=Path, default=None, help="output dataset folder")
     feat.add_argument("--overwrite", action="store_true", help="recompute existing feature files")
+    feat.add_argument("--workers", type=int, default=1, help="parallel extraction processes")
+    feat.add_argument("--backend", choices=BACKENDS, default="local", help=BACKEND_HELP)
     feat.add_argument("--i3d-rgb", type=Path, default=None, help="I3D RGB weights (rgb_imagenet.pt)")
     feat.add_argument("--i3d-flow", type=Path, default=None, help="I3D flow weights (flow_imagenet.pt)")
     feat.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -93,13 +105,17 @@ def run_generate(args: argparse.Namespace) -> int:
         workers=args.workers,
         variation=args.variation,
     )
-    report = generate_dataset(config, progress=not args.quiet)
+    report = generate_dataset(
+        config, progress=not args.quiet, map_jobs=partial(run_jobs, backend=args.backend)
+    )
     summary = {
         "out": str(report.out),
         "rendered": len(report.rendered),
         "skipped": len(report.skipped),
         "seconds": round(report.seconds, 2),
         "videos_per_minute": round(report.videos_per_minute, 2),
+        "backend": args.backend,
+        "workers": args.workers,
     }
     print(json.dumps(summary))
     return 0
@@ -121,6 +137,8 @@ def run_features(args: argparse.Namespace) -> int:
         out=args.out,
         overwrite=args.overwrite,
         progress=not args.quiet,
+        workers=args.workers,
+        map_jobs=partial(run_jobs, backend=args.backend),
         **options,
     )
     seconds = list(report.seconds.values())

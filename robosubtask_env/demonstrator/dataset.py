@@ -15,26 +15,36 @@ task, a seeded shuffle holds out ``test_fraction`` of the videos as the test spl
 ``val_fraction`` as the validation split, neither augmented; each training video also gets a horizontally
 flipped copy (``<id>_flip``) and a brightness-scaled copy (``<id>_bright``), as in the paper, and a copy
 seen from a changed camera view (``<id>_view``, :func:`~robosubtask_env.demonstrator.augment.view_change`). Every file is
-written under a temporary name and renamed; a video counts as done once its ground-truth file(s) exist, so an
-interrupted run resumes where it stopped.
+written under a unique temporary name and renamed; a video counts as done once its ground-truth file(s) exist, so
+an interrupted run resumes where it stopped. One run at a time writes a folder (``DIR/.lock``), and it removes the
+temporary files a killed run left (:mod:`~robosubtask_env.demonstrator.output_folder`). The demonstrations are
+rendered by ``map_jobs`` (the CLI passes its local process pool or Ray), else one by one in this process.
 """
 
 from __future__ import annotations
 
 import json
-import multiprocessing as mp
 import os
 import time
 import zlib
+from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass, field
 from functools import cached_property
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from robosubtask_env.demonstrator.output_folder import folder_lock, partial_name, remove_partials
 from robosubtask_env.demonstrator.profiles import load_variation_profile
 from robosubtask_env.demonstrator.variation import DEFAULT_PROFILE, VariationProfile
 from robosubtask_env.subtasks import SUBTASKS, TASK_NAMES
+
+#: ``map_jobs(fn, jobs, workers=n)`` -> ``(index, fn(jobs[index]))`` pairs in any order; the CLI passes
+#: ``robosubtask_cli.parallel.run_jobs`` with the chosen backend.
+MapJobs = Callable[..., Iterable[tuple[int, Any]]]
+#: The folders a run writes (and clears of stale temporary files).
+FOLDERS = ("videos", "groundTruth", "meta", "splits")
 
 #: Settings that change the videos; resuming into a folder made with other values is refused.
 CONTENT_KEYS = ("seed", "width", "height", "test_fraction", "val_fraction", "augment", "brightness")
@@ -161,8 +171,8 @@ def output_ids(vid: str, split: str, augment: bool) -> list[str]:
 
 
 def atomic_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` under a hidden temporary name, then rename it into place."""
-    tmp = path.with_name(f".{path.name}.partial")
+    """Write ``text`` to ``path`` under a hidden temporary name unique to this write, then rename it into place."""
+    tmp = partial_name(path)
     tmp.write_text(text)
     os.replace(tmp, path)
 
@@ -218,14 +228,35 @@ class GenerationReport:
         return 60.0 * len(self.rendered) / self.seconds if self.seconds > 0 and self.rendered else 0.0
 
 
-def generate_dataset(config: DatasetConfig, progress: bool = True) -> GenerationReport:
+def generate_dataset(
+    config: DatasetConfig, progress: bool = True, map_jobs: MapJobs | None = None
+) -> GenerationReport:
     """Render (or finish rendering) the dataset described by ``config``; see the module docstring.
 
+    ``map_jobs`` runs the rendering jobs (``config.workers`` at a time); without it they run one by one here.
+
     Raises:
-        ValueError: if ``config.out`` holds a dataset generated with different content settings.
+        ValueError: if ``config.out`` holds a dataset generated with different content settings, or for
+            ``config.workers > 1`` without a ``map_jobs``.
+        FolderInUseError: (a ValueError) if another run is writing ``config.out``.
     """
+    if map_jobs is None and config.workers > 1:
+        raise ValueError(
+            f"workers={config.workers} needs a map_jobs to run them (robosubtask_cli.parallel.run_jobs)"
+        )
     out = Path(config.out)
-    for sub in ("videos", "groundTruth", "meta", "splits"):
+    out.mkdir(parents=True, exist_ok=True)
+    with folder_lock(out):
+        folders = [out, *(out / sub for sub in FOLDERS)]
+        remove_partials(folders)  # left by a killed run: nobody else writes here while we hold the lock
+        report = _generate(config, progress, map_jobs)
+        remove_partials(folders)  # left by a worker that died and was rerun
+    return report
+
+
+def _generate(config: DatasetConfig, progress: bool, map_jobs: MapJobs | None) -> GenerationReport:
+    out = Path(config.out)
+    for sub in FOLDERS:
         (out / sub).mkdir(parents=True, exist_ok=True)
     settings = out / (f"dataset_{config.held_out}.json" if config.held_out else "dataset.json")
     if settings.is_file():
@@ -236,6 +267,7 @@ def generate_dataset(config: DatasetConfig, progress: bool = True) -> Generation
                 f"settings {config.content()}"
             )
     splits = assign_splits(config)
+    root = out.resolve()  # the workers' path: they may run in another folder (Ray)
     jobs, report = [], GenerationReport(out=out)
     cfg = {
         "width": config.width,
@@ -251,7 +283,7 @@ def generate_dataset(config: DatasetConfig, progress: bool = True) -> Generation
             if _is_done(out, output_ids(vid, splits[vid], config.augment)):
                 report.skipped.append(vid)
             else:
-                jobs.append((out, task, k, config.seed, splits[vid], cfg))
+                jobs.append((root, task, k, config.seed, splits[vid], cfg))
     atomic_text(settings, json.dumps({"content": config.content(), "tasks": list(config.tasks)}, indent=1))
     start = time.perf_counter()
     bar = None
@@ -259,21 +291,16 @@ def generate_dataset(config: DatasetConfig, progress: bool = True) -> Generation
         from tqdm import tqdm
 
         bar = tqdm(total=len(jobs), desc="demonstrations", unit="video")
+    if map_jobs is None:
+        results = enumerate(map(_render_job, jobs))
+    else:
+        results = map_jobs(_render_job, jobs, workers=config.workers)
     try:
-        if config.workers == 1 or len(jobs) <= 1:
-            results = map(_render_job, jobs)
-            for vid, _, outcome in results:
-                report.rendered.append(vid)
-                report.outcomes[vid] = outcome
-                if bar is not None:
-                    bar.update(1)
-        else:
-            with mp.get_context("spawn").Pool(config.workers) as pool:
-                for vid, _, outcome in pool.imap_unordered(_render_job, jobs):
-                    report.rendered.append(vid)
-                    report.outcomes[vid] = outcome
-                    if bar is not None:
-                        bar.update(1)
+        for _, (vid, _, outcome) in results:
+            report.rendered.append(vid)
+            report.outcomes[vid] = outcome
+            if bar is not None:
+                bar.update(1)
     finally:
         if bar is not None:
             bar.close()

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from robosubtask_env.demonstrator.output_folder import partial_name
+
 
 def write_video(path: str | Path, frames: np.ndarray, fps: float = 30.0, quality: int = 7) -> None:
     """Write (T, H, W, 3) uint8 RGB frames as an H.264 mp4 (even width and height required).
@@ -26,7 +28,7 @@ def write_video(path: str | Path, frames: np.ndarray, fps: float = 30.0, quality
     if frames.shape[1] % 2 or frames.shape[2] % 2:
         raise ValueError(f"H.264 needs even frame sizes, got {frames.shape[2]}x{frames.shape[1]}")
     path = Path(path)
-    tmp = path.with_name(f".{path.stem}.partial{path.suffix}")
+    tmp = partial_name(path)  # unique to this write: two writers never share a temporary file
     writer = imageio.get_writer(
         str(tmp), fps=fps, codec="libx264", quality=quality, macro_block_size=1, pixelformat="yuv420p"
     )
