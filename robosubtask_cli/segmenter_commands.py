@@ -39,6 +39,46 @@ def grammar_mask(classes: list[str]):
     return transition_mask(classes, pairs).astype(np.float32)
 
 
+def grammar_sequences(classes: list[str]) -> dict[str, list[int]]:
+    """Task -> class indices (into the dataset's ``classes``) of its sub-task sequence, for grammar decoding.
+
+    Class names are matched through ``canonical_label`` (so Withdraw/Tilt work); a task with a sub-task
+    that no class names is left out.
+
+    Raises:
+        ValueError: if no task's sequence can be spelled with ``classes``.
+    """
+    from robosubtask_env.subtasks import TASK_SEQUENCES, canonical_label
+
+    index: dict[str, int] = {}
+    for i, c in enumerate(classes):
+        try:
+            index.setdefault(canonical_label(c), i)
+        except ValueError:
+            continue
+    out = {
+        task: [index[s] for s in seq] for task, seq in TASK_SEQUENCES.items() if all(s in index for s in seq)
+    }
+    if not out:
+        raise ValueError(f"labels {classes} spell no task sequence of {', '.join(TASK_SEQUENCES)}")
+    return out
+
+
+def _decoding_payload(classes: list[str], train) -> dict:
+    """Checkpoint fields for grammar decoding: the task sequences and per-class minimum durations (frames)."""
+    from segmenter.decode import min_durations_from_labels
+
+    durations = min_durations_from_labels([v.labels for v in train], len(classes))
+    return {"task_sequences": grammar_sequences(classes), "min_durations": [int(d) for d in durations]}
+
+
+def _with_grammar(seg):
+    """A loaded Segmenter with the project's task sequences (checkpoints from before they were stored)."""
+    if seg.task_sequences is None:
+        seg.set_task_sequences(grammar_sequences(seg.classes))
+    return seg
+
+
 def _load_splits(data: str, split_id: int, seed: int):
     """Train and validation videos (validation from ``val`` if present, else held out of ``train``)."""
     from segmenter.batching import hold_out
@@ -127,6 +167,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         loss = dataclasses.replace(loss, gamma=0.0)
     mc = ModelConfig.defaults(args.model, train[0].features.shape[0], len(classes), **_model_overrides(args))
     result = train_segmenter(train, val, classes, mc, loss, grammar_mask(classes), _train_config(args))
+    result.payload.update(_decoding_payload(classes, train))
     from importlib.metadata import version
 
     from segmenter.extract.pipeline import dataset_extractor
@@ -183,14 +224,28 @@ def _video_features(video: Path, extractor: str):
 
 
 def cmd_segment(args: argparse.Namespace) -> int:
+    import math
+
     from segmenter.inference import Segmenter
 
-    seg = Segmenter.from_checkpoint(args.checkpoint, _device(args.device))
+    seg = _with_grammar(Segmenter.from_checkpoint(args.checkpoint, _device(args.device)))
     out = {}
     for name, feats in _segment_inputs(args.input, args.extractor):
-        res = seg.segment(feats, args.median_window, name)
-        out[name] = {"frame_labels": res.frame_labels, "sequence": res.sequence}
-        print(f"{name}: {' -> '.join(res.sequence)} ({len(res.frame_labels)} frames)")
+        res = seg.segment(feats, args.median_window, name, args.decoding)
+        out[name] = {"frame_labels": res.frame_labels, "sequence": res.sequence, "decoding": res.decoding}
+        note = ""
+        if res.task is not None:
+            finite = math.isfinite(res.margin)
+            out[name].update(
+                task=res.task,
+                margin=res.margin if finite else None,
+                margin_per_frame=res.margin_per_frame if finite else None,
+                log_likelihoods={
+                    t: (x if math.isfinite(x) else None) for t, x in res.log_likelihoods.items()
+                },
+            )
+            note = f", task {res.task}, margin {res.margin:.1f} ({res.margin_per_frame:.3f} per frame)"
+        print(f"{name}: {' -> '.join(res.sequence)} ({len(res.frame_labels)} frames{note})")
     if args.json:
         write_json(args.json, out)
     return 0
@@ -200,18 +255,23 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from segmenter.data import load_split, read_mapping
     from segmenter.inference import Segmenter
     from segmenter.metrics import SegmentationScores
+    from segmenter.postprocess import collapse_repetitions
     from segmenter.predictions import write_prediction
 
-    seg = Segmenter.from_checkpoint(args.checkpoint, _device(args.device))
+    seg = _with_grammar(Segmenter.from_checkpoint(args.checkpoint, _device(args.device)))
     mapping = Path(args.data) / "mapping.txt"
     classes = read_mapping(mapping)
     seg.check_classes(classes, str(mapping))
     videos = load_split(args.data, args.split, classes, args.split_id)
     scores = SegmentationScores()
+    plans_right = 0
     for v in videos:
-        pred = [classes[i] for i in seg.predict_indices(v.features, args.median_window, v.name)]
+        pred = [
+            classes[i] for i in seg.predict_indices(v.features, args.median_window, v.name, args.decoding)
+        ]
         truth = [classes[i] for i in v.labels]
         scores.add(pred, truth)
+        plans_right += collapse_repetitions(pred) == collapse_repetitions(truth)
         if args.predictions:
             write_prediction(Path(args.predictions) / v.name, pred)
         if args.plot:
@@ -220,7 +280,11 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
             plot_segmentation(Path(args.plot) / f"{v.name}.png", truth, {"prediction": pred}, classes, v.name)
     overall = scores.summary()
     keys = list(overall)
-    print(f"{len(videos)} videos of split {args.split}.split{args.split_id}, checkpoint {args.checkpoint}")
+    decoding = args.decoding or seg.default_decoding
+    print(
+        f"{len(videos)} videos of split {args.split}.split{args.split_id}, checkpoint {args.checkpoint}, "
+        f"{decoding} decoding; plan = demonstrated sequence in {plans_right}/{len(videos)} videos"
+    )
     print("| class | " + " | ".join(keys) + " |")
     print("|---" * (len(keys) + 1) + "|")
     print("| overall | " + " | ".join(f"{overall[k]:.2f}" for k in keys) + " |")
@@ -305,6 +369,18 @@ def _add_training_options(p: argparse.ArgumentParser, epochs: int) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def _add_decoding_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--decoding",
+        choices=("grammar", "median"),
+        default=None,
+        help="grammar: Viterbi over the task sequences with minimum durations (always a grammatical plan; "
+        "reports the task and its log-likelihood margin over the runner-up); median: argmax + median filter "
+        "(default: grammar)",
+    )
+    p.add_argument("--median-window", type=int, default=3, help="median filter width (--decoding median)")
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the segmenter commands to the ``robosubtask`` parser."""
     p = subparsers.add_parser("synth-data", help="write a synthetic feature dataset from the task grammar")
@@ -342,7 +418,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--checkpoint", required=True)
     p.add_argument("--json", default=None)
-    p.add_argument("--median-window", type=int, default=3)
+    _add_decoding_options(p)
     p.add_argument("--device", default="cpu")
     p.set_defaults(func=cmd_segment)
 
@@ -354,7 +430,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--json", default=None, help="overall F1@10/25/50, Edit, Acc")
     p.add_argument("--predictions", default=None, help="folder for MS-TCN-format prediction files")
     p.add_argument("--plot", default=None, help="folder for one segmentation PNG per video")
-    p.add_argument("--median-window", type=int, default=3)
+    _add_decoding_options(p)
     p.add_argument("--device", default="cpu")
     p.set_defaults(func=cmd_evaluate)
 

@@ -1,7 +1,9 @@
-"""Inference with a checkpoint: z-score, forward pass, up-sampling to the frame rate, median filter."""
+"""Inference with a checkpoint: z-score, forward pass, then either grammar decoding (Viterbi over the task
+sequences, :mod:`segmenter.decode`) or up-sampling + median filter, and the collapsed sub-task sequence."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -11,16 +13,32 @@ import torch
 from .batching import standardise
 from .checkpoint import load_checkpoint
 from .data import Video
+from .decode import DEFAULT_MIN_FRAMES, GrammarDecoding, decode_grammar
 from .models import MultiStageModel, build_model
 from .postprocess import collapse_repetitions, median_filter_labels
+
+#: Decoding used when a segmenter knows the task sequences (else ``median``): chosen by measurement,
+#: docs/benchmarks.md ("Grammar-aware decoding").
+DEFAULT_DECODING = "grammar"
+DECODINGS = ("grammar", "median")
 
 
 @dataclass
 class Segmentation:
-    """Frame labels (names) after post-processing and their collapsed sub-task sequence."""
+    """Frame labels (names) after post-processing and their collapsed sub-task sequence.
+
+    Grammar-decoded (``decoding == "grammar"``), it also names the best ``task``, its log-likelihood
+    ``margin`` over the runner-up task (and per frame: a small one flags a doubtful reading) and every
+    task's ``log_likelihoods``; median-filtered, those are ``None``.
+    """
 
     frame_labels: list[str]
     sequence: list[str]
+    decoding: str = "median"
+    task: str | None = None
+    margin: float | None = None
+    margin_per_frame: float | None = None
+    log_likelihoods: dict[str, float] | None = None
 
 
 class Segmenter:
@@ -40,6 +58,14 @@ class Segmenter:
         self.model: MultiStageModel = build_model(dict(payload["model_config"]))
         self.model.load_state_dict(payload["state_dict"])
         self.model.to(self.device).eval()
+        #: Task -> class indices of its sub-task sequence, for grammar decoding (``None``: not known).
+        self.task_sequences: dict[str, list[int]] | None = None
+        #: Minimum segment length per class, in frames at the full frame rate.
+        self.min_durations = np.asarray(
+            payload.get("min_durations", [DEFAULT_MIN_FRAMES] * len(self.classes))
+        )
+        if payload.get("task_sequences") is not None:
+            self.set_task_sequences(payload["task_sequences"])
 
     @classmethod
     def from_checkpoint(
@@ -73,11 +99,42 @@ class Segmenter:
                 f"{where}: labels {list(classes)} differ from checkpoint {self.source}'s {self.classes}"
             )
 
+    def set_task_sequences(
+        self, tasks: Mapping[str, Sequence[int]], min_durations: Sequence[int] | np.ndarray | None = None
+    ) -> None:
+        """Give the task grammars (task -> class indices) and optionally per-class minimum durations (frames).
+
+        Raises:
+            ValueError: on an empty grammar, a class index outside the checkpoint's labels, or minimum
+                durations that are not one integer >= 1 per class.
+        """
+        seqs = {str(t): [int(i) for i in seq] for t, seq in tasks.items()}
+        bad = {t: s for t, s in seqs.items() if not s or min(s) < 0 or max(s) >= len(self.classes)}
+        if not seqs or bad:
+            raise ValueError(
+                f"task sequences must index the {len(self.classes)} labels {self.classes}: {bad or seqs}"
+            )
+        if min_durations is not None:
+            dur = np.asarray(min_durations)
+            if (
+                dur.shape != (len(self.classes),)
+                or not np.issubdtype(dur.dtype, np.integer)
+                or (dur < 1).any()
+            ):
+                raise ValueError(
+                    f"min_durations must be {len(self.classes)} integers >= 1, got {min_durations!r}"
+                )
+            self.min_durations = dur
+        self.task_sequences = seqs
+
+    @property
+    def default_decoding(self) -> str:
+        """:data:`DEFAULT_DECODING` when the task sequences are known, else ``median``."""
+        return DEFAULT_DECODING if self.task_sequences is not None else "median"
+
     @torch.no_grad()
-    def predict_indices(
-        self, features: np.ndarray, median_window: int = 3, name: str = "input"
-    ) -> np.ndarray:
-        """Frame-level class indices (T,) of one (D, T) feature array at its full frame rate.
+    def log_probs(self, features: np.ndarray, name: str = "input") -> np.ndarray:
+        """(T', C) log-softmax of the last stage at the model's rate (T' = ceil(T / sample_rate)).
 
         Raises:
             ValueError: if the feature size does not match the checkpoint or the features are not finite.
@@ -89,20 +146,68 @@ class Segmenter:
             )
         if not np.isfinite(features).all():
             raise ValueError(f"{name}: features contain NaN or infinite values")
-        length = features.shape[1]
         x = standardise(features[:, :: self.sample_rate], self.mean, self.std)
         xt = torch.from_numpy(np.ascontiguousarray(x, dtype=np.float32))[None].to(self.device)
         mask = torch.ones(1, 1, xt.shape[2], device=self.device)
-        pred = self.model(xt, mask)[-1, 0].argmax(dim=0).cpu().numpy()
-        pred = np.repeat(pred, self.sample_rate)[:length]
-        return median_filter_labels(pred, median_window) if median_window > 1 else pred
+        return torch.log_softmax(self.model(xt, mask)[-1, 0].float(), dim=0).T.cpu().numpy()
 
-    def segment(self, features: np.ndarray, median_window: int = 3, name: str = "input") -> Segmentation:
-        """Post-processed frame labels and collapsed sub-task sequence of one video."""
-        idx = self.predict_indices(features, median_window, name)
+    def decode(
+        self, features: np.ndarray, median_window: int = 3, name: str = "input", decoding: str | None = None
+    ) -> tuple[np.ndarray, GrammarDecoding | None]:
+        """Frame-level class indices (T,) at the full frame rate and, grammar-decoded, the decoding's report.
+
+        ``decoding``: ``grammar`` (Viterbi over the task sequences at the model's rate, minimum durations
+        divided by the sample rate; the path is then repeated to the frame rate), ``median`` (argmax,
+        repeated, median filter of ``median_window``), or ``None`` for :attr:`default_decoding`.
+
+        Raises:
+            ValueError: bad features (see :meth:`log_probs`), an unknown decoding, or ``grammar`` without
+                task sequences.
+        """
+        decoding = self.default_decoding if decoding is None else decoding
+        if decoding not in DECODINGS:
+            raise ValueError(f"unknown decoding {decoding!r}; choose from {', '.join(DECODINGS)}")
+        if decoding == "grammar" and self.task_sequences is None:
+            raise ValueError(
+                f"checkpoint {self.source} stores no task sequences for grammar decoding: give them with "
+                "set_task_sequences (the CLI does) or decode with 'median'"
+            )
+        lp = self.log_probs(features, name)
+        length = features.shape[1]
+        if decoding == "median":
+            pred = np.repeat(lp.argmax(axis=1), self.sample_rate)[:length]
+            return (median_filter_labels(pred, median_window) if median_window > 1 else pred), None
+        steps = np.maximum(1, self.min_durations // self.sample_rate)
+        found = decode_grammar(lp, self.task_sequences, steps)
+        return np.repeat(found.labels, self.sample_rate)[:length], found
+
+    def predict_indices(
+        self, features: np.ndarray, median_window: int = 3, name: str = "input", decoding: str | None = None
+    ) -> np.ndarray:
+        """Frame-level class indices (T,) of one (D, T) feature array at its full frame rate (see :meth:`decode`)."""
+        return self.decode(features, median_window, name, decoding)[0]
+
+    def segment(
+        self, features: np.ndarray, median_window: int = 3, name: str = "input", decoding: str | None = None
+    ) -> Segmentation:
+        """Post-processed frame labels and collapsed sub-task sequence of one video (see :meth:`decode`)."""
+        idx, found = self.decode(features, median_window, name, decoding)
         names = [self.classes[i] for i in idx]
-        return Segmentation(names, [str(x) for x in collapse_repetitions(names)])
+        seq = [str(x) for x in collapse_repetitions(names)]
+        if found is None:
+            return Segmentation(names, seq)
+        return Segmentation(
+            names,
+            seq,
+            decoding="grammar",
+            task=found.task,
+            margin=found.margin,
+            margin_per_frame=found.margin_per_frame,
+            log_likelihoods=found.log_likelihoods,
+        )
 
-    def predict_videos(self, videos: list[Video], median_window: int = 3) -> list[np.ndarray]:
+    def predict_videos(
+        self, videos: list[Video], median_window: int = 3, decoding: str | None = None
+    ) -> list[np.ndarray]:
         """Predicted index sequences of several videos."""
-        return [self.predict_indices(v.features, median_window, v.name) for v in videos]
+        return [self.predict_indices(v.features, median_window, v.name, decoding) for v in videos]
