@@ -62,6 +62,7 @@ def build_checkpoint(
         ValueError: if ``work`` holds a dataset generated with other settings.
     """
     from robosubtask_cli.main import build_parser
+    from robosubtask_cli.parallel import run_jobs
     from robosubtask_env.demonstrator.dataset import DatasetConfig, generate_dataset
     from segmenter.extract.pipeline import extract_dataset
 
@@ -70,6 +71,7 @@ def build_checkpoint(
     generate_dataset(
         DatasetConfig(out=work, per_task=recipe.per_task, seed=recipe.data_seed, workers=workers),
         progress=progress,
+        map_jobs=run_jobs,
     )
     seconds["generate"] = time.perf_counter() - t0
     t0 = time.perf_counter()

@@ -23,6 +23,7 @@ from typing import Any
 from robosubtask_cli.jsonio import write_json
 
 TASK_CHOICES = ("pick_place", "pick_pour", "pick_give", "cleaning", "all")
+PERCEPTION_CHOICES = ("camera", "oracle", "ground_truth")
 
 
 def register(subparsers: Any) -> None:
@@ -41,15 +42,24 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the first episode (default 0)")
     parser.add_argument(
         "--perception",
-        choices=("camera", "ground_truth"),
+        choices=PERCEPTION_CHOICES,
         default="camera",
-        help="goal source: wrist-camera detection and servoing (default) or simulator poses",
+        help="goal source: wrist-camera detection from pixels and servoing (default), the same chain on exact "
+        "simulator perception (oracle), or simulator poses (ground_truth)",
+    )
+    parser.add_argument(
+        "--variation",
+        action="store_true",
+        help="reset every episode with the scene variation (lighting, table colour, clutter)",
     )
     parser.add_argument(
         "--library", default=None, metavar="DIR", help="skill library folder (default: built-in)"
     )
     parser.add_argument("--json", default=None, metavar="PATH", help="write the report as JSON here")
     parser.add_argument("--video", default=None, metavar="PATH", help="record the first episode (mp4)")
+    parser.add_argument("--workers", type=int, default=1, help="parallel episode processes")
+    parser.add_argument("--backend", default="local", help="job backend (see robosubtask_cli.parallel)")
+    parser.add_argument("--quiet", action="store_true", help="no progress on the terminal")
     parser.set_defaults(func=run_rollout)
 
     lib = subparsers.add_parser(
@@ -70,6 +80,13 @@ def register(subparsers: Any) -> None:
         ),
     )
     perr.add_argument("--episodes", type=int, default=10, help="layouts per task (default 10)")
+    perr.add_argument(
+        "--perception",
+        choices=("camera", "oracle"),
+        default="camera",
+        help="camera perception mode (default camera)",
+    )
+    perr.add_argument("--variation", action="store_true", help="reset with the scene variation")
     perr.add_argument("--seed", type=int, default=0, help="seed of the first layout (default 0)")
     perr.add_argument("--json", default=None, metavar="PATH", help="write the errors as JSON here")
     perr.set_defaults(func=run_perception_error)
@@ -79,63 +96,97 @@ def _video_path(base: Path, task: str, several: bool) -> Path:
     return base.with_name(f"{base.stem}_{task}{base.suffix or '.mp4'}") if several else base
 
 
-def _run_task(task: str, args: argparse.Namespace, library: Any, video: Path | None) -> dict[str, Any]:
+#: Per worker process: skill libraries by folder (None = the built-in one).
+_LIBRARIES: dict[str | None, Any] = {}
+
+
+def _library(folder: str | None) -> Any:
+    from skills.library import SkillLibrary, default_library
+
+    if folder not in _LIBRARIES:
+        _LIBRARIES[folder] = SkillLibrary.load(folder) if folder else default_library()
+    return _LIBRARIES[folder]
+
+
+def rollout_episode(job: tuple[str, int, str, str | None, str | None]) -> dict[str, Any]:
+    """One scripted episode of a task's ground-truth plan (module level: it runs in worker processes).
+
+    ``job``: (task, seed, perception, skill library folder or None, mp4 path to record it to or None).
+    """
+    import numpy as np
+
+    from robosubtask_env.demonstrator import write_video
     from robosubtask_env.env import RoboSubtaskEnv
     from robosubtask_env.subtasks import TASK_SEQUENCES
     from skills.executor import execute_plan
 
-    env = RoboSubtaskEnv(task, action_mode="ee_abs", render_mode="rgb_array" if video else None)
-    episodes: list[dict[str, Any]] = []
-    step_failures: Counter[str] = Counter()
+    task, seed, perception, library, video = job
+    env = RoboSubtaskEnv(
+        task, action_mode="ee_abs", render_mode="rgb_array" if video else None, variation=args.variation
+    )
+    frames: list[Any] = []
     try:
-        for i in range(args.episodes):
-            frames: list[Any] = []
-            on_step = (lambda e, out=frames: out.append(e.render())) if video is not None and i == 0 else None
-            result = execute_plan(
-                env,
-                TASK_SEQUENCES[task],
-                seed=args.seed + i,
-                library=library,
-                perception=args.perception,
-                on_step=on_step,
-            )
-            if result.failed_step is not None:
-                step_failures[result.failed_step.split(":", 1)[1]] += 1
-            elif not result.success:
-                step_failures["predicates"] += 1
-            episodes.append({"seed": args.seed + i, **result.to_dict()})
-            if frames:
-                _write_video(video, frames, env.metadata["render_fps"])
+        result = execute_plan(
+            env,
+            TASK_SEQUENCES[task],
+            seed=seed,
+            library=_library(library),
+            perception=perception,
+            on_step=(lambda e: frames.append(e.render())) if video else None,
+        )
+        if frames:
+            write_video(video, np.stack(frames), env.metadata["render_fps"])
+        return {"seed": seed, **result.to_dict(), "control_dt": env.control_dt}
     finally:
         env.close()
+
+
+def _run_task(task: str, args: argparse.Namespace, video: Path | None, progress: Any) -> dict[str, Any]:
+    from robosubtask_cli.parallel import run_jobs
+
+    jobs = [
+        (task, args.seed + i, args.perception, args.library, str(video) if video and i == 0 else None)
+        for i in range(args.episodes)
+    ]
+    episodes: list[dict[str, Any]] = [{}] * len(jobs)
+    for done, (i, row) in enumerate(
+        run_jobs(rollout_episode, jobs, workers=args.workers, backend=args.backend), 1
+    ):
+        episodes[i] = row
+        progress(task, done, len(jobs))
+    step_failures: Counter[str] = Counter()
+    for e in episodes:
+        if e["failed_step"] is not None:
+            step_failures[e["failed_step"].split(":", 1)[1]] += 1
+        elif not e["success"]:
+            step_failures["predicates"] += 1
     successes = sum(e["success"] for e in episodes)
     walls = [e["wall_s"] for e in episodes]
+    steps = [e["control_steps"] for e in episodes]
     return {
         "episodes": len(episodes),
         "successes": successes,
         "success_rate": successes / len(episodes),
         "mean_wall_s": sum(walls) / len(walls),
         "max_wall_s": max(walls),
-        "mean_control_steps": sum(e["control_steps"] for e in episodes) / len(episodes),
-        "mean_sim_s": sum(e["control_steps"] for e in episodes) / len(episodes) * env.control_dt,
+        "mean_control_steps": sum(steps) / len(steps),
+        "mean_sim_s": sum(steps) / len(steps) * episodes[0]["control_dt"],
         "step_failures": dict(step_failures),
         "failures": [{"seed": e["seed"], "cause": e["failure"]} for e in episodes if not e["success"]],
         "episodes_detail": episodes,
     }
 
 
-def _write_video(path: Path, frames: list[Any], fps: int) -> None:
-    import imageio.v2 as imageio
+def progress_printer(quiet: bool) -> Any:
+    """A ``(task, done, total)`` callback showing progress on a terminal's stderr (silent otherwise)."""
+    show = not quiet and sys.stderr.isatty()
 
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix or '.mp4'}")
-    try:
-        with imageio.get_writer(tmp, fps=fps, macro_block_size=1) as writer:
-            for frame in frames:
-                writer.append_data(frame)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    def progress(task: str, done: int, total: int) -> None:
+        if show:
+            end = "\n" if done == total else ""
+            print(f"\r  {task:<11} episode {done}/{total}   ", end=end, file=sys.stderr, flush=True)
+
+    return progress
 
 
 def run_rollout(args: argparse.Namespace) -> int:
@@ -150,19 +201,22 @@ def run_rollout(args: argparse.Namespace) -> int:
                 f"error: folder for --{name} does not exist: {Path(value).resolve().parent}", file=sys.stderr
             )
             return 2
-    from skills.library import SkillLibrary, default_library
-
+    if args.workers < 1:
+        print(f"error: --workers must be at least 1, got {args.workers}", file=sys.stderr)
+        return 2
     try:
-        library = SkillLibrary.load(args.library) if args.library else default_library()
+        _library(args.library)  # a bad library folder fails here, before any episode
     except (ValueError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    progress = progress_printer(args.quiet)
     tasks = [t for t in TASK_CHOICES if t != "all"] if args.task == "all" else [args.task]
     t0 = time.perf_counter()
     report: dict[str, Any] = {
         "command": f"robosubtask rollout --task {args.task} --episodes {args.episodes} --seed {args.seed} "
-        f"--perception {args.perception}",
+        f"--perception {args.perception}" + (" --variation" if args.variation else ""),
         "perception": args.perception,
+        "variation": args.variation,
         "seed": args.seed,
         "machine": f"{platform.machine()} {os.cpu_count()} cores, {platform.python_implementation()} "
         f"{platform.python_version()}",
@@ -173,7 +227,7 @@ def run_rollout(args: argparse.Namespace) -> int:
     )
     for task in tasks:
         video = _video_path(Path(args.video), task, len(tasks) > 1) if args.video else None
-        row = _run_task(task, args, library, video)
+        row = _run_task(task, args, video, progress)
         report["tasks"][task] = row
         fails = ", ".join(f"{k} {v}" for k, v in row["step_failures"].items()) or "-"
         print(
@@ -223,11 +277,11 @@ def run_perception_error(args: argparse.Namespace) -> int:
     errors: dict[str, list[float]] = {}
     misses: Counter[str] = Counter()
     for task, roles in PERCEIVED_ROLES.items():
-        env = RoboSubtaskEnv(task, action_mode="ee_abs")
+        env = RoboSubtaskEnv(task, action_mode="ee_abs", variation=args.variation)
         for i in range(args.episodes):
             for role in roles:  # each role from the home pose of a fresh reset, as a reach would see it
                 obs, info = env.reset(seed=args.seed + i)
-                goals = CameraGoals(env)
+                goals = CameraGoals(env, perception=args.perception)
                 ctx = ExecutionContext(env=env, goals=goals, obs=obs, info=info, max_steps=10_000)
                 ctx.memory["survey_dmp"] = survey
                 try:

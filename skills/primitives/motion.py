@@ -19,6 +19,7 @@ from skills.demos import minimum_jerk, transport_demo
 from skills.dmp import CartesianDMP
 from skills.dmp_orientation import quat_conjugate, quat_from_rotvec, quat_multiply, quat_to_rotvec
 from skills.primitives.base import ExecutionContext, SkillFailure
+from skills.reachability import reachable
 
 __all__ = [
     "DEMO_DISTANCE",
@@ -127,12 +128,16 @@ def transport_to(
     """Move the pinch site to ``goal`` along the transport DMP, turning to ``quat``; then settle.
 
     Raises:
-        SkillFailure: if the pinch site does not reach ``goal`` within ``tolerance`` after settling.
+        SkillFailure: if the goal is out of the arm's reach (:mod:`skills.reachability`, before moving) or
+            the pinch site does not reach it within ``tolerance`` after settling.
     """
     goal = np.asarray(goal, dtype=float)
     start = ctx.target_pos.copy()
     q0 = ctx.target_quat.copy()
     q1 = q0 if quat is None else np.asarray(quat, dtype=float)
+    check = reachable(goal, q1)  # Pinocchio IK within the joint limits: a clear failure, not a timeout
+    if not check.reachable:
+        raise SkillFailure(f"goal {np.round(goal, 3).tolist()} is out of the arm's reach: {check.reason}")
     angle = float(np.linalg.norm(quat_to_rotvec(quat_multiply(q1, quat_conjugate(q0)))))
     dt = ctx.env.control_dt
     tau = max(min_duration, float(np.linalg.norm(goal - start)) / speed, angle / MAX_TURN_RATE)

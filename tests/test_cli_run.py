@@ -1,0 +1,134 @@
+"""``robosubtask run`` and ``robosubtask benchmark`` with the shipped checkpoint: files, schema, exit codes.
+
+Everything is real: the simulated demonstration, its mp4, the grid features, the shipped segmenter, the
+plan check, the skill library with camera perception and the env's predicates.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from robosubtask_cli.main import main
+from robosubtask_env.demonstrator.video_writer import write_video
+from robosubtask_env.subtasks import TASK_SEQUENCES
+
+REPORT_KEYS = {
+    "task",
+    "seed",
+    "video",
+    "labels",
+    "plan",
+    "demonstrated_plan",
+    "steps",
+    "success",
+    "imitated",
+    "failure",
+    "timings",
+}
+TIMINGS = {"demonstration", "features", "segmentation", "plan", "execution", "total"}
+
+
+def test_run_one_task_writes_a_judged_episode(tmp_path, capsys):
+    out = tmp_path / "run"
+    code = main(["run", "--task", "cleaning", "--seed", "3", "--out", str(out), "--quiet"])
+    report = json.loads((out / "cleaning" / "report.json").read_text())
+    assert code == (0 if report["success"] else 1)
+    assert REPORT_KEYS <= set(report)
+    assert TIMINGS <= set(report["timings"])
+    assert report["task"] == "cleaning" and report["seed"] == 3 and report["video"] is None
+    assert report["demonstrated_plan"] == {"task": "cleaning", "steps": list(TASK_SEQUENCES["cleaning"])}
+    assert report["plan"] == report["demonstrated_plan"], (
+        "the shipped segmenter misread a fresh demonstration"
+    )
+    assert report["success"] and report["imitated"] and report["failure"] is None
+    assert [s["label"] for s in report["steps"]] == list(TASK_SEQUENCES["cleaning"])
+    assert all({"label", "ok", "seconds", "retries"} <= set(s) for s in report["steps"])
+    for name in ("demo.mp4", "execution.mp4", "segmentation.png"):
+        assert (out / "cleaning" / name).stat().st_size > 1000, name
+    from segmenter.extract.video import read_video
+
+    assert len(read_video(out / "cleaning" / "demo.mp4")) == len(report["labels"])
+    assert not [p for p in out.iterdir() if p.name.startswith(".")], "a temporary folder was left behind"
+    assert "cleaning" in capsys.readouterr().out
+
+
+def _grey_video(path: Path, frames: int = 60) -> Path:
+    write_video(path, np.full((frames, 120, 160, 3), 128, dtype=np.uint8))
+    return path
+
+
+@pytest.mark.parametrize("kind", ["text", "empty", "missing", "no_task"])
+def test_run_refuses_a_bad_video_and_writes_nothing(tmp_path, kind, capsys):
+    video = tmp_path / "in.mp4"
+    if kind == "text":
+        video.write_text("not a video at all\n")
+    elif kind == "empty":
+        video.write_bytes(b"")
+    elif kind == "no_task":
+        _grey_video(video)
+    out = tmp_path / "out"
+    code = main(["run", "--video", str(video), "--out", str(out), "--quiet"])
+    assert code == 2
+    assert not out.exists() or not any(out.iterdir())
+    assert "error:" in capsys.readouterr().err
+
+
+def test_run_refuses_an_unknown_task_and_a_bad_checkpoint(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["run", "--task", "juggle", "--out", str(out), "--quiet"]) == 2
+    bad = tmp_path / "bad.pt"
+    bad.write_bytes(b"\x00" * 64)
+    assert main(["run", "--task", "cleaning", "--checkpoint", str(bad), "--out", str(out), "--quiet"]) == 2
+    assert not out.exists()
+    err = capsys.readouterr().err
+    assert "juggle" in err and "bad.pt" in err
+
+
+def _rows(path: Path) -> dict:
+    table = json.loads(path.read_text())["tasks"]
+    keep = ("episodes", "plan_success", "video_success", "imitated", "failures")
+    return {t: {k: r[k] for k in keep} for t, r in table.items()}
+
+
+def test_benchmark_table_is_the_same_for_one_and_two_workers(tmp_path, capsys):
+    one, two = tmp_path / "w1.json", tmp_path / "w2.json"
+    base = ["benchmark", "--episodes", "2", "--tasks", "cleaning", "--quiet", "--seed", "5"]
+    assert main([*base, "--workers", "1", "--json", str(one)]) == 0
+    assert main([*base, "--workers", "2", "--json", str(two)]) == 0
+    report = json.loads(one.read_text())
+    row = report["tasks"]["cleaning"]
+    assert {
+        "episodes",
+        "plan_success",
+        "video_success",
+        "imitated",
+        "failures",
+        "seconds_mean",
+        "seconds_p95",
+    } <= set(row)
+    assert row["episodes"] == 2 and all(
+        0.0 <= row[k] <= 1.0 for k in ("plan_success", "video_success", "imitated")
+    )
+    assert report["config"]["episodes"] == 2 and report["config"]["workers"] == 1
+    assert _rows(one) == _rows(two)
+    strip = [
+        {k: v for k, v in e.items() if k not in ("timings", "cpu_seconds", "plan_seconds")}
+        for e in report["episodes"]
+    ]
+    other = json.loads(two.read_text())["episodes"]
+    assert strip == [
+        {k: v for k, v in e.items() if k not in ("timings", "cpu_seconds", "plan_seconds")} for e in other
+    ]
+    assert "cleaning" in capsys.readouterr().out
+
+
+def test_benchmark_floor_fails_the_command(tmp_path, capsys):
+    code = main(
+        ["benchmark", "--episodes", "1", "--tasks", "cleaning", "--quiet", "--min-video-success", "1.01"]
+    )
+    assert code == 1
+    assert "under the floor" in capsys.readouterr().err

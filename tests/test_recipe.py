@@ -1,0 +1,68 @@
+"""The shipped segmenter: its recipe still trains (a tiny model through the same code path), and the
+shipped checkpoint reads a freshly rendered demonstration of every task into the demonstrated plan."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from robosubtask_cli.pipeline import demo_seed
+from robosubtask_cli.recipe import Recipe, build_checkpoint
+from robosubtask_env.demonstrator import record_demonstration, write_video
+from robosubtask_env.subtasks import TASK_SEQUENCES
+from segmenter.checkpoint import load_checkpoint
+from segmenter.extract.pipeline import extract_video, get_extractor
+from segmenter.inference import Segmenter
+from segmenter.shipped import DEFAULT_CHECKPOINT, default_checkpoint
+from skills.plan import make_plan
+
+
+@pytest.fixture(scope="module", autouse=True)
+def one_torch_thread():
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
+def _features(seg: Segmenter, video) -> np.ndarray:
+    (rgb, flow), _ = extract_video(get_extractor(seg.extractor), video, None, 1)
+    return np.concatenate([rgb, flow], axis=0)
+
+
+def test_recipe_trains_a_tiny_checkpoint_that_records_itself(tmp_path):
+    recipe = Recipe(per_task=2, epochs=2, stages=1, layers=2, channels=8)
+    out = build_checkpoint(recipe, tmp_path / "data", tmp_path / "tiny.pt")
+    payload = load_checkpoint(out)
+    assert payload["extractor"] == "grid" and payload["version"]
+    assert payload["recipe"]["per_task"] == 2 and payload["recipe"]["loss"] == "ce"
+    assert any(c.startswith("robosubtask train") for c in payload["recipe"]["commands"])
+    assert set(payload["recipe"]["seconds"]) == {"generate", "features", "train"}
+    seg = Segmenter.from_checkpoint(out)
+    video = sorted((tmp_path / "data" / "videos").glob("*.mp4"))[0]
+    feats = _features(seg, video)
+    assert len(seg.segment(feats).frame_labels) == feats.shape[1]
+    with pytest.raises(ValueError, match="'grid' extractor, not 'i3d'"):
+        Segmenter.from_checkpoint(out, extractor="i3d")
+
+
+def test_the_shipped_checkpoint_is_small_and_records_its_recipe():
+    path = default_checkpoint()
+    assert path == DEFAULT_CHECKPOINT and path.stat().st_size < 5_000_000
+    payload = load_checkpoint(path)
+    assert payload["extractor"] == "grid" and payload["recipe"]["commands"]
+
+
+@pytest.mark.parametrize("task", sorted(TASK_SEQUENCES))
+def test_shipped_checkpoint_reads_a_fresh_demonstration(task, tmp_path):
+    seg = Segmenter.from_checkpoint(None)
+    demo = record_demonstration(task, demo_seed(1000, task))
+    video = tmp_path / f"{task}.mp4"
+    write_video(video, demo.frames)
+    labels = seg.segment(_features(seg, video)).frame_labels
+    assert len(labels) == len(demo.labels)
+    assert list(make_plan(labels, task=task).steps) == list(TASK_SEQUENCES[task])
+    agree = np.mean([a == b for a, b in zip(labels, demo.labels, strict=True)])
+    assert agree > 0.85, f"frame accuracy {agree:.2f}"
