@@ -59,7 +59,8 @@ class RoboSubtaskEnv(gym.Env):
         control_hz: control rate (Hz); the physics step is 2 ms.
         cameras: cameras rendered into observations.
         camera_size: (width, height) of observation images.
-        render_camera, render_size: camera and (width, height) used by :meth:`render`.
+        render_camera, render_size: camera and (width, height) used by :meth:`render` (default: the fixed
+            ``overview`` camera, which frames the whole arm and table; ``demo`` is the demonstrations' view).
     """
 
     metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 20}
@@ -73,7 +74,7 @@ class RoboSubtaskEnv(gym.Env):
         control_hz: float = 20.0,
         cameras: tuple[str, ...] = ("wrist",),
         camera_size: tuple[int, int] = (128, 128),
-        render_camera: str = "demo",
+        render_camera: str = "overview",
         render_size: tuple[int, int] = (480, 360),
     ) -> None:
         self._init_kwargs = dict(
@@ -124,6 +125,9 @@ class RoboSubtaskEnv(gym.Env):
         self._home_ctrl = self.model.key("home").ctrl.copy()
         self._receiver = self._make_receiver()
         self._dirt = self._make_dirt_tracker()
+        self._dirt_discs = np.array(
+            [self.model.geom(f"dirt{i}_disc").id for i in range(self.spec_task.dirt_count)], dtype=int
+        )
         self._rig = CameraRig(self.model) if obs_mode != "state" or render_mode is not None else None
 
         self.action_space = action_space(action_mode, gen3.POSITION_LIMITS)
@@ -261,9 +265,17 @@ class RoboSubtaskEnv(gym.Env):
         if self.render_mode is None or self._rig is None:
             return None
         width, height = self.render_size
-        if self.render_mode == "depth_array":
-            return self._rig.depth(self.data, self.render_camera, width, height)
-        return self._rig.rgb(self.data, self.render_camera, width, height)
+        # Cleared dirt vanishes from the video, as in the demonstrations; the model is restored after the
+        # frame, so the wrist camera (perception) and the predicates see the scene unchanged.
+        cleared = self._dirt_discs[self.data.userdata[: len(self._dirt_discs)] > 0.5]
+        alpha = self.model.geom_rgba[cleared, 3].copy()
+        self.model.geom_rgba[cleared, 3] = 0.0
+        try:
+            if self.render_mode == "depth_array":
+                return self._rig.depth(self.data, self.render_camera, width, height)
+            return self._rig.rgb(self.data, self.render_camera, width, height)
+        finally:
+            self.model.geom_rgba[cleared, 3] = alpha
 
     def close(self) -> None:
         if self._rig is not None:

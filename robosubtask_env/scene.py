@@ -30,6 +30,10 @@ DIRT_RADIUS = 0.012
 #: The fixed demonstration camera: mounted beside the robot's base, looking over its shoulder at the workspace.
 DEMO_CAMERA_POS = (-0.12, 0.42, 0.78)
 DEMO_CAMERA_TARGET = (0.5, -0.05, 0.02)
+#: The fixed camera of the robot's videos (``render_mode``): front right of the table, framing the whole arm
+#: and table. The ``demo`` camera (the demonstrations', hence the shipped segmenter's view) stays as it is.
+OVERVIEW_CAMERA_POS = (2.3, 1.4, 1.5)
+OVERVIEW_CAMERA_TARGET = (0.42, 0.0, 0.05)
 PLACE_RGBA = (0.95, 0.95, 0.95, 0.8)  # white: no object shares its colour
 DIRT_RGBA = (0.35, 0.22, 0.1, 1.0)
 #: The (initially off) weld by which the simulated human takes an object the robot hands over.
@@ -60,6 +64,9 @@ def compose_scene(spec: TaskSpec, with_robot: bool = True) -> mujoco.MjSpec:
     # objects and particles are put to sleep so that a quiet scene costs little.
     if with_robot:
         gen3.attach_gen3(scene, pos=ARM_BASE_POS)
+        overview = np.asarray(OVERVIEW_CAMERA_POS, dtype=float)
+        quat = _look_at_quat(overview, np.asarray(OVERVIEW_CAMERA_TARGET))
+        scene.worldbody.add_camera(name="overview", pos=overview.tolist(), quat=quat, fovy=36)
     else:
         gen3.copy_physics_option(gen3.load_gen3_spec(), scene)
     scene.option.enableflags |= mujoco.mjtEnableBit.mjENBL_SLEEP
