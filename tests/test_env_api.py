@@ -40,7 +40,8 @@ def test_check_env_with_camera_observations() -> None:
     depth_env = RoboSubtaskEnv("pick_place", render_mode="depth_array", render_size=(64, 48))
     depth_env.reset(seed=0)
     depth = depth_env.render()
-    assert depth.shape == (48, 64) and depth.dtype == np.float32 and 0.3 < float(np.median(depth)) < 3.0
+    # the overview camera stands about 3 m from the table (2.9 m to the workspace centre)
+    assert depth.shape == (48, 64) and depth.dtype == np.float32 and 0.3 < float(np.median(depth)) < 5.0
 
 
 def rollout(env: gym.Env, seed: int, steps: int) -> list[np.ndarray]:
