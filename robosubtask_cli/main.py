@@ -19,6 +19,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "robosubtask_cli.segmenter_commands",
     "robosubtask_cli.skill_commands",
     "robosubtask_cli.rollout_commands",
+    "robosubtask_cli.perception_commands",
     "robosubtask_cli.data_commands",
     "robosubtask_cli.imitate_commands",
     "robosubtask_cli.shift_commands",

@@ -108,10 +108,11 @@ def _library(folder: str | None) -> Any:
     return _LIBRARIES[folder]
 
 
-def rollout_episode(job: tuple[str, int, str, str | None, str | None]) -> dict[str, Any]:
+def rollout_episode(job: tuple[str, int, str, str | None, str | None, bool]) -> dict[str, Any]:
     """One scripted episode of a task's ground-truth plan (module level: it runs in worker processes).
 
-    ``job``: (task, seed, perception, skill library folder or None, mp4 path to record it to or None).
+    ``job``: (task, seed, perception, skill library folder or None, mp4 path to record it to or None, scene
+    variation on or off).
     """
     import numpy as np
 
@@ -120,9 +121,9 @@ def rollout_episode(job: tuple[str, int, str, str | None, str | None]) -> dict[s
     from robosubtask_env.subtasks import TASK_SEQUENCES
     from skills.executor import execute_plan
 
-    task, seed, perception, library, video = job
+    task, seed, perception, library, video, variation = job
     env = RoboSubtaskEnv(
-        task, action_mode="ee_abs", render_mode="rgb_array" if video else None, variation=args.variation
+        task, action_mode="ee_abs", render_mode="rgb_array" if video else None, variation=variation
     )
     frames: list[Any] = []
     try:
@@ -145,7 +146,14 @@ def _run_task(task: str, args: argparse.Namespace, video: Path | None, progress:
     from robosubtask_cli.parallel import run_jobs
 
     jobs = [
-        (task, args.seed + i, args.perception, args.library, str(video) if video and i == 0 else None)
+        (
+            task,
+            args.seed + i,
+            args.perception,
+            args.library,
+            str(video) if video and i == 0 else None,
+            args.variation,
+        )
         for i in range(args.episodes)
     ]
     episodes: list[dict[str, Any]] = [{}] * len(jobs)

@@ -26,6 +26,12 @@ from robosubtask_env.observations import OBS_MODES, build_observation, observati
 from robosubtask_env.physics import PhysicsHealth, check_health
 from robosubtask_env.placement import apply_layout, place_in_gripper
 from robosubtask_env.scene import SceneIndex, compile_scene
+from robosubtask_env.scene_variation import (
+    CLUTTER_SLOTS,
+    ClutterSlots,
+    SceneVariation,
+    sample_scene_variation,
+)
 from robosubtask_env.task import TaskSpec, sample_layout
 from robosubtask_env.tasks import get_task
 
@@ -61,6 +67,10 @@ class RoboSubtaskEnv(gym.Env):
         camera_size: (width, height) of observation images.
         render_camera, render_size: camera and (width, height) used by :meth:`render` (default: the fixed
             ``overview`` camera, which frames the whole arm and table; ``demo`` is the demonstrations' view).
+        variation: draw a visual variation at every reset (lighting, table colour, 0-3 visual-only clutter
+            objects; see :mod:`robosubtask_env.scene_variation`), for testing perception. A reset's
+            ``options={"variation": bool}`` overrides it for that episode. The layout and the physics are the
+            same with and without it.
     """
 
     metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 20}
@@ -76,6 +86,7 @@ class RoboSubtaskEnv(gym.Env):
         camera_size: tuple[int, int] = (128, 128),
         render_camera: str = "overview",
         render_size: tuple[int, int] = (480, 360),
+        variation: bool = False,
     ) -> None:
         self._init_kwargs = dict(
             task=task,
@@ -87,6 +98,7 @@ class RoboSubtaskEnv(gym.Env):
             camera_size=camera_size,
             render_camera=render_camera,
             render_size=render_size,
+            variation=variation,
         )
         self.spec_task = get_task(task) if isinstance(task, str) else task
         if action_mode not in ACTION_MODES:
@@ -105,9 +117,12 @@ class RoboSubtaskEnv(gym.Env):
         self.render_camera = render_camera
         self.render_size = tuple(render_size)
 
-        self.model = compile_scene(self.spec_task)
+        self.variation = bool(variation)
+        self.model = compile_scene(self.spec_task, clutter_slots=CLUTTER_SLOTS)
         self.data = mujoco.MjData(self.model)
         self.index = SceneIndex.build(self.model, self.spec_task)
+        self._clutter = ClutterSlots(self.model, self.index.table_geom)
+        self.scene_variation: SceneVariation | None = None
         for cam in (*self.cameras, render_camera):
             if mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, cam) < 0:
                 raise ValueError(f"unknown camera {cam!r}")
@@ -211,6 +226,7 @@ class RoboSubtaskEnv(gym.Env):
         gen3.apply_keyframe(self.model, self.data, "home")
         self._layout = sample_layout(self.spec_task, self.np_random)
         apply_layout(self.model, self.data, self.index, self._layout, self.np_random)
+        self._apply_variation(options)
         hold = self.spec_task.start_holding
         self._gripper_cmd = 0.0
         if hold is not None:
@@ -228,6 +244,18 @@ class RoboSubtaskEnv(gym.Env):
         if self._receiver is not None:
             self._hand_start = self.data.mocap_pos[self.index.hand_mocap].copy()
         return self._observation(), self._info(check_health(self.model, self.data))
+
+    def _apply_variation(self, options: dict[str, Any] | None) -> None:
+        """Draw (after the layout, so the layout does not depend on it) and apply this episode's variation."""
+        wanted = self.variation if not options or "variation" not in options else options["variation"]
+        if not isinstance(wanted, bool | np.bool_):
+            raise ValueError(f"reset option 'variation' must be a bool, got {wanted!r}")
+        self.scene_variation = None
+        if wanted:
+            self.scene_variation = sample_scene_variation(self.spec_task, self._layout, self.np_random)
+            self._clutter.apply(self.model, self.data, self.scene_variation)
+        else:
+            self._clutter.restore(self.model, self.data)
 
     def step(self, action):
         act = validate_and_clip(action, self.action_space)
@@ -334,11 +362,15 @@ class RoboSubtaskEnv(gym.Env):
             "rng": self._np_random.bit_generator.state if self._np_random is not None else None,
             "refs": {name: getattr(self, name) for name in _REFERENCE_ATTRS},
             "layout": self._layout,
+            "scene_variation": self.scene_variation,
         }
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__init__(**state["kwargs"])
         self.model.eq_data[:] = state["eq_data"]
+        self.scene_variation = state.get("scene_variation")
+        if self.scene_variation is not None:
+            self._clutter.apply(self.model, self.data, self.scene_variation)
         mujoco.mj_setState(self.model, self.data, state["state"], mujoco.mjtState.mjSTATE_INTEGRATION)
         mujoco.mj_forward(self.model, self.data)
         if state["rng"] is not None:

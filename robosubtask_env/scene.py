@@ -17,6 +17,7 @@ from robosubtask_env import gen3
 from robosubtask_env.catalog import get_kind
 from robosubtask_env.human import add_human_hand
 from robosubtask_env.parts import add_flat_marker, add_particles, add_table
+from robosubtask_env.scene_variation import add_clutter_slots
 from robosubtask_env.task import TaskSpec
 
 TABLE_HALF = (0.55, 0.7)
@@ -53,10 +54,11 @@ def _look_at_quat(pos: np.ndarray, target: np.ndarray) -> list[float]:
     return quat.tolist()
 
 
-def compose_scene(spec: TaskSpec, with_robot: bool = True) -> mujoco.MjSpec:
+def compose_scene(spec: TaskSpec, with_robot: bool = True, clutter_slots: int = 0) -> mujoco.MjSpec:
     """Build the MjSpec of ``spec``'s scene. Poses of free objects and markers are set later, at reset.
 
     ``with_robot=False`` leaves the arm out (human demonstrations), keeping the same physics options.
+    ``clutter_slots`` parked visual-only clutter slots are added last (see :mod:`robosubtask_env.scene_variation`).
     """
     scene = mujoco.MjSpec()
     scene.modelname = f"robosubtask_{spec.name}"
@@ -113,11 +115,13 @@ def compose_scene(spec: TaskSpec, with_robot: bool = True) -> mujoco.MjSpec:
             active=False,
             solref=[0.02, 1.0],
         )
+    if clutter_slots:
+        add_clutter_slots(world, clutter_slots)
     scene.nuserdata = max(spec.dirt_count, 1)
     return scene
 
 
-def compile_scene(spec: TaskSpec, with_robot: bool = True) -> mujoco.MjModel:
+def compile_scene(spec: TaskSpec, with_robot: bool = True, clutter_slots: int = 0) -> mujoco.MjModel:
     """Compose and compile ``spec``'s scene.
 
     The arm is attached without a name prefix (its names are part of the public contract: ``joint_1`` ...),
@@ -137,7 +141,7 @@ def compile_scene(spec: TaskSpec, with_robot: bool = True) -> mujoco.MjModel:
     try:
         with warnings.catch_warnings():
             warnings.filterwarnings("ignore", message="Attaching a spec with an empty prefix")
-            return compose_scene(spec, with_robot=with_robot).compile()
+            return compose_scene(spec, with_robot=with_robot, clutter_slots=clutter_slots).compile()
     finally:
         mujoco.set_mju_user_warning(previous)
 

@@ -28,7 +28,7 @@ from skills.primitives import (
 
 __all__ = ["PERCEPTION_MODES", "STEP_BINDINGS", "ExecutionResult", "execute_plan"]
 
-PERCEPTION_MODES = ("camera", "ground_truth")
+PERCEPTION_MODES = ("camera", "oracle", "ground_truth")
 
 #: Task -> the roles each step of its grammar acts on (object, target, static roles to locate first).
 STEP_BINDINGS: dict[str, tuple[Binding, ...]] = {
@@ -106,7 +106,8 @@ def execute_plan(
         env: a ``RoboSubtaskEnv`` with ``action_mode="ee_abs"`` whose task matches the plan.
         plan: a validated plan, or labels (frame- or step-level) to validate first with :func:`make_plan`.
         library: the skills (default: :func:`~skills.library.default_library`).
-        perception: ``"camera"`` (wrist RGB-D detection and servoing) or ``"ground_truth"`` (simulator poses).
+        perception: ``"camera"`` (wrist RGB-D detection from pixels and servoing), ``"oracle"`` (the same chain
+            on exact simulator perception) or ``"ground_truth"`` (simulator poses).
         on_step: called with the env after every control step (e.g. to record video).
         max_steps: episode budget in control steps (default: the task's ``max_episode_steps``).
         retry: when a step's skill fails or its post-condition (:mod:`skills.monitor`) does not hold,
@@ -129,7 +130,7 @@ def execute_plan(
     bindings = STEP_BINDINGS[plan.task]
     t0 = time.perf_counter()
     obs, info = env.reset(seed=seed)
-    goals = CameraGoals(env) if perception == "camera" else GroundTruthGoals()
+    goals = GroundTruthGoals() if perception == "ground_truth" else CameraGoals(env, perception=perception)
     ctx = ExecutionContext(
         env=env,
         goals=goals,

@@ -2,10 +2,13 @@
 
 This is the simulated counterpart of the paper's YOLOv8 + RealSense + TF2 chain:
 
-1. Render the ``wrist`` camera (depth and a per-pixel label image).
-2. Detect the object. :class:`SegmentationDetector` **stands in for YOLOv8-n**: it needs no downloaded
-   weights and reads the object's pixels from MuJoCo's rendered segmentation buffer (each geom id is mapped
-   to its task role), so its masks are exact; a learnt detector would add its own errors on top.
+1. Capture the ``wrist`` camera. :meth:`WristCamera.capture_rgbd` is what a robot has (the default,
+   ``camera`` perception): the RGB image, a depth image through the D410-like sensor model
+   (:class:`~robosubtask_env.depth_sensor.DepthSensorModel`) and the camera pose from the arm's joint angles
+   (:class:`~skills.camera_pose.WristCameraPose`). :meth:`WristCamera.capture` is the **oracle**: exact depth,
+   MuJoCo's segmentation buffer mapped to task roles and the simulator's camera pose (ablations, labels).
+2. Detect the object: :class:`~skills.pixel_detector.ColourDepthDetector` (colour, height and nominal size,
+   the YOLOv8-n role) on the robot's frames, :class:`SegmentationDetector` (exact masks) on the oracle's.
 3. Take the bounding-box centre ``(u, v)``, read the depth there and deproject with the pinhole intrinsics.
    The depth read at the centre of an open container lands inside it, so the depth used is that of the
    object's top plane (a high percentile of the depths in its mask, i.e. the nearest surface), which for a
@@ -27,6 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robosubtask_env.cameras import CameraRig, Intrinsics, camera_intrinsics
+from robosubtask_env.depth_sensor import DepthSensorModel
 from robosubtask_env.scene import SceneIndex
 
 __all__ = [
@@ -49,13 +53,15 @@ MIN_PIXELS = 12
 
 @dataclass(frozen=True)
 class Frame:
-    """One wrist capture: depth (m along the optical axis), role labels per pixel and the camera pose."""
+    """One wrist capture: depth (m along the optical axis, 0 = invalid), role labels per pixel (oracle
+    captures only), the camera pose and the RGB image (robot captures)."""
 
     depth: NDArray[np.float32]
-    labels: NDArray[np.int32]
+    labels: NDArray[np.int32] | None
     cam_pos: NDArray[np.float64]
     cam_rot: NDArray[np.float64]
     intrinsics: Intrinsics
+    rgb: NDArray[np.uint8] | None = None
 
 
 @dataclass(frozen=True)
@@ -98,7 +104,7 @@ def deproject(u: NDArray | float, v: NDArray | float, depth: NDArray | float, in
 
 
 class WristCamera:
-    """Renders depth and role labels of one camera of an env's model at a fixed size."""
+    """Renders one camera of an env's model at a fixed size: oracle frames or the robot's RGB-D frames."""
 
     def __init__(
         self, model: mujoco.MjModel, camera: str = "wrist", size: tuple[int, int] = (128, 128)
@@ -111,6 +117,7 @@ class WristCamera:
         self.intrinsics = camera_intrinsics(model, camera, self.width, self.height)
         self._cam_id = model.camera(camera).id
         self._rig = CameraRig(model)
+        self.sensor = DepthSensorModel()
 
     def capture(self, data: mujoco.MjData, geom_roles: NDArray[np.int32]) -> Frame:
         """Render a frame; ``geom_roles`` maps geom id -> role index (-1 for none)."""
@@ -124,6 +131,18 @@ class WristCamera:
             cam_rot=data.cam_xmat[self._cam_id].reshape(3, 3).copy(),
             intrinsics=self.intrinsics,
         )
+
+    def capture_rgbd(
+        self, data: mujoco.MjData, cam_pose: tuple[NDArray, NDArray], rng: np.random.Generator | None
+    ) -> Frame:
+        """What the robot's camera gives: RGB, sensor-model depth (exact if ``rng`` is None) and the camera
+        pose the caller computed from the joint angles."""
+        rgb = self._rig.rgb(data, self.camera, self.width, self.height)
+        depth = self._rig.depth(data, self.camera, self.width, self.height)
+        if rng is not None:
+            depth = self.sensor.apply(depth, rng)
+        pos, rot = cam_pose
+        return Frame(depth, None, np.asarray(pos), np.asarray(rot), self.intrinsics, rgb)
 
     def close(self) -> None:
         self._rig.close()
@@ -185,20 +204,29 @@ def _body_geoms(model: mujoco.MjModel, body: int) -> NDArray:
 
 
 def locate_in_frame(
-    frame: Frame, mask: NDArray[np.bool_], role: str, base_pose: tuple[NDArray, NDArray], height: float = 0.0
+    frame: Frame,
+    mask: NDArray[np.bool_],
+    role: str,
+    base_pose: tuple[NDArray, NDArray],
+    height: float = 0.0,
+    min_pixels: int = MIN_PIXELS,
 ) -> Detection | None:
     """Box centre, depth, deprojection and base-frame position of the object covered by ``mask``.
 
     Args:
         base_pose: world position (3,) and rotation matrix (3, 3) of the robot base.
         height: the object's height; the reported position is the top point lowered by it.
+        min_pixels: a smaller mask is no detection.
     """
     vs, us = np.nonzero(mask)
-    if us.size < MIN_PIXELS:
+    if us.size < min_pixels:
         return None
     intr = frame.intrinsics
     depths = frame.depth[vs, us].astype(float)
-    world = deproject(us, vs, depths, intr) @ frame.cam_rot.T + frame.cam_pos
+    valid = depths > 0  # a depth sensor leaves pixels without a measurement
+    if valid.sum() < max(min_pixels // 2, 1):
+        return None
+    world = deproject(us[valid], vs[valid], depths[valid], intr) @ frame.cam_rot.T + frame.cam_pos
     top_z = float(np.percentile(world[:, 2], TOP_PERCENTILE))
     bbox = (int(us.min()), int(vs.min()), int(us.max()), int(vs.max()))
     u_c, v_c = (bbox[0] + bbox[2]) / 2.0, (bbox[1] + bbox[3]) / 2.0

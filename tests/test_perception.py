@@ -71,10 +71,8 @@ def test_hidden_object_is_a_failure_with_a_reason(place_env):
         np.concatenate([obs["robot"]["ee_pos"], obs["robot"]["ee_quat"], [0]])
     )
     goals = CameraGoals(place_env)
-    detector = goals.detector
-    frame = goals.camera.capture(place_env.data, detector.geom_roles)
-    assert detector.detect(frame, "object", _base_pose(place_env)) is None
     ctx = ExecutionContext(env=place_env, goals=goals, obs=obs, info=info, max_steps=400)
+    assert goals.detector.detect(goals.capture(ctx), "object", _base_pose(place_env)) is None
     ctx.memory["survey_dmp"] = default_library().get("reach").dmps["transport"]
     with pytest.raises(SkillFailure, match="object not detected"):
         goals.locate(ctx, "object")

@@ -3,8 +3,11 @@
 :class:`CameraGoals` is the perception chain of the paper: look (from the current pose, else from a few
 survey poses), servo with the P-law until the object is centred under the wrist camera at the stand-off
 distance (or until the arm cannot get closer), then take its deprojected 3-D point (camera -> base -> world)
-as the goal. :class:`GroundTruthGoals`
-reads the simulator's poses instead (a baseline and a debugging aid). Both return :class:`ObjectEstimate`.
+as the goal. Its default ``camera`` mode sees what a robot sees (RGB, sensor-model depth, the camera pose from
+the joint angles; :class:`~skills.pixel_detector.ColourDepthDetector`); its ``oracle`` mode reads exact
+depth, the segmentation buffer and the simulator's camera and base poses (ablations, auto-labelling).
+:class:`GroundTruthGoals` reads the simulator's object poses instead (a baseline and a debugging aid). All
+return :class:`ObjectEstimate`.
 """
 
 from __future__ import annotations
@@ -14,7 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from skills.perception import Detection, SegmentationDetector, WristCamera
+from skills.camera_pose import WristCameraPose
+from skills.perception import Detection, Frame, SegmentationDetector, WristCamera
+from skills.pixel_detector import ColourDepthDetector
 from skills.primitives.base import ExecutionContext, SkillFailure
 from skills.servo import ServoGains, servo_velocity
 
@@ -32,6 +37,8 @@ SURVEY_POSES: tuple[tuple[float, float, float], ...] = (
 )
 #: From the centroid of the hand's top points (the fingertips) to where it takes an object (world, m).
 HAND_OFFSET = np.array([0.0, 0.02, -0.06])
+#: Dirt detections within this distance of an earlier one are the same spot (m); a spot is 24 mm wide.
+SAME_SPOT = 0.015
 #: Give up servoing after this many control steps.
 SERVO_STEPS = 60
 #: Servoing fails after this many consecutive frames without the object.
@@ -115,25 +122,52 @@ class CameraGoals(GoalResolver):
     """Wrist-camera perception with P-law servoing (see module docstring).
 
     Args:
-        env: the env (its model and scene index give the camera and the detector's roles).
+        env: the env, already reset (its task gives the detector's classes; in ``oracle`` mode its model and
+            scene index give the segmentation roles). The sensor noise is seeded from ``env.np_random``.
         gains: servo gains and stand-off distance.
         size: rendered image size (width, height).
+        perception: ``camera`` (pixels only, the default) or ``oracle`` (exact simulator perception).
+        depth_noise: apply the depth-sensor model in ``camera`` mode.
     """
 
-    source = "camera"
+    MODES = ("camera", "oracle")
 
-    def __init__(self, env, gains: ServoGains | None = None, size: tuple[int, int] = (128, 128)) -> None:
+    def __init__(
+        self,
+        env,
+        gains: ServoGains | None = None,
+        size: tuple[int, int] = (128, 128),
+        perception: str = "camera",
+        depth_noise: bool = True,
+    ) -> None:
+        if perception not in self.MODES:
+            raise ValueError(f"unknown camera perception {perception!r}; expected one of {self.MODES}")
+        self.source = perception
         self.camera = WristCamera(env.model, "wrist", size)
-        self.detector = SegmentationDetector(env.model, env.index)
+        if perception == "oracle":
+            self.detector = SegmentationDetector(env.model, env.index)
+        else:
+            self.detector = ColourDepthDetector(env.spec_task)
+            self.kinematics = WristCameraPose(env.model)
+            self.rng = np.random.default_rng(int(env.np_random.integers(2**63))) if depth_noise else None
         self.gains = gains or ServoGains()
         self.last_detection: Detection | None = None
 
     def _base_pose(self, ctx: ExecutionContext) -> tuple[NDArray, NDArray]:
+        if self.source == "camera":  # the base's fixed mount (calibration)
+            return self.kinematics.base_pos, self.kinematics.base_rot
         body = ctx.env.index.base_body
         return ctx.env.data.xpos[body].copy(), ctx.env.data.xmat[body].reshape(3, 3).copy()
 
-    def _look(self, ctx: ExecutionContext, role: str) -> tuple[Detection | None, object]:
-        frame = self.camera.capture(ctx.env.data, self.detector.geom_roles)
+    def capture(self, ctx: ExecutionContext) -> Frame:
+        """One wrist frame: the robot's (RGB, sensor depth, pose from the measured joint angles) or the oracle's."""
+        if self.source == "oracle":
+            return self.camera.capture(ctx.env.data, self.detector.geom_roles)
+        pose = self.kinematics.in_world(ctx.obs["robot"]["qpos"])
+        return self.camera.capture_rgbd(ctx.env.data, pose, self.rng)
+
+    def _look(self, ctx: ExecutionContext, role: str) -> tuple[Detection | None, Frame]:
+        frame = self.capture(ctx)
         return self.detector.detect(frame, role, self._base_pose(ctx)), frame
 
     def _to_world(self, ctx: ExecutionContext, point: NDArray) -> NDArray[np.float64]:
@@ -194,26 +228,43 @@ class CameraGoals(GoalResolver):
         return ObjectEstimate(role, self._to_world(ctx, det.position), det.yaw, self.source)
 
     def locate_group(self, ctx: ExecutionContext, prefix: str, count: int) -> list[ObjectEstimate]:
+        """All ``prefix`` roles (the dirt spots) over several views. The oracle stops once it has ``count``;
+        the camera mode does not know the count: it stops after a view that has every spot it sees clear of
+        the image border and adds none to those found before (``count`` is ignored)."""
         from skills.primitives.motion import transport_to  # noqa: PLC0415
 
         found: dict[str, NDArray] = {}
-        roles = [f"{prefix}{i}" for i in range(count)]
         poses = [None, *ctx.memory.get("group_survey", SURVEY_POSES)]
         for pose in poses:
             if pose is not None:
                 transport_to(ctx, ctx.memory["survey_dmp"], np.asarray(pose), None, speed=0.3, tolerance=0.02)
-            frame = self.camera.capture(ctx.env.data, self.detector.geom_roles)
-            for role in roles:
-                if role in found:
+            frame = self.capture(ctx)
+            if self.source == "oracle":
+                dets = [
+                    self.detector.detect(frame, f"{prefix}{i}", self._base_pose(ctx)) for i in range(count)
+                ]
+                dets = [d for d in dets if d is not None and d.role not in found]
+            else:
+                dets = self.detector.detect_group(frame, prefix, self._base_pose(ctx))
+            new = 0
+            for det in dets:
+                if det.touches_border:
                     continue
-                det = self.detector.detect(frame, role, self._base_pose(ctx))
-                if det is not None and not det.touches_border:
-                    found[role] = self._to_world(ctx, det.position)
-            if len(found) == count:
+                point = self._to_world(ctx, det.position)
+                if self.source == "oracle":
+                    found[det.role] = point
+                elif all(np.linalg.norm(point[:2] - p[:2]) > SAME_SPOT for p in found.values()):
+                    found[f"{prefix}{len(found)}"] = point
+                    new += 1
+            if len(found) == count if self.source == "oracle" else self._group_complete(dets, new, pose):
                 break
         if not found:
             raise SkillFailure(f"no {prefix} detected by the wrist camera")
         return [ObjectEstimate(r, p, None, self.source) for r, p in found.items()]
+
+    @staticmethod
+    def _group_complete(dets: list[Detection], new: int, pose) -> bool:
+        return bool(dets) and pose is not None and new == 0 and not any(d.touches_border for d in dets)
 
     def close(self) -> None:
         self.camera.close()
