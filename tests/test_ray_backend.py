@@ -1,0 +1,104 @@
+"""``--backend ray`` on a local Ray with 2 CPUs: the same results as the local process pool, byte for byte."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from robosubtask_cli.main import main
+from robosubtask_cli.parallel import run_jobs
+
+ray = pytest.importorskip("ray")
+
+GENERATE = ["--per-task", "1", "--width", "32", "--height", "24", "--seed", "5", "--workers", "2", "--quiet"]
+
+
+@pytest.fixture(scope="module", autouse=True)
+def local_ray():
+    """One local Ray for the module (run_jobs starts it on first use), shut down after it."""
+    os.environ.pop("RAY_ADDRESS", None)
+    yield
+    ray.shutdown()
+
+
+def _cube(x: int) -> tuple[int, int]:
+    return x, x**3
+
+
+def _die_once(marker: str) -> int:
+    """Kill the worker process the first time (as a crash or an out-of-memory kill would), then succeed."""
+    path = Path(marker)
+    if not path.exists():
+        path.write_text("died once")
+        os._exit(1)
+    return os.getpid()
+
+
+def _refuse(x: int) -> int:
+    raise ValueError(f"job {x} is bad")
+
+
+def _digests(folder: Path) -> dict[str, str]:
+    return {
+        p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(folder.iterdir()) if p.is_file()
+    }
+
+
+def test_run_jobs_on_ray_gives_what_the_local_pool_gives():
+    jobs = list(range(7))
+    local = sorted(run_jobs(_cube, jobs, workers=2))
+    on_ray = list(run_jobs(_cube, jobs, workers=2, backend="ray"))
+    assert sorted(on_ray) == local == [(i, (i, i**3)) for i in jobs]
+
+
+def test_ray_reruns_a_job_whose_worker_died(tmp_path):
+    marker = tmp_path / "marker"
+    [(index, pid)] = list(run_jobs(_die_once, [str(marker)], workers=2, backend="ray"))
+    assert index == 0 and marker.read_text() == "died once" and pid != os.getpid()
+
+
+def test_a_job_error_is_raised_as_its_own_class():
+    with pytest.raises(ValueError, match="job 3 is bad"):
+        list(run_jobs(_refuse, [3], workers=2, backend="ray"))
+
+
+def test_missing_ray_is_a_clear_error(monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` now raises ImportError
+    with pytest.raises(ValueError, match=r"pip install 'robosubtask\[ray\]'"):
+        list(run_jobs(_cube, [1, 2], workers=2, backend="ray"))
+
+
+def test_generate_and_features_on_ray_match_the_local_backend_and_resume(tmp_path, capsys):
+    folders = {}
+    for backend in ("local", "ray"):
+        out = tmp_path / backend
+        assert main(["generate", "--out", str(out), "--backend", backend, *GENERATE]) == 0
+        assert main(["features", "--data", str(out), "--backend", backend, "--workers", "2", "--quiet"]) == 0
+        folders[backend] = out
+    local, on_ray = folders["local"], folders["ray"]
+    labels = _digests(local / "groundTruth")
+    assert len(labels) == 16  # 4 tasks x (1 demonstration + 3 augmented copies), all for training
+    assert _digests(on_ray / "groundTruth") == labels
+    for sub in ("splits", "meta", "videos"):
+        assert _digests(on_ray / sub) == _digests(local / sub), sub
+    # OpenCV's resize and flow split their work by thread, so features agree to float32 rounding only (they
+    # differ as much between two local runs).
+    for path in sorted((local / "features").glob("*.npy")):
+        assert np.allclose(np.load(on_ray / "features" / path.name), np.load(path), rtol=0, atol=1e-5), (
+            path.name
+        )
+    # A rerun on Ray renders only what is missing, and the same bytes again.
+    victim = on_ray / "groundTruth" / "pick_pour_0000.txt"
+    victim.unlink()
+    capsys.readouterr()
+    assert main(["generate", "--out", str(on_ray), "--backend", "ray", *GENERATE]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert (summary["rendered"], summary["skipped"]) == (1, 3)
+    assert _digests(on_ray / "groundTruth") == labels
+    assert not list(on_ray.rglob(".*.partial*"))
