@@ -42,10 +42,16 @@ def register(subparsers: Any) -> None:
     p.add_argument(
         "--split", default="test", metavar="NAME", help="split of --data: DIR/splits/NAME.split1.bundle"
     )
-    p.add_argument("--checkpoint", required=True, help="segmenter checkpoint (robosubtask train)")
+    p.add_argument(
+        "--checkpoint",
+        default=None,
+        help="segmenter checkpoint (default: the shipped one, segmenter/weights)",
+    )
     p.add_argument("--seed", type=int, default=0, help="layout seed of the first video")
     p.add_argument("--perception", choices=("camera", "ground_truth"), default="camera")
-    p.add_argument("--extractor", default="grid", help="feature extractor the checkpoint was trained on")
+    p.add_argument(
+        "--extractor", default=None, help="feature extractor (default: the one the checkpoint was trained on)"
+    )
     p.add_argument("--median-window", type=int, default=3)
     p.add_argument("--library", default=None, metavar="DIR", help="skill library folder (default: built-in)")
     p.add_argument("--json", default=None, metavar="PATH", help="write the per-video report here")
@@ -56,8 +62,10 @@ def register(subparsers: Any) -> None:
 
 
 def checkpoint_path(args: argparse.Namespace) -> str:
-    """The checkpoint to load: ``--checkpoint`` (the shipped default goes here once it exists)."""
-    return args.checkpoint
+    """The checkpoint to load: ``--checkpoint``, else the shipped one (FileNotFoundError if it is missing)."""
+    from segmenter.shipped import default_checkpoint
+
+    return str(args.checkpoint or default_checkpoint())
 
 
 def split_videos(data: str | Path, split: str) -> list[Path]:
@@ -131,7 +139,8 @@ def imitate_video(
     if demo is not None:
         row["demo_task"], row["demo_sequence"] = demo
     try:
-        seg = segmenter.segment(_video_features(video, args.extractor), args.median_window, str(video))
+        extractor = args.extractor or getattr(segmenter, "extractor", "grid")
+        seg = segmenter.segment(_video_features(video, extractor), args.median_window, str(video))
         row["sequence"] = seg.sequence
         plan = make_plan(seg.frame_labels)
     except (PlanError, ValueError, FileNotFoundError) as exc:
@@ -225,7 +234,7 @@ def run_imitate(args: argparse.Namespace) -> int:
 
     videos = _inputs(args)
     demos = [demonstrated_plan(v) for v in videos]  # bad ground truth fails here, before any execution
-    segmenter = Segmenter.from_checkpoint(checkpoint_path(args))
+    segmenter = Segmenter.from_checkpoint(checkpoint_path(args), extractor=args.extractor)
     library = SkillLibrary.load(args.library) if args.library else default_library()
     if args.video is not None:
         Path(args.video).mkdir(parents=True, exist_ok=True)

@@ -51,7 +51,12 @@ def video(tmp_path):
 
 def _use(monkeypatch, labels):
     fake = FixedSegmenter(labels)
-    monkeypatch.setattr("segmenter.inference.Segmenter.from_checkpoint", classmethod(lambda cls, p: fake))
+
+    def load(cls, path, extractor=None):
+        fake.loaded = path
+        return fake
+
+    monkeypatch.setattr("segmenter.inference.Segmenter.from_checkpoint", classmethod(load))
     return fake
 
 
@@ -190,3 +195,14 @@ def test_imitate_takes_a_dataset_split(monkeypatch, tmp_path, capsys):
     assert "val.split1.bundle" in capsys.readouterr().err
     assert main(["imitate", "--checkpoint", "x.pt"]) == 2
     assert "--data DIR" in capsys.readouterr().err
+
+
+def test_without_checkpoint_imitate_uses_the_shipped_one(monkeypatch, video, tmp_path, capsys):
+    shipped = tmp_path / "shipped.pt"
+    monkeypatch.setattr("segmenter.shipped.DEFAULT_CHECKPOINT", shipped)
+    assert main(["imitate", str(video)]) == 2  # not there: a clear error, nothing run
+    assert "shipped segmenter checkpoint is missing" in capsys.readouterr().err
+    shipped.write_bytes(b"stand-in")
+    fake = _use(monkeypatch, ["reach", "wipe", "retract"])
+    assert main(["imitate", str(video), "--perception", "ground_truth"]) == 0
+    assert fake.loaded == str(shipped)
