@@ -16,6 +16,7 @@ from importlib.metadata import PackageNotFoundError, version
 #: Modules that contribute sub-commands. A module that fails to import (missing optional extra) is skipped.
 COMMAND_MODULES: tuple[str, ...] = (
     "robosubtask_cli.env_commands",
+    "robosubtask_cli.grasp_commands",
     "robosubtask_cli.segmenter_commands",
     "robosubtask_cli.skill_commands",
     "robosubtask_cli.rollout_commands",
@@ -65,10 +66,15 @@ class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
 
 class Parser(argparse.ArgumentParser):
     """An ``ArgumentParser`` whose help shows the defaults; ``add_subparsers`` makes its children of this
-    class too, so every command's ``--help`` does."""
+    class too, so every command's ``--help`` does. A command that asks for another formatter (e.g.
+    ``RawDescriptionHelpFormatter``) gets that formatter with the defaults shown."""
 
     def __init__(self, *args, **kwargs) -> None:
-        kwargs.setdefault("formatter_class", HelpFormatter)
+        given = kwargs.get("formatter_class")
+        if given is None or issubclass(given, HelpFormatter):
+            kwargs["formatter_class"] = given or HelpFormatter
+        else:
+            kwargs["formatter_class"] = type(f"Defaults{given.__name__}", (HelpFormatter, given), {})
         super().__init__(*args, **kwargs)
 
 

@@ -268,3 +268,10 @@ def test_a_file_that_is_not_a_checkpoint_is_one_line_without_unsafe_advice(tiny_
         assert err.strip().splitlines() == [err.strip()], err
         assert f"{path} is not a segmenter checkpoint" in err and reason in err
         assert "weights_only" not in err and "allow_pickle" not in err
+
+
+def test_segment_help_states_the_feature_size_of_the_default_features() -> None:
+    from segmenter.extract.default import GridExtractor
+
+    text = " ".join(_subcommands()["segment"].format_help().split())
+    assert str(sum(GridExtractor().dims)) in text and "(2048, T)" not in text
