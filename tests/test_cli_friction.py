@@ -68,19 +68,23 @@ def test_ctrl_c_in_a_command_is_one_line_and_exit_130(monkeypatch, tmp_path, cap
 
 def test_ctrl_c_as_a_real_signal_in_a_subprocess(tmp_path) -> None:
     env = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
-    cmd = [sys.executable, "-m", "robosubtask_cli.main", "rollout", "--task", "pick_pour", "--episodes", "50"]
+    data = tmp_path / "data"
+    cmd = [sys.executable, "-m", "robosubtask_cli.main", "generate", "--out", str(data), "--per-task", "5"]
     proc = subprocess.Popen(
         cmd, cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
     try:
-        time.sleep(8.0)  # well inside the command (imports done, episodes running)
+        deadline = time.monotonic() + 120
+        while not (data / "videos").is_dir() and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.2)  # the command made its folders: it is running, demonstrations are rendering
+        time.sleep(1.0)
         proc.send_signal(signal.SIGINT)
         out, err = proc.communicate(timeout=60)
     finally:
         proc.kill()
     assert proc.returncode == 130, err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err
-    assert err.strip().splitlines()[-1] == "interrupted: robosubtask rollout stopped by Ctrl-C"
+    assert err.strip().splitlines()[-1] == "interrupted: robosubtask generate stopped by Ctrl-C"
 
 
 CLEAN_FRAMES = ["Reach"] * 5 + ["wipe"] * 6 + ["Withdraw"] * 4
