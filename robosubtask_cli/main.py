@@ -33,8 +33,10 @@ COMMAND_MODULES: tuple[str, ...] = (
 #: What ``robosubtask --help`` says the tool is.
 DESCRIPTION = (
     "RoboSubtask: human demonstration video -> sub-task plan -> Kinova Gen3 execution, in MuJoCo. "
-    "Commands render and benchmark the task envs, generate demonstration datasets, train and run the "
-    "sub-task segmenter, and execute plans with the skill library. `robosubtask COMMAND --help` for one command."
+    "`robosubtask run` is the whole system (a demonstration, the shipped segmenter, the plan, the judged "
+    "execution, per task); the other commands render and benchmark the task envs, generate demonstration "
+    "datasets, train and apply the sub-task segmenter, and plan and execute with the skill library. "
+    "`robosubtask COMMAND --help` for one command."
 )
 #: Exit status of a command ended by Ctrl-C (128 + SIGINT, as shells report it).
 EXIT_INTERRUPTED = 130
