@@ -369,6 +369,58 @@ def _add_training_options(p: argparse.ArgumentParser, epochs: int) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def cmd_bench_decode(args: argparse.Namespace) -> int:
+    """Time grammar decoding of a FRAMES-long video (random frame probabilities; the cost does not depend on
+    them) with the task sequences and minimum durations of a checkpoint, or the project's and a default."""
+    import os
+    import platform
+    import time
+
+    import numpy as np
+
+    from segmenter.decode import DEFAULT_MIN_FRAMES, decode_grammar
+
+    rate = args.sample_rate
+    if args.frames < 1 or args.repeats < 1 or (rate is not None and rate < 1):
+        raise ValueError("--frames, --repeats and --sample-rate must be >= 1")
+    if args.checkpoint:
+        from segmenter.inference import Segmenter
+
+        seg = _with_grammar(Segmenter.from_checkpoint(args.checkpoint))
+        classes, tasks, frames_min = seg.classes, seg.task_sequences, seg.min_durations
+        rate = rate or seg.sample_rate
+    else:
+        from robosubtask_env.subtasks import SUBTASKS
+
+        classes = list(SUBTASKS)
+        tasks, frames_min = grammar_sequences(classes), np.full(len(classes), DEFAULT_MIN_FRAMES)
+    rate = rate or 2
+    steps = -(-args.frames // rate)
+    durations = np.maximum(1, np.asarray(frames_min) // rate)
+    rng = np.random.default_rng(0)
+    seconds = []
+    for _ in range(args.repeats):
+        lp = np.log(rng.dirichlet(np.ones(len(classes)), size=steps))
+        start = time.perf_counter()
+        decode_grammar(lp, tasks, durations)
+        seconds.append(time.perf_counter() - start)
+    states = int(sum(durations[seq].sum() for seq in tasks.values()))
+    row = {
+        "frames": args.frames,
+        "steps": steps,
+        "tasks": len(tasks),
+        "states": states,
+        "median_ms": round(1000 * float(np.median(seconds)), 3),
+        "max_ms": round(1000 * max(seconds), 3),
+    }
+    print("| frames | steps | tasks | states | median ms | max ms |\n|---|---|---|---|---|---|")
+    print("| " + " | ".join(str(row[k]) for k in row) + " |")
+    if args.json:
+        machine = {"machine": platform.processor() or platform.machine(), "cpus": os.cpu_count()}
+        write_json(args.json, {**row, **machine, "checkpoint": args.checkpoint, "repeats": args.repeats})
+    return 0
+
+
 def _add_decoding_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--decoding",
@@ -433,6 +485,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     _add_decoding_options(p)
     p.add_argument("--device", default="cpu")
     p.set_defaults(func=cmd_evaluate)
+
+    p = subparsers.add_parser(
+        "bench-decode",
+        help="time grammar decoding of one video",
+        description="Time segmenter.decode.decode_grammar on FRAMES frames (random probabilities at the sample "
+        "rate) with a checkpoint's task sequences and minimum durations, or the project's grammar and the "
+        "default minimum duration; prints a table, --json writes it.",
+    )
+    p.add_argument("--checkpoint", default=None, help="take the tasks, durations and sample rate from here")
+    p.add_argument("--frames", type=int, default=750)
+    p.add_argument("--sample-rate", type=int, default=None, help="default: the checkpoint's, else 2")
+    p.add_argument("--repeats", type=int, default=50)
+    p.add_argument("--json", default=None)
+    p.set_defaults(func=cmd_bench_decode)
 
     p = subparsers.add_parser(
         "benchmark-segmenter", help="compare MS-TCN, MS-TCN++, RoboSubtaskNet over seeds"

@@ -159,17 +159,18 @@ def decode_grammar(
     entry = np.zeros(offset, dtype=bool)  # a task's first state has no predecessor in the chain
     entry[[f for f in first if f >= 0]] = True
     emit = lp[:, cls]  # (T, S)
-    score = np.full(offset, -np.inf)
-    score[entry] = emit[0, entry]
+    keep_cost = np.where(stay, 0.0, -np.inf)  # adding these masks is cheaper than indexing every frame
+    move_cost = np.where(entry, -np.inf, 0.0)
+    score = np.where(entry, emit[0], -np.inf)
     stayed = np.zeros((n_frames, offset), dtype=bool)
-    moved = np.empty(offset)
+    kept, moved = np.empty(offset), np.full(offset, -np.inf)
     for t in range(1, n_frames):
-        moved[0] = -np.inf
-        moved[1:] = score[:-1]
-        moved[entry] = -np.inf
-        kept = np.where(stay, score, -np.inf)
-        stayed[t] = kept >= moved
-        score = np.maximum(kept, moved) + emit[t]
+        np.add(score, keep_cost, out=kept)
+        moved[1:] = score[:-1]  # moved[0] stays -inf: state 0 is an entry
+        moved += move_cost
+        np.greater_equal(kept, moved, out=stayed[t])
+        np.maximum(kept, moved, out=score)
+        score += emit[t]
     totals = {name: (float(score[e]) if e >= 0 else -np.inf) for name, e in zip(names, last)}
     order = sorted(names, key=lambda n: -totals[n])  # stable: ties keep the given task order
     best = order[0]

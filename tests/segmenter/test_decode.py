@@ -254,3 +254,11 @@ def test_cli_trains_with_the_grammar_and_segments_and_evaluates_both_ways(tmp_pa
         printed = capsys.readouterr().out
         assert f"{decoding} decoding; plan = demonstrated sequence in " in printed
         assert set(json.loads(report.read_text())) == {"F1@10", "F1@25", "F1@50", "Edit", "Acc"}
+    timing = tmp_path / "bench.json"
+    assert (
+        run_cli(["bench-decode", "--checkpoint", ck, "--frames", 40, "--repeats", 2, "--json", timing]) == 0
+    )
+    row = json.loads(timing.read_text())
+    assert row["steps"] == 40 and row["tasks"] == 4 and row["median_ms"] > 0  # synth-data: sample rate 1
+    with pytest.raises(ValueError, match="--frames"):
+        run_cli(["bench-decode", "--frames", 0])
