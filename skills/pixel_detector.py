@@ -45,8 +45,10 @@ TOP_TOL = 0.02
 #: A component clear of the image border must cover at least this part of the area its kind's footprint
 #: (the place disc's radius) would cover at its distance.
 MIN_AREA_FRACTION = 0.15
-#: Rows at the image bottom hidden by the gripper's fingers count as border.
+#: A component this close to the image border (pixels), or reaching into the bottom rows the gripper's fingers
+#: hide (a fraction of the image height), may be cut off: its top may be out of view, its area smaller.
 BORDER = 1
+FINGER_ROWS = 0.08
 #: Percentile of a component's heights taken as its top (robust to a few stray pixels).
 TOP_PERCENTILE = 95.0
 #: Nothing on the table stands this high (the tallest catalogue object on the table is 0.156 m); the human's
@@ -136,6 +138,7 @@ class ColourDepthDetector:
         if self.hand:
             self.role_class["hand"] = "hand"
         self._dirt_hue, _ = _hsv_of(DIRT_RGB)
+        self._rays: tuple | None = None  # per-pixel ray directions of the last intrinsics
 
     @property
     def classes(self) -> list[str]:
@@ -152,13 +155,15 @@ class ColourDepthDetector:
     # ------------------------------------------------------------------------------------------ per frame
     def elevation(self, depth: NDArray, cam_pos: NDArray, cam_rot: NDArray, intr) -> NDArray[np.float64]:
         """Height above the table of every pixel (NaN where the depth is invalid)."""
-        h, w = depth.shape
-        v, u = np.mgrid[0:h, 0:w]
+        if self._rays is None or self._rays[0] != intr:
+            v, u = np.mgrid[0 : intr.height, 0 : intr.width]
+            self._rays = (intr, (u - intr.cx) / intr.fx, -(v - intr.cy) / intr.fy)
+        _, x, y = self._rays
         d = depth.astype(float)
-        # World z of the camera-frame point (x, y, -d): row 2 of the rotation times it.
-        x, y = (u - intr.cx) / intr.fx * d, -(v - intr.cy) / intr.fy * d
-        z = cam_pos[2] + cam_rot[2, 0] * x + cam_rot[2, 1] * y - cam_rot[2, 2] * d - TABLE_Z
-        return np.where(d > 0, z, np.nan)
+        # World z of the camera-frame point d * (x, y, -1): row 2 of the rotation times it.
+        z = cam_pos[2] - TABLE_Z + d * (cam_rot[2, 0] * x + cam_rot[2, 1] * y - cam_rot[2, 2])
+        z[d <= 0] = np.nan
+        return z
 
     def detect_all(self, frame) -> list[Blob]:
         """Every component of every class in ``frame`` (a :class:`~skills.perception.Frame` with ``rgb``)."""
@@ -169,6 +174,8 @@ class ColourDepthDetector:
         elev = self.elevation(frame.depth, frame.cam_pos, frame.cam_rot, frame.intrinsics)
         with np.errstate(invalid="ignore"):
             raised, flat = elev > RAISED, np.abs(elev) < ON_TABLE
+            # On the table or unmeasured (a marker next to a raised edge loses pixels to the stereo shadow).
+            low = flat | np.isnan(elev)
         blobs: list[Blob] = []
         if self.kinds:
             dist = np.stack([_hue_distance(hue, k.hue) for k in self.kinds])
@@ -178,27 +185,32 @@ class ColourDepthDetector:
                 if self.hand:
                     mask &= ~(elev > HAND_ELEVATION)
                 found = self._components(mask, kind.kind, MIN_PIXELS)
+                if kind.top is None:  # a tool held in the gripper: one object, the largest component
+                    found = found[:1]
                 blobs += [
-                    b for b in found if self._fits(b, elev, kind) and self._big_enough(b, frame, kind.radius)
+                    b
+                    for b in found
+                    if self._fits(b, elev, kind, frame.intrinsics) and self._big_enough(b, frame, kind.radius)
                 ]
         if self.markers and flat.any():
             table_s, table_v = float(np.median(sat[flat])), float(np.median(val[flat]))
             white = (
-                flat
-                & (sat < min(WHITE_SAT, WHITE_SAT_RATIO * table_s))
-                & (val >= table_v - WHITE_BELOW_TABLE)
+                low & (sat < min(WHITE_SAT, WHITE_SAT_RATIO * table_s)) & (val >= table_v - WHITE_BELOW_TABLE)
             )
             found = self._components(white, "place", MIN_PIXELS)
-            blobs += [b for b in found if self._big_enough(b, frame, self._place_radius)]
+            blobs += [
+                b for b in found if self._on_table(b, elev) and self._big_enough(b, frame, self._place_radius)
+            ]
         if self.dirt and flat.any():
             spot_px = 2 * DIRT_RADIUS * frame.intrinsics.fx / float(np.median(frame.depth[flat]))
             size = 2 * int(DIRT_KERNEL_SPOTS * spot_px / 2) + 1
-            kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
+            kernel = cv2.getStructuringElement(cv2.MORPH_RECT, (size, size))
             dark = cv2.morphologyEx(hsv[..., 2], cv2.MORPH_BLACKHAT, kernel).astype(float)
             stain = (dark > DIRT_DARK) | (sat > float(np.median(sat[flat])) + DIRT_SAT_ABOVE)
-            mask = flat & stain & (_hue_distance(hue, self._dirt_hue) <= DIRT_HUE_TOL)
+            mask = low & stain & (_hue_distance(hue, self._dirt_hue) <= DIRT_HUE_TOL)
             for blob in self._components(mask, "dirt", DIRT_MIN_PIXELS):
-                blobs += self._split_spots(blob, frame)
+                if self._on_table(blob, elev):
+                    blobs += self._split_spots(blob, frame)
         if self.hand:
             with np.errstate(invalid="ignore"):
                 blobs += self._components(elev > HAND_ELEVATION, "hand", MIN_PIXELS)[:1]
@@ -241,20 +253,33 @@ class ColourDepthDetector:
         return out
 
     @staticmethod
-    def _fits(blob: Blob, elev: NDArray, kind: KindAppearance) -> bool:
-        """The component's top is at the kind's nominal height (if it has one)."""
+    def _on_table(blob: Blob, elev: NDArray) -> bool:
+        """Most of the component's measured pixels lie on the table."""
+        heights = elev[blob.mask]
+        heights = heights[np.isfinite(heights)]
+        return heights.size > 0 and abs(float(np.median(heights))) < ON_TABLE
+
+    @staticmethod
+    def _cut_off(blob: Blob, intr) -> bool:
+        u0, v0, u1, v1 = blob.bbox
+        bottom = intr.height - max(BORDER, int(FINGER_ROWS * intr.height))
+        return u0 < BORDER or v0 < BORDER or u1 >= intr.width - BORDER or v1 >= bottom
+
+    def _fits(self, blob: Blob, elev: NDArray, kind: KindAppearance, intr) -> bool:
+        """The component's top is at the kind's nominal height (if it has one), or below it when it is cut off."""
         if kind.top is None:
             return True
         tops = elev[blob.mask]
         tops = tops[np.isfinite(tops)]
-        return tops.size >= MIN_PIXELS // 2 and abs(np.percentile(tops, TOP_PERCENTILE) - kind.top) <= TOP_TOL
+        if tops.size < MIN_PIXELS // 2:
+            return False
+        error = np.percentile(tops, TOP_PERCENTILE) - kind.top
+        return -TOP_TOL <= error <= TOP_TOL or (error < 0 and self._cut_off(blob, intr))
 
-    @staticmethod
-    def _big_enough(blob: Blob, frame, radius: float) -> bool:
-        """A component not cut off by the image border covers a fair part of its footprint's image area."""
-        u0, v0, u1, v1 = blob.bbox
+    def _big_enough(self, blob: Blob, frame, radius: float) -> bool:
+        """A component not cut off covers a fair part of its footprint's image area."""
         intr = frame.intrinsics
-        if u0 < BORDER or v0 < BORDER or u1 >= intr.width - BORDER or v1 >= intr.height - BORDER:
+        if self._cut_off(blob, intr):
             return True
         depth = frame.depth[blob.mask]
         depth = depth[depth > 0]

@@ -33,7 +33,7 @@ SURVEY_POSES: tuple[tuple[float, float, float], ...] = (
     (0.45, -0.18, 0.42),
     (0.36, -0.32, 0.42),
     (0.36, 0.3, 0.42),
-    (0.4, -0.36, 0.5),
+    (0.4, -0.36, 0.48),  # the highest view of the hand-over zone the arm reaches with the tool down
 )
 #: From the centroid of the hand's top points (the fingertips) to where it takes an object (world, m).
 HAND_OFFSET = np.array([0.0, 0.02, -0.06])
