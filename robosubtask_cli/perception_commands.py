@@ -24,6 +24,8 @@ from typing import Any
 from robosubtask_cli.jsonio import write_json
 
 TASKS = ("pick_place", "pick_pour", "pick_give", "cleaning")
+#: The detector runs this many times on each frame; its time is the fastest run (the machine is shared).
+TIMING_RUNS = 3
 #: Roles whose position is measured, per task (the dirt spots are measured by detection only).
 LOCATED_ROLES = {
     "pick_place": ("object", "place", "distractor"),
@@ -113,9 +115,12 @@ def detection_scores(frames: int, seed: int, variation: bool) -> dict[str, Any]:
         env = RoboSubtaskEnv(task, action_mode="ee_abs")
         detector = ColourDepthDetector(env.spec_task)
         for item in wrist_frames(env, per_task, seed, variation=variation):
-            t0 = time.perf_counter()
-            blobs = detector.detect_all(item.frame)
-            times.append(1000 * (time.perf_counter() - t0))
+            runs = []
+            for _ in range(TIMING_RUNS):
+                t0 = time.perf_counter()
+                blobs = detector.detect_all(item.frame)
+                runs.append(1000 * (time.perf_counter() - t0))
+            times.append(min(runs))
             dets = [(b.cls, b.bbox) for b in sorted(blobs, key=lambda b: -b.n_pixels)]
             counts.add(match_frame(dets, ground_truth_boxes(item.labels, item.roles, detector.class_of)))
         env.close()
@@ -123,6 +128,7 @@ def detection_scores(frames: int, seed: int, variation: bool) -> dict[str, Any]:
         "frames": len(times),
         "classes": counts.table(),
         "ms_mean": float(np.mean(times)),
+        "ms_median": _percentile(times, 50),
         "ms_p95": _percentile(times, 95),
     }
 
@@ -162,7 +168,7 @@ def run_bench_perception(args: argparse.Namespace) -> int:
             det = report["detection"][name] = detection_scores(args.frames, args.seed, variation)
             print(
                 f"\ndetection, {name} scenes ({det['frames']} frames): {det['ms_mean']:.2f} ms/frame mean, "
-                f"{det['ms_p95']:.2f} p95"
+                f"{det['ms_median']:.2f} median, {det['ms_p95']:.2f} p95 (fastest of {TIMING_RUNS} runs per frame)"
             )
             print(f"{'class':<8} {'truth':>6} {'dets':>6} {'recall':>7} {'precision':>9}")
             for cls, row in det["classes"].items():

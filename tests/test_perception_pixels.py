@@ -50,7 +50,9 @@ def test_detector_recall_and_precision_on_fixed_frames():
         env = RoboSubtaskEnv(task, action_mode="ee_abs")
         detector = ColourDepthDetector(env.spec_task)
         for item in wrist_frames(env, 10, seed=500, variation=task in ("pick_place", "cleaning")):
-            dets = [(b.cls, b.bbox) for b in sorted(detector.detect_all(item.frame), key=lambda b: -b.n_pixels)]
+            dets = [
+                (b.cls, b.bbox) for b in sorted(detector.detect_all(item.frame), key=lambda b: -b.n_pixels)
+            ]
             counts.add(match_frame(dets, ground_truth_boxes(item.labels, item.roles, detector.class_of)))
         env.close()
     table = counts.table()["all"]
@@ -142,3 +144,19 @@ def test_camera_goals_modes(library):
     with pytest.raises(ValueError, match="unknown camera perception"):
         CameraGoals(env, perception="lidar")
     env.close()
+
+
+def test_bench_perception_command_writes_its_tables(tmp_path, capsys):
+    import json
+
+    from robosubtask_cli.main import main
+
+    out = tmp_path / "perception.json"
+    assert main(["bench-perception", "--layouts", "0", "--frames", "4", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    for name in ("nominal", "variation"):
+        det = data["detection"][name]
+        assert det["frames"] == 4 and det["ms_mean"] > 0
+        assert det["classes"]["all"]["ground_truth"] > 0
+    assert "recall" in capsys.readouterr().out
+    assert main(["bench-perception", "--frames", "-1"]) == 2
