@@ -178,19 +178,21 @@ def run_execute(args: argparse.Namespace) -> int:
 
     env = RoboSubtaskEnv(plan.task, action_mode="ee_abs", render_mode="rgb_array" if args.video else None)
     frames: list[Any] = []
-
-    def on_step(e: Any) -> None:
-        if args.video:
-            frames.append(e.render())
-        bar.update()
+    if args.video:  # the start: execute_plan resets with the same seed, so to the same state
+        env.reset(seed=args.seed)
+        frames.append(env.render())
 
     with progress_bar(env.spec_task.max_episode_steps, f"execute {plan.task}", args.quiet, "step") as bar:
+
+        def on_step(e: Any) -> None:
+            if args.video:
+                frames.append(e.render())
+            bar.update()
+
         try:
             result = execute_plan(
                 env, plan, seed=args.seed, library=library, perception=args.perception, on_step=on_step
             )
-            if args.video:
-                frames.append(env.render())  # the final state, held for the last frame
         finally:
             env.close()
     if args.video:
