@@ -92,7 +92,7 @@ def _render(args: argparse.Namespace) -> int:
         env.reset(seed=args.seed)
         frames = [env.render()]
         desc = f"render {task} ({i}/{len(tasks)})"
-        with progress_bar(env.spec_task.max_episode_steps, desc, args.quiet, unit="step") as bar:
+        with progress_bar(None, desc, args.quiet, unit=" steps") as bar:  # control steps so far
             try:
                 result = execute_plan(
                     env, TASK_SEQUENCES[task], seed=args.seed, on_step=_recorder(frames, bar)

@@ -182,7 +182,7 @@ def run_execute(args: argparse.Namespace) -> int:
         env.reset(seed=args.seed)
         frames.append(env.render())
 
-    with progress_bar(env.spec_task.max_episode_steps, f"execute {plan.task}", args.quiet, "step") as bar:
+    with progress_bar(None, f"execute {plan.task}", args.quiet, " steps") as bar:  # control steps so far
 
         def on_step(e: Any) -> None:
             if args.video:
