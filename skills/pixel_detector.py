@@ -20,6 +20,7 @@ It never reads the simulator's segmentation. Its cost on a 128 x 128 frame is ab
 from __future__ import annotations
 
 import colorsys
+from collections import Counter
 from dataclasses import dataclass
 
 import cv2
@@ -64,11 +65,13 @@ WHITE_BELOW_TABLE = 5
 #: brownish hue within DIRT_HUE_TOL of the dirt colour's.
 DIRT_DARK = 18
 DIRT_KERNEL_SPOTS = 2.5
-DIRT_SAT_ABOVE = 30
+DIRT_SAT_ABOVE = 22
 DIRT_HUE_TOL = 14.0
 #: Nominal dirt spot radius (m) and the smallest component kept (pixels).
 DIRT_RADIUS = 0.012
 MIN_PIXELS = 12
+#: Spots of the patch stand apart; a component covering more than this many spots' area is not dirt.
+MAX_MERGED_SPOTS = 2
 DIRT_MIN_PIXELS = 5
 #: Catalogue colours of what is not a catalogue object: the place disc, dirt (RGB).
 DIRT_RGB = (0.35, 0.22, 0.1)
@@ -126,9 +129,12 @@ class ColourDepthDetector:
         #: Nominal heights (catalogue) of the roles that are objects: the base is that far below the top.
         self.heights = {role: get_kind(kind).height for role, kind in spec.objects.items()}
         self.kinds: list[KindAppearance] = []
+        #: How many objects of each class the task has: a frame shows at most that many (the largest ones).
+        self.counts: Counter[str] = Counter(spec.objects.values())
         for role, kind in spec.objects.items():
             self.role_class[role] = kind
-            self.kinds.append(KindAppearance.of(kind, held=role == spec.start_holding))
+            if all(k.kind != kind for k in self.kinds):
+                self.kinds.append(KindAppearance.of(kind, held=role == spec.start_holding))
         self.markers = [m for m in spec.markers if m != "dirt"]
         self._place_radius = max((spec.markers[m] for m in self.markers), default=0.0)
         for marker in self.markers:
@@ -185,22 +191,22 @@ class ColourDepthDetector:
                 if self.hand:
                     mask &= ~(elev > HAND_ELEVATION)
                 found = self._components(mask, kind.kind, MIN_PIXELS)
-                if kind.top is None:  # a tool held in the gripper: one object, the largest component
-                    found = found[:1]
-                blobs += [
+                found = [
                     b
                     for b in found
                     if self._fits(b, elev, kind, frame.intrinsics) and self._big_enough(b, frame, kind.radius)
                 ]
+                blobs += found[: self.counts[kind.kind]]
         if self.markers and flat.any():
             table_s, table_v = float(np.median(sat[flat])), float(np.median(val[flat]))
             white = (
                 low & (sat < min(WHITE_SAT, WHITE_SAT_RATIO * table_s)) & (val >= table_v - WHITE_BELOW_TABLE)
             )
             found = self._components(white, "place", MIN_PIXELS)
-            blobs += [
+            found = [
                 b for b in found if self._on_table(b, elev) and self._big_enough(b, frame, self._place_radius)
             ]
+            blobs += found[: len(self.markers)]
         if self.dirt and flat.any():
             spot_px = 2 * DIRT_RADIUS * frame.intrinsics.fx / float(np.median(frame.depth[flat]))
             size = 2 * int(DIRT_KERNEL_SPOTS * spot_px / 2) + 1
@@ -290,14 +296,17 @@ class ColourDepthDetector:
 
     @staticmethod
     def _split_spots(blob: Blob, frame) -> list[Blob]:
-        """Split a dirt component into as many spots as its area holds (k-means on its pixels)."""
+        """Split a dirt component into as many spots as its area holds (k-means on its pixels); none if it holds
+        more than :data:`MAX_MERGED_SPOTS`."""
         vs, us = np.nonzero(blob.mask)
         depth = frame.depth[vs, us]
         depth = float(np.median(depth[depth > 0])) if np.any(depth > 0) else 0.0
         if depth <= 0:
             return [blob]
         spot_px = np.pi * (DIRT_RADIUS * frame.intrinsics.fx / depth) ** 2
-        k = int(np.clip(round(blob.n_pixels / spot_px), 1, 8))
+        k = max(1, round(blob.n_pixels / spot_px))
+        if k > MAX_MERGED_SPOTS:  # a stain this big is no dirt spot (a table edge, a shaded strip)
+            return []
         if k == 1:
             return [blob]
         pts = np.column_stack([us, vs]).astype(np.float32)

@@ -57,7 +57,7 @@ def test_detector_recall_and_precision_on_fixed_frames():
         env.close()
     table = counts.table()["all"]
     assert table["ground_truth"] >= 60
-    assert table["recall"] >= 0.75 and table["precision"] >= 0.8, table
+    assert table["recall"] >= 0.8 and table["precision"] >= 0.85, table
 
 
 @pytest.mark.parametrize("distance", [0.5, 1.0])
