@@ -8,13 +8,16 @@ frame (HSV image, measured depth, camera pose from kinematics):
 1. Every valid depth pixel is lifted into the world; its height above the table splits the image into
    raised pixels and pixels on the table.
 2. Raised pixels take the catalogue kind of the task whose hue is nearest theirs (the saturation must be a fair
-   part of the catalogue colour's, so washed-out clutter does not count); on the table, white pixels brighter
-   than the table are the place disc and locally dark, brownish ones (OpenCV's black-hat) are dirt. Pixels
-   raised higher than any object on the table stands are the hand.
+   part of the catalogue colour's, so washed-out clutter does not count); on the table, pixels far less
+   saturated than the table are the place disc, and brownish ones locally darker (OpenCV's black-hat) or more
+   saturated than the table are dirt. Pixels raised higher than any object on the table stands are the hand.
 3. Connected components of each class are boxes; an object's box is kept only if the height of its top
-   matches the kind's nominal height; dirt components the size of several spots are split with k-means.
+   matches the kind's nominal height (or lies below it when the object is cut off by the image border) and it
+   is not far smaller than its footprint; a class keeps at most as many boxes as the task has objects of it;
+   dirt components the size of two spots are split with k-means.
 
-It never reads the simulator's segmentation. Its cost on a 128 x 128 frame is about a millisecond.
+It never reads the simulator's segmentation. Its cost on a 128 x 128 frame is a few milliseconds
+(``robosubtask bench-perception``).
 """
 
 from __future__ import annotations
