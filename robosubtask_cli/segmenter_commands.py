@@ -282,7 +282,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     keys = list(overall)
     decoding = args.decoding or seg.default_decoding
     print(
-        f"{len(videos)} videos of split {args.split}.split{args.split_id}, checkpoint {args.checkpoint}, "
+        f"{len(videos)} videos of split {args.split}.split{args.split_id}, checkpoint {seg.source}, "
         f"{decoding} decoding; plan = demonstrated sequence in {plans_right}/{len(videos)} videos"
     )
     print("| class | " + " | ".join(keys) + " |")
@@ -468,7 +468,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--extractor", default="grid", help="feature extractor for a video input (as for `features`)"
     )
-    p.add_argument("--checkpoint", required=True)
+    p.add_argument("--checkpoint", default=None, help="segmenter checkpoint (default: the shipped one)")
     p.add_argument("--json", default=None)
     _add_decoding_options(p)
     p.add_argument("--device", default="cpu")
@@ -476,7 +476,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     p = subparsers.add_parser("evaluate", help="score a checkpoint on a split with MS-TCN metrics")
     p.add_argument("--data", required=True)
-    p.add_argument("--checkpoint", required=True)
+    p.add_argument("--checkpoint", default=None, help="segmenter checkpoint (default: the shipped one)")
     p.add_argument("--split", default="test", help="split name (test, val, train)")
     p.add_argument("--split-id", type=int, default=1)
     p.add_argument("--json", default=None, help="overall F1@10/25/50, Edit, Acc")

@@ -17,16 +17,6 @@ from segmenter.shipped import DEFAULT_CHECKPOINT, default_checkpoint
 from skills.plan import make_plan
 
 
-@pytest.fixture(scope="module", autouse=True)
-def one_torch_thread():
-    import torch
-
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
-
-
 def _features(seg: Segmenter, video) -> np.ndarray:
     (rgb, flow), _ = extract_video(get_extractor(seg.extractor), video, None, 1)
     return np.concatenate([rgb, flow], axis=0)
