@@ -128,6 +128,8 @@ def _ray_task(fn: Callable[[Any], Any], job: Any) -> Any:
 
 def _run_ray(fn: Callable[[J], R], jobs: Sequence[J], workers: int) -> Iterator[tuple[int, R]]:
     ray = _import_ray()
+    if not jobs:  # nothing to do (a finished run resumed): no cluster to start or join
+        return
     _ray_connect(ray, workers)
     remote = ray.remote(num_cpus=1, max_retries=RAY_MAX_RETRIES, retry_exceptions=False)(_ray_task)
     fn_ref = ray.put(fn)
