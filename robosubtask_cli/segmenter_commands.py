@@ -240,11 +240,13 @@ def cmd_segment(args: argparse.Namespace) -> int:
                 task=res.task,
                 margin=res.margin if finite else None,
                 margin_per_frame=res.margin_per_frame if finite else None,
+                low_confidence=res.low_confidence,
                 log_likelihoods={
                     t: (x if math.isfinite(x) else None) for t, x in res.log_likelihoods.items()
                 },
             )
             note = f", task {res.task}, margin {res.margin:.1f} ({res.margin_per_frame:.3f} per frame)"
+            note += ", LOW CONFIDENCE: the runner-up task scores almost as well" if res.low_confidence else ""
         print(f"{name}: {' -> '.join(res.sequence)} ({len(res.frame_labels)} frames{note})")
     if args.json:
         write_json(args.json, out)

@@ -21,6 +21,9 @@ from .postprocess import collapse_repetitions, median_filter_labels
 #: docs/benchmarks.md ("Grammar-aware decoding").
 DEFAULT_DECODING = "grammar"
 DECODINGS = ("grammar", "median")
+#: A grammar reading whose margin over the runner-up task is below this (log-likelihood per decoded frame) is
+#: flagged as low-confidence: chosen on the validation splits (docs/benchmarks.md, "Grammar-aware decoding").
+LOW_MARGIN_PER_FRAME = 0.5
 
 
 @dataclass
@@ -28,8 +31,8 @@ class Segmentation:
     """Frame labels (names) after post-processing and their collapsed sub-task sequence.
 
     Grammar-decoded (``decoding == "grammar"``), it also names the best ``task``, its log-likelihood
-    ``margin`` over the runner-up task (and per frame: a small one flags a doubtful reading) and every
-    task's ``log_likelihoods``; median-filtered, those are ``None``.
+    ``margin`` over the runner-up task (and per decoded frame, at the model's rate) and every task's
+    ``log_likelihoods``; median-filtered, those are ``None``.
     """
 
     frame_labels: list[str]
@@ -39,6 +42,11 @@ class Segmentation:
     margin: float | None = None
     margin_per_frame: float | None = None
     log_likelihoods: dict[str, float] | None = None
+
+    @property
+    def low_confidence(self) -> bool:
+        """Grammar-decoded with a margin per frame below :data:`LOW_MARGIN_PER_FRAME` (never for median)."""
+        return self.margin_per_frame is not None and self.margin_per_frame < LOW_MARGIN_PER_FRAME
 
 
 class Segmenter:

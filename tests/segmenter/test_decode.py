@@ -14,7 +14,7 @@ from robosubtask_cli import segmenter_commands
 from segmenter.checkpoint import load_checkpoint, save_checkpoint
 from segmenter.decode import decode_grammar, min_durations_from_labels
 from segmenter.grammar import transition_mask_from_sequences
-from segmenter.inference import Segmenter
+from segmenter.inference import LOW_MARGIN_PER_FRAME, Segmentation, Segmenter
 from segmenter.models import ModelConfig, build_model
 from segmenter.postprocess import collapse_repetitions, median_filter_labels
 
@@ -190,8 +190,9 @@ def test_segmenter_grammar_decoding_and_median_fallback(tmp_path):
     # 2 model steps of 2 frames at least; only the last segment may lose the one frame past the video's end.
     lengths = [n for _, n in runs(np.array([LABELS.index(x) for x in res.frame_labels]))]
     assert min(lengths[:-1]) >= 4 and lengths[-1] >= 3
+    assert res.low_confidence == (res.margin_per_frame < LOW_MARGIN_PER_FRAME)
     med = seg.segment(feats, decoding="median")
-    assert med.decoding == "median" and med.task is None and med.margin is None
+    assert med.decoding == "median" and med.task is None and med.margin is None and not med.low_confidence
     assert seg.predict_indices(feats, decoding="median").tolist() == [
         LABELS.index(x) for x in med.frame_labels
     ]
@@ -205,6 +206,12 @@ def test_segmenter_grammar_decoding_and_median_fallback(tmp_path):
         old.set_task_sequences({"x": [0, 8]})
     old.set_task_sequences(SEQS)
     assert old.segment(feats).sequence in [list(s) for s in TASKS.values()]
+
+
+def test_low_confidence_flags_small_margins_only():
+    sure = Segmentation(["a"], ["a"], "grammar", "t", 40.0, 2.0, {"t": -1.0, "u": -41.0})
+    unsure = Segmentation(["a"], ["a"], "grammar", "t", 2.0, 0.1, {"t": -1.0, "u": -3.0})
+    assert not sure.low_confidence and unsure.low_confidence
 
 
 def run_cli(argv):
@@ -246,6 +253,7 @@ def test_cli_trains_with_the_grammar_and_segments_and_evaluates_both_ways(tmp_pa
     assert run_cli(["segment", feature, "--checkpoint", ck, "--json", out]) == 0
     row = json.loads(out.read_text())[feature.stem]
     assert row["decoding"] == "grammar" and row["sequence"] == list(TASKS[row["task"]])
+    assert row["low_confidence"] == (row["margin_per_frame"] < LOW_MARGIN_PER_FRAME)
     assert "margin" in capsys.readouterr().out
     for decoding in ("grammar", "median"):
         report = tmp_path / f"{decoding}.json"
