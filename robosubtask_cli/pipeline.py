@@ -35,6 +35,10 @@ __all__ = ["STAGES", "EpisodeReport", "Pipeline", "dataset_truth", "demo_seed", 
 STAGES = ("demonstration", "features", "segmentation", "plan", "execution")
 #: Stream tags that keep the demonstration's layout and the robot's layout independent for one seed.
 DEMO_STREAM, EXECUTION_STREAM = 0xD3A0, 0xE7EC
+#: Grammar decoding always yields some task's plan; when it has to override the segmenter's own frame
+#: labels on more than this share of frames, the video shows no known task (measured with the shipped
+#: checkpoint: 1.00 agreement on fresh demonstrations of every task, 0.38-0.40 on grey and noise videos).
+MIN_AGREEMENT = 0.8
 
 
 def _stream(seed: int, task: str, tag: int) -> int:
@@ -77,6 +81,11 @@ class EpisodeReport:
     timings: dict[str, float] = field(default_factory=dict)
     predicates: dict[str, Any] = field(default_factory=dict)
     execution_seed: int | None = None
+    decoding: str | None = None
+    #: Grammar decoding: the best task's log-likelihood margin over the runner-up (per frame), and the share
+    #: of frames where the decoded label is the segmenter's own (median-filtered argmax) label.
+    task_margin_per_frame: float | None = None
+    agreement: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -173,8 +182,21 @@ class Pipeline:
             report, "segmentation", lambda: self.segmenter.segment(feats, self.median_window, str(video))
         )
         report.labels = list(seg.frame_labels)
+        report.decoding = seg.decoding
+        if seg.decoding == "grammar":
+            own = self.segmenter.segment(
+                feats, self.median_window, str(video), decoding="median"
+            ).frame_labels
+            report.agreement = round(float(np.mean([a == b for a, b in zip(own, seg.frame_labels)])), 4)
+            report.task_margin_per_frame = round(float(seg.margin_per_frame), 4)
 
         def plan_step():
+            if report.agreement is not None and report.agreement < MIN_AGREEMENT:
+                raise StageFailure(
+                    "plan",
+                    f"the video shows no known task: the task grammar had to override the segmenter on "
+                    f"{100 * (1 - report.agreement):.0f} % of the frames (best guess {seg.task})",
+                )
             try:
                 return make_plan(report.labels, task=task)
             except PlanError as exc:
