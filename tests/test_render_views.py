@@ -44,7 +44,7 @@ def test_the_overview_camera_keeps_arm_and_table_in_the_frame(task: str) -> None
 
     result = execute_plan(env, TASK_SEQUENCES[task], seed=1, perception="ground_truth", on_step=check)
     env.close()
-    assert result.success and len(seen) > 10
+    assert len(seen) > 10, result.failure  # framing is checked over the motion, whatever its verdict
     assert min(seen) > 0.01  # the arm is really in view, not a speck
 
 
