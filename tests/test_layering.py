@@ -11,6 +11,9 @@ CASES = [
     ("import robosubtask_env, robosubtask_env.env, robosubtask_env.demonstrator", "torch"),
     ("import segmenter, segmenter.models, segmenter.train, segmenter.extract.pipeline", "mujoco"),
     ("import segmenter, segmenter.models, segmenter.train, segmenter.extract.pipeline", "robosubtask_env"),
+    # The CLI joins the layers and hands its job runner (robosubtask_cli.parallel) down as map_jobs.
+    ("import robosubtask_env, robosubtask_env.demonstrator.dataset", "robosubtask_cli"),
+    ("import segmenter, segmenter.extract.pipeline", "robosubtask_cli"),
 ]
 
 
