@@ -8,7 +8,7 @@ from functools import partial
 from pathlib import Path
 from typing import Any
 
-from robosubtask_cli.parallel import BACKENDS, run_jobs
+from robosubtask_cli.parallel import BACKENDS, check_backend, run_jobs
 
 #: ``--backend`` help, shared by both commands.
 BACKEND_HELP = (
@@ -89,6 +89,7 @@ def register(subparsers: Any) -> None:
 
 def run_generate(args: argparse.Namespace) -> int:
     """Generate (or resume) a dataset and print a JSON summary; 0 on success."""
+    check_backend(args.backend, args.workers)  # before anything is written
     from robosubtask_env.demonstrator.dataset import DatasetConfig, generate_dataset
     from robosubtask_env.subtasks import TASK_NAMES
 
@@ -123,6 +124,7 @@ def run_generate(args: argparse.Namespace) -> int:
 
 def run_features(args: argparse.Namespace) -> int:
     """Extract features for a dataset folder and print a JSON summary; 0 on success."""
+    check_backend(args.backend, args.workers)  # before anything is written
     from segmenter.extract.pipeline import extract_dataset
 
     options: dict[str, Any] = {}

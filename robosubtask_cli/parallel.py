@@ -26,7 +26,7 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, TypeVar
 
-__all__ = ["BACKENDS", "RAY_MAX_RETRIES", "run_jobs"]
+__all__ = ["BACKENDS", "RAY_MAX_RETRIES", "check_backend", "run_jobs"]
 
 J = TypeVar("J")
 R = TypeVar("R")
@@ -67,6 +67,21 @@ def _die_with_parent(parent_pid: int) -> None:
     threading.Thread(target=watch, name="parent-watchdog", daemon=True).start()
 
 
+def check_backend(backend: str, workers: int = 1) -> None:
+    """Raise now what :func:`run_jobs` (a generator) would raise only at its first result, so that a command
+    can refuse bad options before it writes anything.
+
+    Raises:
+        ValueError: for ``workers < 1``, an unknown backend, or ``ray`` when Ray is not installed.
+    """
+    if workers < 1:
+        raise ValueError(f"workers must be at least 1, got {workers}")
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown backend {backend!r}; known: {', '.join(BACKENDS)}")
+    if backend == "ray":
+        _import_ray()
+
+
 def run_jobs(
     fn: Callable[[J], R], jobs: Sequence[J], *, workers: int = 1, backend: str = "local"
 ) -> Iterator[tuple[int, R]]:
@@ -79,10 +94,7 @@ def run_jobs(
     Raises:
         ValueError: for ``workers < 1``, an unknown backend, or ``ray`` when Ray is not installed.
     """
-    if workers < 1:
-        raise ValueError(f"workers must be at least 1, got {workers}")
-    if backend not in BACKENDS:
-        raise ValueError(f"unknown backend {backend!r}; known: {', '.join(BACKENDS)}")
+    check_backend(backend, workers)
     if backend == "ray":
         yield from _run_ray(fn, jobs, workers)
         return

@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from robosubtask_cli.main import main
+from robosubtask_cli.parallel import run_jobs
 from robosubtask_env.demonstrator.output_folder import (
     PARTIAL_GLOB,
     FolderInUseError,
@@ -131,3 +132,13 @@ def test_folder_lock_refuses_a_second_holder_until_released(tmp_path):
                 pass
     with folder_lock(tmp_path):  # free again once the first holder is done
         pass
+
+
+def test_ray_backend_without_ray_refuses_before_writing(tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` now raises ImportError, as without the extra
+    out = tmp_path / "data"
+    assert main(["generate", "--out", str(out), "--backend", "ray", *SMALL]) == 2
+    assert "pip install 'robosubtask[ray]'" in capsys.readouterr().err
+    assert not out.exists()
+    with pytest.raises(ValueError, match=r"pip install 'robosubtask\[ray\]'"):
+        list(run_jobs(abs, [1, 2], workers=2, backend="ray"))

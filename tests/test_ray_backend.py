@@ -5,7 +5,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -66,12 +65,6 @@ def test_ray_reruns_a_job_whose_worker_died(tmp_path):
 def test_a_job_error_is_raised_as_its_own_class():
     with pytest.raises(ValueError, match="job 3 is bad"):
         list(run_jobs(_refuse, [3], workers=2, backend="ray"))
-
-
-def test_missing_ray_is_a_clear_error(monkeypatch):
-    monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` now raises ImportError
-    with pytest.raises(ValueError, match=r"pip install 'robosubtask\[ray\]'"):
-        list(run_jobs(_cube, [1, 2], workers=2, backend="ray"))
 
 
 def test_generate_and_features_on_ray_match_the_local_backend_and_resume(tmp_path, capsys):
