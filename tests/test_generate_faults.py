@@ -65,6 +65,7 @@ def test_kill_9_of_generate_ends_its_workers_and_a_second_run_is_refused(tmp_pat
     out = tmp_path / "data"
     command = [sys.executable, "-m", "robosubtask_cli.main", "generate", "--out", str(out), *SMALL]
     env = {**os.environ, "MUJOCO_GL": "egl"}
+    env.pop("RAY_ADDRESS", None)  # a local Ray, started by the command itself
     proc = subprocess.Popen(
         [*command, "--workers", "2", "--backend", backend],
         env=env,

@@ -21,8 +21,9 @@ GENERATE = ["--per-task", "1", "--width", "32", "--height", "24", "--seed", "5",
 @pytest.fixture(scope="module", autouse=True)
 def local_ray():
     """One local Ray for the module (run_jobs starts it on first use), shut down after it."""
-    os.environ.pop("RAY_ADDRESS", None)
-    yield
+    with pytest.MonkeyPatch.context() as patch:
+        patch.delenv("RAY_ADDRESS", raising=False)
+        yield
     ray.shutdown()
 
 
