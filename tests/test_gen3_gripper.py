@@ -6,6 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from robosubtask_cli.grasp_bench import squeeze_fixed_box
 from robosubtask_env import gen3
 
 DT = 0.002
@@ -144,7 +145,9 @@ def test_friction_grasp_holds_box_during_fast_motion():
         data.ctrl[arm_act] = target
         mujoco.mj_step(model, data)
         worst_slip = max(worst_slip, float(np.linalg.norm(_box_in_pinch_frame(model, data) - start)))
-    assert worst_slip < 5e-3, f"box slipped {worst_slip * 1e3:.2f} mm in the grasp"
+    # 3.2-3.5 mm before the pad contact governed its own parameters and the wrist armature matched the servo
+    # damping (README, "Grasp dynamics"); 0.22 mm now.
+    assert worst_slip < 5e-4, f"box slipped {worst_slip * 1e3:.2f} mm in the grasp"
     assert data.body("box").xpos[2] - start_height > 0.1, "the box was lifted well off the support"
     assert model.neq == 1, "no weld: the only equality is the finger coupling"
 
@@ -160,3 +163,33 @@ def test_coupling_centres_an_off_centre_object():
     # Without the equality the first finger to touch stops early (2.3 mm asymmetry, box left 1.2 mm off).
     assert abs(q[0] - q[1]) < 5e-4
     assert abs(_box_in_pinch_frame(model, data)[0]) < 5e-4, "the coupled fingers push the box to the centre"
+
+
+def test_pad_parameters_govern_the_contact():
+    """The pads' own solref, solimp, friction and condim apply whatever the object's are (the box here has
+    MuJoCo's default solref 0.02, which used to be averaged in: 0.012, 1 mm of penetration)."""
+    model, data = _grasp_scene()
+    data.ctrl[model.actuator(PREFIX + gen3.GRIPPER_ACTUATOR).id] = 1.0
+    for _ in range(int(0.8 / DT)):
+        mujoco.mj_step(model, data)
+    pads = {model.geom(PREFIX + name).id for name in gen3.PAD_GEOMS}
+    box = model.geom("box_geom").id
+    contacts = [
+        data.contact[i] for i in range(data.ncon) if {data.contact[i].geom1, data.contact[i].geom2} & pads
+    ]
+    assert contacts and all(box in (c.geom1, c.geom2) for c in contacts)
+    pad = min(pads)
+    for contact in contacts:
+        np.testing.assert_allclose(contact.solref, model.geom_solref[pad])
+        np.testing.assert_allclose(contact.solimp, model.geom_solimp[pad])
+        assert contact.friction[0] == pytest.approx(model.geom_friction[pad, 0])
+        assert contact.dist > -5e-4, f"pad sinks {-contact.dist * 1e3:.2f} mm into the box"
+
+
+@pytest.mark.parametrize("width", [0.02, 0.05])
+def test_steady_squeeze_on_a_fixed_box(width):
+    """Closing on a box welded to the world, the pads settle (before: 0-70 N and 2.2 mm of finger motion)."""
+    result = squeeze_fixed_box(width)
+    assert 40.0 <= result.force_mean_n <= 60.0, f"squeeze {result.force_mean_n:.1f} N per pad"
+    assert result.force_dev_pct <= 10.0, f"force {result.force_min_n:.1f}-{result.force_max_n:.1f} N"
+    assert result.finger_motion_mm < 0.2, f"fingers moved {result.finger_motion_mm:.3f} mm"

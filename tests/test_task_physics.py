@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from robosubtask_cli.grasp_bench import GRASP_OBJECTS, measure_slip
 from robosubtask_env.catalog import get_kind
 from robosubtask_env.env import RoboSubtaskEnv
 from robosubtask_env.scripted import go_home, grasp_point_in_gripper, move, pick, pour, wipe
@@ -29,10 +30,24 @@ def test_friction_grasp_holds_through_lift_and_fast_moves(task: str, role: str) 
         obs, info = move(env, top + offset, quat, 1.0, max_steps=25, speed=0.5)
         worst = max(worst, float(np.linalg.norm(grasp_point_in_gripper(env, role, height) - before)))
     assert info["grasped"]
-    assert worst < 0.005, f"object moved {worst * 1000:.1f} mm in the grasp"
+    assert worst < 0.0005, f"object moved {worst * 1000:.2f} mm in the grasp"  # 2.7-5.3 mm before issue 13
     # No weld anywhere for the robot: the only equality constraints are the finger coupling and the human's.
     names = [env.model.equality(i).name for i in range(env.model.neq)]
     assert set(names) <= {"finger_coupling", "human_grasp"}
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("kind", sorted(GRASP_OBJECTS))
+def test_standard_motion_slip_below_goal(kind: str, seed: int) -> None:
+    """Lift 20 cm, out and back at 0.5 m/s, a 90 deg pour roll: after the motion the grasp point is within the
+    issue's 0.5 mm of where it was in the pinch frame (before issue 13: up to 9 mm). Creep during the transport
+    is bounded by what the model achieves over seeds 0-9 (0.33 mm/s; the issue's goal of 0.2 is not met, see
+    the Gen3 README), down from 3 mm/s."""
+    result = measure_slip(kind, seed)
+    assert result.grasped, "both pads must still touch the object"
+    assert result.after_roll_mm <= 0.5, f"{kind} moved {result.after_roll_mm:.2f} mm in the grasp"
+    assert result.max_mm <= 1.0, f"{kind} moved up to {result.max_mm:.2f} mm during the motion"
+    assert result.creep_mm_per_s <= 0.35, f"{kind} crept {result.creep_mm_per_s:.3f} mm/s"
 
 
 def test_mop_is_held_by_friction_from_reset() -> None:

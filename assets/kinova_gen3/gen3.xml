@@ -16,12 +16,15 @@
     <default class="gen3">
       <joint axis="0 0 1" actuatorgravcomp="true"/>
       <site group="4" rgba="1 0.3 0.3 1" size="0.005"/>
+      <!-- Armature 0.2 kg m^2 (reflected rotor inertia, an estimate): implicitfast integrates the servo's kv
+           implicitly (M + dt kv) while the contact solver predicts with M alone; with 0.05 on the wrist the two
+           differ 2:1 and held objects creep. See README.md, "Grasp dynamics". -->
       <default class="large_joint">
-        <joint armature="0.1" damping="1.0" frictionloss="0.2" actuatorfrcrange="-39 39"/>
+        <joint armature="0.2" damping="1.0" frictionloss="0.2" actuatorfrcrange="-39 39"/>
         <position kp="2000" kv="100" forcerange="-39 39"/>
       </default>
       <default class="small_joint">
-        <joint armature="0.05" damping="0.5" frictionloss="0.1" actuatorfrcrange="-9 9"/>
+        <joint armature="0.2" damping="0.5" frictionloss="0.1" actuatorfrcrange="-9 9"/>
         <position kp="500" kv="25" forcerange="-9 9"/>
       </default>
       <default class="visual">
@@ -34,15 +37,21 @@
         <geom group="3" density="0" rgba="0.5 0.5 0.9 0.4" friction="0.8 0.01 0.0001"/>
       </default>
       <default class="gripper">
+        <!-- Finger armature 1.2 kg: the drive's reflected inertia. The 600 N s/m damping that sets the closing
+             speed is integrated implicitly; against a 0.1 kg finger (dt 600 / m = 11) the pads ring on a fixed
+             object, with 1.3 kg (0.9) they settle. -->
         <default class="finger">
-          <joint type="slide" range="0 0.0425" armature="0.005" damping="600" frictionloss="0.5"/>
+          <joint type="slide" range="0 0.0425" armature="1.2" damping="600" frictionloss="0.5"/>
         </default>
         <default class="gripper_visual">
           <geom group="2" contype="0" conaffinity="0" density="0" rgba="0.12 0.12 0.13 1"/>
         </default>
+        <!-- priority 1: the pad's contact parameters govern its contacts (no averaging with the object's
+             solref). solref -62500 -750: stiffness as timeconst 4 ms, damping 750 1/s = 1.5 / timestep, the
+             only term of the friction rows (slip speed = unmodelled relative acceleration / damping). -->
         <default class="pad">
           <geom type="box" group="3" density="0" size="0.004 0.011 0.019" friction="1.2 0.01 0.0002"
-                condim="4" solref="0.004 1" solimp="0.95 0.99 0.001" rgba="0.05 0.05 0.05 1"/>
+                condim="4" priority="1" solref="-62500 -750" solimp="0.95 0.99 0.001" rgba="0.05 0.05 0.05 1"/>
         </default>
       </default>
     </default>

@@ -18,8 +18,10 @@ __all__ = ["Pick", "Place", "Reach", "grasp_height", "grasp_quat", "require_held
 #: An opening below this (m) after closing means the fingers closed on nothing.
 EMPTY_GRASP = 0.012
 #: Highest an object's top may stand above the pinch site without touching the gripper body (m): the
-#: ``gripper_base`` geom's underside is about 46 mm above it; 10 mm are kept free.
-TOP_CLEARANCE = 0.036
+#: ``gripper_base`` geom's underside is about 46 mm above it; 20 mm are kept free, so that the liquid
+#: (13 mm particles) can leave a bottle's mouth when it is tilted (with 10 mm it only did while the bottle
+#: slipped 8 mm out of the grasp, which the gripper no longer does).
+TOP_CLEARANCE = 0.026
 
 
 def grasp_height(kind) -> float:
