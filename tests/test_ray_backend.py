@@ -81,8 +81,8 @@ def test_generate_and_features_on_ray_match_the_local_backend_and_resume(tmp_pat
     assert _digests(on_ray / "groundTruth") == labels
     for sub in ("splits", "meta", "videos"):
         assert _digests(on_ray / sub) == _digests(local / sub), sub
-    # OpenCV's resize and flow split their work by thread, so features agree to float32 rounding only (they
-    # differ as much between two local runs).
+    # OpenCV's DIS flow differs from run to run in the last float32 bits (on either backend): features agree
+    # to rounding only.
     for path in sorted((local / "features").glob("*.npy")):
         assert np.allclose(np.load(on_ray / "features" / path.name), np.load(path), rtol=0, atol=1e-5), (
             path.name
