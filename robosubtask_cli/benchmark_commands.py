@@ -43,7 +43,12 @@ def register(subparsers: Any) -> None:
     p.add_argument("--episodes", type=int, default=50, help="episodes per task")
     p.add_argument("--tasks", nargs="+", default=["all"], help="task names, or all")
     p.add_argument("--workers", type=int, default=1, help="parallel episode processes")
-    p.add_argument("--backend", default="local", help="job backend (see robosubtask_cli.parallel)")
+    p.add_argument(
+        "--backend",
+        choices=("local", "ray"),
+        default="local",
+        help="job backend (ray: RAY_ADDRESS or a local Ray)",
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of the first episode")
     p.add_argument("--checkpoint", default=None, help="segmenter checkpoint (default: the shipped one)")
     p.add_argument("--perception", choices=("camera", "ground_truth"), default="camera")
@@ -151,12 +156,13 @@ def format_table(table: dict[str, Any]) -> str:
 
 def run_benchmark(args: argparse.Namespace) -> int:
     """Run every episode, print the table, write the JSON; 0 unless a floor is missed (1) or input is bad."""
-    from robosubtask_cli.parallel import run_jobs
+    from robosubtask_cli.parallel import check_backend, run_jobs
     from segmenter.checkpoint import load_checkpoint
     from segmenter.shipped import default_checkpoint
 
-    if args.episodes < 1 or args.workers < 1:
-        raise ValueError("--episodes and --workers must be at least 1")
+    if args.episodes < 1:
+        raise ValueError(f"--episodes must be at least 1, got {args.episodes}")
+    check_backend(args.backend, args.workers)
     tasks = list(TASKS) if args.tasks == ["all"] else args.tasks
     unknown = [t for t in tasks if t not in TASKS]
     if unknown:

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -119,80 +118,53 @@ def collect_videos(inputs: list[str]) -> list[Path]:
 
 def imitate_video(
     video: Path,
-    segmenter: Any,
+    pipeline: Any,
     seed: int,
     args: argparse.Namespace,
-    library: Any,
-    demo: tuple[str, list[str]] | None = None,
+    truth: tuple[str, list[str], list[str]] | None = None,
 ) -> dict:
-    """Segment, plan and execute one video; the report row (``success`` False with ``error`` if no plan).
+    """Segment, plan and execute one video with the ``run`` pipeline; the report row.
 
-    ``demo``: the demonstrated (task, steps), from :func:`demonstrated_plan`, to judge ``imitated`` by.
+    ``truth``: the demonstrated (task, steps, frame labels), from :func:`~robosubtask_cli.pipeline.dataset_truth`,
+    to judge ``imitated`` by. A video that cannot be read or planned is a row with ``error``, not an exception.
     """
-    from robosubtask_cli.segmenter_commands import _video_features
-    from robosubtask_env.env import RoboSubtaskEnv
-    from skills.executor import execute_plan
-    from skills.plan import PlanError, make_plan
+    import shutil
+    import tempfile
 
-    t0 = time.perf_counter()
-    row: dict[str, Any] = {"video": str(video), "seed": seed, "sequence": []}
-    if demo is not None:
-        row["demo_task"], row["demo_sequence"] = demo
-    try:
-        extractor = args.extractor or getattr(segmenter, "extractor", "grid")
-        seg = segmenter.segment(_video_features(video, extractor), args.median_window, str(video))
-        row["sequence"] = seg.sequence
-        plan = make_plan(seg.frame_labels)
-    except (PlanError, ValueError, FileNotFoundError) as exc:
-        cause = "no valid plan" if isinstance(exc, PlanError) else "unreadable video"
-        row.update(task=None, success=False, error=f"{cause}: {exc}")
-        if demo is not None:
-            row["imitated"] = False
-        row["wall_s"] = time.perf_counter() - t0
-        return row
+    from skills.plan import collapse
+
     record = getattr(args, "video", None) is not None
-    env = RoboSubtaskEnv(plan.task, action_mode="ee_abs", render_mode="rgb_array" if record else None)
-    frames: list[Any] = []
-    try:
-        result = execute_plan(
-            env,
-            plan,
-            seed=seed,
-            library=library,
-            perception=args.perception,
-            on_step=(lambda e: frames.append(e.render())) if record else None,
+    with tempfile.TemporaryDirectory(prefix="robosubtask-imitate-") as tmp:
+        report = pipeline.run(None, seed, Path(tmp), video=video, record=record, truth=truth)
+        recording = Path(tmp) / "execution.mp4"
+        row: dict[str, Any] = {"video": str(video), "seed": seed}
+        if record and recording.is_file():
+            row["recording"] = str(Path(args.video) / f"{video.stem}.mp4")
+            shutil.move(recording, row["recording"])
+    failure = report.failure
+    error = None
+    if failure is not None:
+        cause = {"segmentation": "unreadable video", "plan": "no valid plan"}.get(
+            failure["stage"], failure["stage"]
         )
-    finally:
-        env.close()
-    if record and frames:
-        from robosubtask_env.demonstrator.video_writer import write_video
-
-        row["recording"] = str(Path(args.video) / f"{video.stem}.mp4")
-        write_video(row["recording"], frames, env.metadata["render_fps"])
-    row.update(task=plan.task, success=result.success, error=result.failure, execution=result.to_dict())
-    if demo is not None:
-        row["imitated"] = bool(result.success and (plan.task, list(plan.steps)) == demo)
-    row["wall_s"] = time.perf_counter() - t0
+        error = f"{cause}: {failure['reason']}"
+    row.update(
+        task=report.plan["task"] if report.plan else None,
+        sequence=report.plan["steps"] if report.plan else [s.label for s in collapse(report.labels)],
+        success=report.success,
+        error=error,
+        failure=failure,
+        wall_s=report.timings["total"],
+    )
+    if report.plan is not None:  # it was executed (well or not)
+        row["execution"] = {
+            "control_steps": report.control_steps,
+            "steps": report.steps,
+            "predicates": report.predicates,
+        }
+    if truth is not None:
+        row["demo_task"], row["demo_sequence"], row["imitated"] = truth[0], truth[1], bool(report.imitated)
     return row
-
-
-def demonstrated_plan(video: Path) -> tuple[str, list[str]] | None:
-    """(task, sub-task names) of the true labels of a dataset video, or None when it has no ground truth.
-
-    Raises:
-        ValueError: if the ground-truth labels make no valid plan.
-    """
-    from segmenter.data import read_ground_truth
-    from skills.plan import PlanError, make_plan
-
-    truth = video.parent.parent / "groundTruth" / f"{video.stem}.txt"
-    if video.parent.name != "videos" or not truth.is_file():
-        return None
-    try:
-        plan = make_plan(read_ground_truth(truth))
-    except PlanError as exc:
-        raise ValueError(f"{truth}: the ground-truth labels make no valid plan ({exc})") from exc
-    return plan.task, list(plan.steps)
 
 
 def _report(args: argparse.Namespace, rows: list[dict], total: int) -> dict[str, Any]:
@@ -229,19 +201,21 @@ def run_imitate(args: argparse.Namespace) -> int:
         print(f"error: folder for --json does not exist: {Path(args.json).resolve().parent}", file=sys.stderr)
         return 2
     from robosubtask_cli.jsonio import write_json
+    from robosubtask_cli.pipeline import Pipeline, dataset_truth
     from segmenter.inference import Segmenter
     from skills.library import SkillLibrary, default_library
 
     videos = _inputs(args)
-    demos = [demonstrated_plan(v) for v in videos]  # bad ground truth fails here, before any execution
+    demos = [dataset_truth(v) for v in videos]  # bad ground truth fails here, before any execution
     segmenter = Segmenter.from_checkpoint(checkpoint_path(args), extractor=args.extractor)
     library = SkillLibrary.load(args.library) if args.library else default_library()
+    pipeline = Pipeline(segmenter, library, perception=args.perception, median_window=args.median_window)
     if args.video is not None:
         Path(args.video).mkdir(parents=True, exist_ok=True)
     rows: list[dict[str, Any]] = []
     print(f"{'video':<28} {'task':<11} {'success':>7} {'wall s':>6}  sequence / failure")
     for i, video in enumerate(videos):
-        row = imitate_video(video, segmenter, args.seed + i, args, library, demos[i])
+        row = imitate_video(video, pipeline, args.seed + i, args, demos[i])
         rows.append(row)
         if args.json:
             write_json(args.json, _report(args, rows, len(videos)), make_parents=False, indent=1)

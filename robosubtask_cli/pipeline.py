@@ -81,6 +81,7 @@ class EpisodeReport:
     timings: dict[str, float] = field(default_factory=dict)
     predicates: dict[str, Any] = field(default_factory=dict)
     execution_seed: int | None = None
+    control_steps: int = 0
     decoding: str | None = None
     #: Grammar decoding: the best task's log-likelihood margin over the runner-up (per frame), and the share
     #: of frames where the decoded label is the segmenter's own (median-filtered argmax) label.
@@ -211,7 +212,8 @@ class Pipeline:
         from segmenter.extract.pipeline import extract_video, get_extractor
 
         try:
-            (rgb, flow), _ = extract_video(get_extractor(self.segmenter.extractor), video, None, 1)
+            extractor = getattr(self.segmenter, "extractor", "grid")  # a stand-in segmenter may not say
+            (rgb, flow), _ = extract_video(get_extractor(extractor), video, None, 1)
         except (ValueError, FileNotFoundError) as exc:
             raise StageFailure("segmentation", str(exc)) from exc
         return np.concatenate([rgb, flow], axis=0)
@@ -249,6 +251,7 @@ class Pipeline:
         ]
         report.predicates = result.to_dict()["predicates"]
         report.success = result.success
+        report.control_steps = result.control_steps
         if frames:
             from robosubtask_env.demonstrator import write_video
 

@@ -58,7 +58,12 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--json", default=None, metavar="PATH", help="write the report as JSON here")
     parser.add_argument("--video", default=None, metavar="PATH", help="record the first episode (mp4)")
     parser.add_argument("--workers", type=int, default=1, help="parallel episode processes")
-    parser.add_argument("--backend", default="local", help="job backend (see robosubtask_cli.parallel)")
+    parser.add_argument(
+        "--backend",
+        choices=("local", "ray"),
+        default="local",
+        help="job backend (ray: RAY_ADDRESS or a local Ray)",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress on the terminal")
     parser.set_defaults(func=run_rollout)
 
@@ -209,9 +214,9 @@ def run_rollout(args: argparse.Namespace) -> int:
                 f"error: folder for --{name} does not exist: {Path(value).resolve().parent}", file=sys.stderr
             )
             return 2
-    if args.workers < 1:
-        print(f"error: --workers must be at least 1, got {args.workers}", file=sys.stderr)
-        return 2
+    from robosubtask_cli.parallel import check_backend
+
+    check_backend(args.backend, args.workers)  # ValueError: exit 2 before anything runs
     try:
         _library(args.library)  # a bad library folder fails here, before any episode
     except (ValueError, FileNotFoundError) as exc:

@@ -70,7 +70,7 @@ def test_imitate_executes_the_inferred_plan(monkeypatch, video, tmp_path, capsys
     assert data["videos"] == 1 and data["successes"] == 1
     row = data["rows"][0]
     assert row["task"] == "cleaning" and row["seed"] == 3 and row["success"] is True
-    assert [s["skill"] for s in row["execution"]["steps"]] == ["reach", "wipe", "retract"]
+    assert [s["label"] for s in row["execution"]["steps"]] == ["reach", "wipe", "retract"]
     assert "1/1 videos executed successfully" in capsys.readouterr().out
 
 

@@ -96,3 +96,34 @@ def test_generate_and_features_on_ray_match_the_local_backend_and_resume(tmp_pat
     assert (summary["rendered"], summary["skipped"]) == (1, 3)
     assert _digests(on_ray / "groundTruth") == labels
     assert not list(on_ray.rglob(".*.partial*"))
+
+
+def test_benchmark_on_ray_matches_the_local_backend(tmp_path, capsys):
+    """One episode per task through the whole from-video benchmark, on a local 2-CPU Ray and on the pool."""
+    keep = ("task", "seed", "plan_success", "video_success", "imitated", "failure", "plan", "retried")
+    tables = {}
+    for backend in ("local", "ray"):
+        out = tmp_path / f"{backend}.json"
+        argv = [
+            "benchmark",
+            "--episodes",
+            "1",
+            "--workers",
+            "2",
+            "--backend",
+            backend,
+            "--quiet",
+            "--seed",
+            "7",
+        ]
+        assert main([*argv, "--json", str(out)]) in (0, 1)
+        report = json.loads(out.read_text())
+        tables[backend] = (
+            {
+                t: {k: v for k, v in r.items() if not k.startswith("seconds") and "seconds" not in k}
+                for t, r in report["tasks"].items()
+            },
+            [{k: e[k] for k in keep} for e in report["episodes"]],
+        )
+    assert len(tables["local"][1]) == 4
+    assert tables["ray"] == tables["local"]
