@@ -179,16 +179,6 @@ def run_benchmark(args: argparse.Namespace) -> int:
     rows: list[dict[str, Any] | None] = [None] * len(jobs)
     show = not args.quiet and sys.stderr.isatty()
     t0 = time.perf_counter()
-    for done, (i, row) in enumerate(
-        run_jobs(run_episode, jobs, workers=args.workers, backend=args.backend), 1
-    ):
-        rows[i] = row
-        if show:
-            print(f"\r  episodes {done}/{len(jobs)} ({row['task']})   ", end="", file=sys.stderr, flush=True)
-    if show:
-        print(file=sys.stderr)
-    table = summarise([r for r in rows if r is not None])
-    print(format_table(table))
     config = {
         "episodes": args.episodes,
         "seed": args.seed,
@@ -198,13 +188,34 @@ def run_benchmark(args: argparse.Namespace) -> int:
         "checkpoint": checkpoint,
         "perception": args.perception,
         "retry": not args.no_retry,
-        "wall_s": round(time.perf_counter() - t0, 1),
         "machine": f"{platform.machine()} {os.cpu_count()} cores, Python {platform.python_version()}",
     }
+
+    def save(complete: bool) -> None:  # rewritten as episodes finish: a long run can be watched or cut short
+        done = [r for r in rows if r is not None]
+        body = {
+            "tasks": summarise(done) if done else {},
+            "config": config,
+            "complete": complete,
+            "episodes": done,
+        }
+        write_json(args.json, body, make_parents=False, indent=1)
+
+    for done, (i, row) in enumerate(
+        run_jobs(run_episode, jobs, workers=args.workers, backend=args.backend), 1
+    ):
+        rows[i] = row
+        if show:
+            print(f"\r  episodes {done}/{len(jobs)} ({row['task']})   ", end="", file=sys.stderr, flush=True)
+        if args.json is not None and done < len(jobs):
+            save(False)
+    if show:
+        print(file=sys.stderr)
+    table = summarise([r for r in rows if r is not None])
+    print(format_table(table))
+    config["wall_s"] = round(time.perf_counter() - t0, 1)
     if args.json is not None:
-        write_json(
-            args.json, {"tasks": table, "config": config, "episodes": rows}, make_parents=False, indent=1
-        )
+        save(True)
     if args.min_video_success is not None:
         low = {t: r["video_success"] for t, r in table.items() if r["video_success"] < args.min_video_success}
         if low:
