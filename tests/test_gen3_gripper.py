@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+import argparse
+import json
+
 import mujoco
 import numpy as np
 import pytest
 
 from robosubtask_cli.grasp_bench import squeeze_fixed_box
+from robosubtask_cli.grasp_commands import parse_seeds
+from robosubtask_cli.main import main
 from robosubtask_env import gen3
 
 DT = 0.002
@@ -193,3 +198,17 @@ def test_steady_squeeze_on_a_fixed_box(width):
     assert 40.0 <= result.force_mean_n <= 60.0, f"squeeze {result.force_mean_n:.1f} N per pad"
     assert result.force_dev_pct <= 10.0, f"force {result.force_min_n:.1f}-{result.force_max_n:.1f} N"
     assert result.finger_motion_mm < 0.2, f"fingers moved {result.finger_motion_mm:.3f} mm"
+
+
+def test_bench_grasp_command_writes_its_report(tmp_path, capsys):
+    assert parse_seeds("0-2,7") == [0, 1, 2, 7]
+    with pytest.raises(argparse.ArgumentTypeError):
+        parse_seeds("3-x")
+    assert main(["bench-grasp", "--objects", "cup"]) == 2  # not a graspable kind: a clear error, no run
+    report = tmp_path / "grasp.json"
+    assert main(["bench-grasp", "--seeds", "0", "--objects", "syrup", "--json", str(report)]) == 0
+    data = json.loads(report.read_text())
+    assert [(r["kind"], r["seed"]) for r in data["slip"]] == [("syrup", 0)] and data["slip"][0]["grasped"]
+    assert [r["width_mm"] for r in data["fixed_box"]] == pytest.approx([20.0, 35.0, 50.0])
+    assert data["met"]["fixed_box_force"] and data["met"]["fixed_box_finger"]
+    assert "syrup" in capsys.readouterr().out
