@@ -28,6 +28,9 @@ from skills.primitives import (
 
 __all__ = ["PERCEPTION_MODES", "STEP_BINDINGS", "ExecutionResult", "execute_plan"]
 
+#: Steps whose retry starts by replaying the plan's reach (their start pose and their goal come from it).
+RETRY_AFTER_REACH = ("pick", "wipe")
+
 PERCEPTION_MODES = ("camera", "oracle", "ground_truth")
 
 #: Task -> the roles each step of its grammar acts on (object, target, static roles to locate first).
@@ -190,11 +193,12 @@ def _retry(
 ) -> SkillOutcome:
     """Re-perceive and run ``step`` once more; the outcome adds up both attempts' steps and times.
 
-    A pick starts above the object, where the reach left the gripper: its retry replays that reach (which
-    locates the object again) first. Other steps re-locate their free roles and run again.
+    A pick starts above the object and a wipe above the dirt patch, where the reach left the tool: their
+    retry replays that reach (which locates the object or the dirt again) first. Other steps re-locate their
+    free roles and run again.
     """
     estimates = ctx.memory.setdefault("estimates", {})
-    if step == "pick" and "reach" in done:
+    if step in RETRY_AFTER_REACH and "reach" in done:
         reach_binding = done_bindings[len(done) - 1 - list(reversed(done)).index("reach")]
         prep = library.get("reach").execute(ctx, dataclasses.replace(reach_binding, scan=()))
         second = _monitored(library, step, ctx, binding) if prep.ok else prep
