@@ -39,6 +39,8 @@ SURVEY_POSES: tuple[tuple[float, float, float], ...] = (
 HAND_OFFSET = np.array([0.0, 0.02, -0.06])
 #: Dirt detections within this distance of an earlier one are the same spot (m); a spot is 24 mm wide.
 SAME_SPOT = 0.015
+#: Dirt spots farther than the task's patch radius plus this from the spots' median are not in the patch (m).
+PATCH_MARGIN = 0.03
 #: Give up servoing after this many control steps.
 SERVO_STEPS = 60
 #: Servoing fails after this many consecutive frames without the object.
@@ -48,6 +50,15 @@ MAX_LEAD = 0.03
 #: Servoing ends early when the pinch site moved less than STALL_DISTANCE m over STALL_STEPS steps.
 STALL_STEPS = 8
 STALL_DISTANCE = 0.002
+
+
+def _within_patch(found: dict[str, NDArray], radius: float | None) -> dict[str, NDArray]:
+    """The spots within the task's patch radius (plus PATCH_MARGIN) of their median: a stain elsewhere on the
+    table is not part of the patch."""
+    if radius is None or not found:
+        return found
+    centre = np.median(np.array(list(found.values()))[:, :2], axis=0)
+    return {r: p for r, p in found.items() if np.linalg.norm(p[:2] - centre) <= radius + PATCH_MARGIN}
 
 
 def _anti_windup(target: NDArray, ee: NDArray) -> NDArray:
@@ -258,6 +269,8 @@ class CameraGoals(GoalResolver):
                     new += 1
             if len(found) == count if self.source == "oracle" else self._group_complete(dets, new, pose):
                 break
+        if self.source == "camera":
+            found = _within_patch(found, ctx.env.spec_task.markers.get(prefix))
         if not found:
             raise SkillFailure(f"no {prefix} detected by the wrist camera")
         return [ObjectEstimate(r, p, None, self.source) for r, p in found.items()]
