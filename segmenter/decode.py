@@ -21,9 +21,10 @@ import numpy as np
 #: Minimum duration (frames at the labels' rate) of a class that the training labels say nothing about.
 DEFAULT_MIN_FRAMES = 8
 #: Minimum durations from training labels: this fraction of this percentile of each class's segment lengths
-#: (the fraction leaves room for demonstrators faster than any in training).
+#: (the fraction leaves room for demonstrators faster than any in training; 0.75 measured best of 0-1 on the
+#: validation splits, docs/benchmarks.md "Grammar-aware decoding").
 MIN_DURATION_PERCENTILE = 5.0
-MIN_DURATION_FRACTION = 0.5
+MIN_DURATION_FRACTION = 0.75
 
 
 @dataclass(frozen=True)
