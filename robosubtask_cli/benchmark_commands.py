@@ -51,7 +51,7 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the first episode")
     p.add_argument("--checkpoint", default=None, help="segmenter checkpoint (default: the shipped one)")
-    p.add_argument("--perception", choices=("camera", "ground_truth"), default="camera")
+    p.add_argument("--perception", choices=("camera", "oracle", "ground_truth"), default="camera")
     p.add_argument("--no-retry", action="store_true", help="no re-perception and retry of a failed step")
     p.add_argument(
         "--min-video-success", type=float, default=None, help="exit 1 if a task's from-video success is lower"

@@ -47,7 +47,7 @@ def register(subparsers: Any) -> None:
         help="segmenter checkpoint (default: the shipped one, segmenter/weights)",
     )
     p.add_argument("--seed", type=int, default=0, help="layout seed of the first video")
-    p.add_argument("--perception", choices=("camera", "ground_truth"), default="camera")
+    p.add_argument("--perception", choices=("camera", "oracle", "ground_truth"), default="camera")
     p.add_argument(
         "--extractor", default=None, help="feature extractor (default: the one the checkpoint was trained on)"
     )

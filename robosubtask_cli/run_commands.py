@@ -38,7 +38,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--seed", type=int, default=0, help="episode seed (demonstration and robot layouts)")
     p.add_argument("--video", type=Path, default=None, help="imitate this video instead of a simulated demo")
     p.add_argument("--checkpoint", default=None, help="segmenter checkpoint (default: the shipped one)")
-    p.add_argument("--perception", choices=("camera", "ground_truth"), default="camera")
+    p.add_argument("--perception", choices=("camera", "oracle", "ground_truth"), default="camera")
     p.add_argument("--out", type=Path, default=Path("out/run"), help="output folder")
     p.add_argument("--no-retry", action="store_true", help="no re-perception and retry of a failed step")
     p.add_argument("--quiet", action="store_true", help="no stage progress on stderr")

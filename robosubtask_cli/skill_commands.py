@@ -63,7 +63,7 @@ def register(subparsers: Any) -> None:
     )
     ex.add_argument("plan_file", metavar="PLAN", help="plan JSON written by `robosubtask plan`")
     ex.add_argument("--seed", type=int, default=0, help="layout seed of the episode")
-    ex.add_argument("--perception", choices=("camera", "ground_truth"), default="camera")
+    ex.add_argument("--perception", choices=("camera", "oracle", "ground_truth"), default="camera")
     ex.add_argument("--library", default=None, metavar="DIR", help="skill library folder (default: built-in)")
     ex.add_argument("--video", default=None, metavar="OUT.mp4", help="record the execution here")
     ex.add_argument("--json", default=None, metavar="OUT", help="write the execution report here")
