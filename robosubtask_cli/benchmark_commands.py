@@ -54,6 +54,16 @@ def register(subparsers: Any) -> None:
     p.add_argument("--perception", choices=("camera", "oracle", "ground_truth"), default="camera")
     p.add_argument("--no-retry", action="store_true", help="no re-perception and retry of a failed step")
     p.add_argument(
+        "--variation",
+        default="default",
+        help="the simulated human's variation profile: default, heldout (outside the training ranges) or a JSON file",
+    )
+    p.add_argument(
+        "--scene-variation",
+        action="store_true",
+        help="the robot's scene varies too (light, table finish, clutter) for both plan and video runs",
+    )
+    p.add_argument(
         "--min-video-success", type=float, default=None, help="exit 1 if a task's from-video success is lower"
     )
     p.add_argument("--json", type=Path, default=None, help="write the table and every episode here")
@@ -74,18 +84,21 @@ def _tools(checkpoint: str | None) -> tuple[Any, Any]:
     return _CACHE[key]
 
 
-def run_episode(job: tuple[str, int, str | None, str, bool]) -> dict[str, Any]:
-    """One benchmark episode (a module-level function: it runs in worker processes)."""
+def run_episode(job: tuple[str, int, str | None, str, bool, str, bool]) -> dict[str, Any]:
+    """One benchmark episode (a module-level function: it runs in worker processes).
+
+    ``job``: (task, seed, checkpoint, perception, retry, demonstration variation profile, scene variation).
+    """
     from robosubtask_cli.pipeline import Pipeline, execution_seed
     from robosubtask_env.env import RoboSubtaskEnv
     from robosubtask_env.subtasks import TASK_SEQUENCES
     from skills.executor import execute_plan
 
-    task, seed, checkpoint, perception, retry = job
+    task, seed, checkpoint, perception, retry, profile, scene_variation = job
     segmenter, library = _tools(checkpoint)
     row: dict[str, Any] = {"task": task, "seed": seed}
     t0 = time.perf_counter()
-    env = RoboSubtaskEnv(task, action_mode="ee_abs")
+    env = RoboSubtaskEnv(task, action_mode="ee_abs", variation=scene_variation)
     try:
         gt = execute_plan(
             env,
@@ -103,7 +116,15 @@ def run_episode(job: tuple[str, int, str | None, str, bool]) -> dict[str, Any]:
     row["plan_seconds"] = round(time.perf_counter() - t0, 3)
     cpu0 = time.process_time()
     with tempfile.TemporaryDirectory(prefix="robosubtask-bench-") as tmp:
-        report = Pipeline(segmenter, library, perception=perception, retry=retry).run(task, seed, Path(tmp))
+        pipeline = Pipeline(
+            segmenter,
+            library,
+            perception=perception,
+            retry=retry,
+            demo_variation=profile,
+            scene_variation=scene_variation,
+        )
+        report = pipeline.run(task, seed, Path(tmp))
     row["cpu_seconds"] = round(time.process_time() - cpu0, 3)
     row.update(
         video_success=report.success,
@@ -171,8 +192,19 @@ def run_benchmark(args: argparse.Namespace) -> int:
         raise FileNotFoundError(f"folder for --json does not exist: {args.json.resolve().parent}")
     checkpoint = str(args.checkpoint or default_checkpoint())
     load_checkpoint(checkpoint)  # a bad checkpoint fails here, before any episode
+    from robosubtask_env.demonstrator import load_variation_profile
+
+    load_variation_profile(args.variation)  # an unknown profile or a bad file fails here too
     jobs = [
-        (t, args.seed + i, checkpoint, args.perception, not args.no_retry)
+        (
+            t,
+            args.seed + i,
+            checkpoint,
+            args.perception,
+            not args.no_retry,
+            args.variation,
+            args.scene_variation,
+        )
         for t in tasks
         for i in range(args.episodes)
     ]
@@ -188,6 +220,8 @@ def run_benchmark(args: argparse.Namespace) -> int:
         "checkpoint": checkpoint,
         "perception": args.perception,
         "retry": not args.no_retry,
+        "variation": args.variation,
+        "scene_variation": args.scene_variation,
         "machine": f"{platform.machine()} {os.cpu_count()} cores, Python {platform.python_version()}",
     }
 

@@ -111,7 +111,10 @@ class Pipeline:
         retry: bool = True,
         median_window: int = 3,
         on_stage: Callable[[str, str], None] | None = None,
+        demo_variation: str = "default",
+        scene_variation: bool = False,
     ) -> None:
+        from robosubtask_env.demonstrator import load_variation_profile
         from skills.library import default_library
 
         self.segmenter = segmenter
@@ -120,6 +123,10 @@ class Pipeline:
         self.retry = retry
         self.median_window = median_window
         self.on_stage = on_stage or (lambda task, stage: None)
+        #: The simulated human's variation profile (``default``, ``heldout`` or a JSON file's path).
+        self.demo_profile = load_variation_profile(demo_variation)
+        #: The robot scene's visual variation (light, table finish, clutter) at every execution reset.
+        self.scene_variation = scene_variation
 
     def run(
         self,
@@ -168,7 +175,9 @@ class Pipeline:
 
         if video is None:
             demo = self._timed(
-                report, "demonstration", lambda: record_demonstration(task, demo_seed(seed, task))
+                report,
+                "demonstration",
+                lambda: record_demonstration(task, demo_seed(seed, task), profile=self.demo_profile),
             )
             video = workdir / "demo.mp4"
             write_video(video, demo.frames, FPS)
@@ -223,7 +232,12 @@ class Pipeline:
         from skills.executor import execute_plan
 
         frames: list[np.ndarray] = []
-        env = RoboSubtaskEnv(plan.task, action_mode="ee_abs", render_mode="rgb_array" if record else None)
+        env = RoboSubtaskEnv(
+            plan.task,
+            action_mode="ee_abs",
+            render_mode="rgb_array" if record else None,
+            variation=self.scene_variation,
+        )
         report.execution_seed = execution_seed(seed, plan.task)
         try:
             on_step = (lambda e: frames.append(e.render())) if record else None

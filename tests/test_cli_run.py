@@ -132,3 +132,9 @@ def test_benchmark_floor_fails_the_command(tmp_path, capsys):
     )
     assert code == 1
     assert "under the floor" in capsys.readouterr().err
+
+
+def test_benchmark_refuses_an_unknown_variation_profile(tmp_path, capsys):
+    out = tmp_path / "b.json"
+    assert main(["benchmark", "--episodes", "1", "--variation", "nosuch", "--json", str(out), "--quiet"]) == 2
+    assert not out.exists() and "nosuch" in capsys.readouterr().err
