@@ -43,7 +43,7 @@ def _tasks(names: list[str] | None) -> list[str]:
 
 
 def _bench_env(args: argparse.Namespace) -> int:
-    from robosubtask_env.bench import bench_ik, bench_task
+    from robosubtask_cli.env_bench import bench_ik, bench_task
 
     if args.steps < 10:
         raise ValueError(f"--steps must be at least 10, got {args.steps}")
@@ -79,8 +79,8 @@ def _recorder(frames: list, bar) -> Callable[[Any], None]:
 
 def _render(args: argparse.Namespace) -> int:
     """Each task's start and its ground-truth plan executed by the skill library with camera perception."""
+    from robosubtask_cli.showcase import write_start_and_motion
     from robosubtask_env.env import RoboSubtaskEnv
-    from robosubtask_env.showcase import write_start_and_motion
     from robosubtask_env.subtasks import TASK_SEQUENCES
     from skills.executor import execute_plan
 

@@ -8,6 +8,8 @@ from pathlib import Path
 import imageio.v2 as imageio
 import numpy as np
 
+from robosubtask_env.demonstrator.video_writer import write_video
+
 
 def write_start_and_motion(frames: Sequence[np.ndarray], out: Path, task: str, fps: int) -> tuple[Path, Path]:
     """Write ``<task>_start.png`` (the first frame) and ``<task>_motion.mp4`` into ``out``.
@@ -21,9 +23,8 @@ def write_start_and_motion(frames: Sequence[np.ndarray], out: Path, task: str, f
         raise ValueError(f"no frames to write for task {task}")
     out.mkdir(parents=True, exist_ok=True)
     png, mp4 = out / f"{task}_start.png", out / f"{task}_motion.mp4"
-    tmp_png, tmp_mp4 = png.with_name(png.stem + ".tmp.png"), mp4.with_name(mp4.stem + ".tmp.mp4")
+    tmp_png = png.with_name(png.stem + ".tmp.png")
     imageio.imwrite(tmp_png, frames[0])
-    imageio.mimsave(tmp_mp4, [np.asarray(f) for f in frames], fps=fps, macro_block_size=8)
+    write_video(mp4, np.stack([np.asarray(f) for f in frames]), fps)  # the project's one mp4 writer (atomic)
     tmp_png.replace(png)
-    tmp_mp4.replace(mp4)
     return png, mp4

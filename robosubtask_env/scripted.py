@@ -1,5 +1,5 @@
-"""Scripted Cartesian motions through the env's own ``ee_abs`` actions: used by the physics tests and the
-rendered demo of ``robosubtask render``. (The skill library in ``skills/`` does the real execution.)"""
+"""Scripted Cartesian motions through the env's own ``ee_abs`` actions: used by the physics tests and by
+``robosubtask bench-grasp``'s standard motion. (The skill library in ``skills/`` does the real execution.)"""
 
 from __future__ import annotations
 

@@ -13,6 +13,7 @@ def test_render_writes_start_png_and_motion_mp4(tmp_path, capsys) -> None:
     assert start.shape == (72, 96, 3) and start.std() > 5  # a real picture, not a blank frame
     frames = [f for f in imageio.get_reader(tmp_path / "cleaning_motion.mp4")]
     assert len(frames) > 50
-    assert abs(frames[-1].astype(float) - frames[0].astype(float)).mean() > 0.5  # the scene changed
+    # the arm moved: some frame of the motion differs clearly from the start (the end is close to it again)
+    assert max(abs(f.astype(float) - frames[0].astype(float)).mean() for f in frames) > 1.0
     assert "success=True" in capsys.readouterr().out
-    assert not list(tmp_path.glob("*.tmp.*"))
+    assert not list(tmp_path.glob("*.tmp.*")) and not list(tmp_path.glob(".*partial*"))
