@@ -142,16 +142,16 @@ class Pipeline:
         ``truth``: (task, steps, frame labels) of a given ``video``, when known (a dataset video).
         """
         report = EpisodeReport(task=task, seed=seed, video=str(video) if video else None)
+        self._stage = STAGES[0]
         t_start = time.perf_counter()
         try:
             self._run(report, task, seed, workdir, video, record, truth)
         except StageFailure as exc:
             report.failure = {"stage": exc.stage, "reason": exc.reason}
         except Exception as exc:  # noqa: BLE001 - an episode's crash is a reported system failure
-            stage = next((s for s in STAGES if s not in report.timings), "execution")
             report.failure = {
                 "stage": "system",
-                "reason": f"{type(exc).__name__} in {stage}: {exc}",
+                "reason": f"{type(exc).__name__} in {self._stage}: {exc}",
                 "traceback": traceback.format_exc(limit=4),
             }
         report.timings["total"] = time.perf_counter() - t_start
@@ -161,6 +161,7 @@ class Pipeline:
         return report
 
     def _timed(self, report: EpisodeReport, stage: str, fn: Callable[[], Any]) -> Any:
+        self._stage = stage  # named in the report if the stage crashes
         self.on_stage(report.task or "video", stage)
         t0 = time.perf_counter()
         try:
@@ -194,10 +195,7 @@ class Pipeline:
         report.labels = list(seg.frame_labels)
         report.decoding = seg.decoding
         if seg.decoding == "grammar":
-            own = self.segmenter.segment(
-                feats, self.median_window, str(video), decoding="median"
-            ).frame_labels
-            report.agreement = round(float(np.mean([a == b for a, b in zip(own, seg.frame_labels)])), 4)
+            report.agreement = round(seg.agreement, 4)
             report.task_margin_per_frame = round(float(seg.margin_per_frame), 4)
 
         def plan_step():
@@ -218,14 +216,14 @@ class Pipeline:
         self._timed(report, "execution", lambda: self._execute(report, plan, seed, workdir, record))
 
     def _features(self, video: Path) -> np.ndarray:
-        from segmenter.extract.pipeline import extract_video, get_extractor
+        from segmenter.extract.pipeline import video_features
 
         try:
-            extractor = getattr(self.segmenter, "extractor", "grid")  # a stand-in segmenter may not say
-            (rgb, flow), _ = extract_video(get_extractor(extractor), video, None, 1)
+            return video_features(
+                video, getattr(self.segmenter, "extractor", "grid")
+            )  # a stand-in may not say
         except (ValueError, FileNotFoundError) as exc:
             raise StageFailure("segmentation", str(exc)) from exc
-        return np.concatenate([rgb, flow], axis=0)
 
     def _execute(self, report: EpisodeReport, plan: Any, seed: int, workdir: Path, record: bool) -> None:
         from robosubtask_env.env import RoboSubtaskEnv

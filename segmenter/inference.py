@@ -31,8 +31,10 @@ class Segmentation:
     """Frame labels (names) after post-processing and their collapsed sub-task sequence.
 
     Grammar-decoded (``decoding == "grammar"``), it also names the best ``task``, its log-likelihood
-    ``margin`` over the runner-up task (and per decoded frame, at the model's rate) and every task's
-    ``log_likelihoods``; median-filtered, those are ``None``.
+    ``margin`` over the runner-up task (and per decoded frame, at the model's rate), every task's
+    ``log_likelihoods`` and the ``agreement``: the share of frames where the grammar's label is the model's
+    own (median-filtered argmax) label, low when the grammar had to force a task onto the video;
+    median-filtered, those are ``None``.
     """
 
     frame_labels: list[str]
@@ -42,6 +44,7 @@ class Segmentation:
     margin: float | None = None
     margin_per_frame: float | None = None
     log_likelihoods: dict[str, float] | None = None
+    agreement: float | None = None
 
     @property
     def low_confidence(self) -> bool:
@@ -172,6 +175,14 @@ class Segmenter:
             ValueError: bad features (see :meth:`log_probs`), an unknown decoding, or ``grammar`` without
                 task sequences.
         """
+        decoding = self._resolve(decoding)
+        lp = self.log_probs(features, name)
+        if decoding == "median":
+            return self._median(lp, features.shape[1], median_window), None
+        return self._grammar(lp, features.shape[1])
+
+    def _resolve(self, decoding: str | None) -> str:
+        """The decoding to use (``None``: :attr:`default_decoding`); ValueError for an unusable one."""
         decoding = self.default_decoding if decoding is None else decoding
         if decoding not in DECODINGS:
             raise ValueError(f"unknown decoding {decoding!r}; choose from {', '.join(DECODINGS)}")
@@ -180,11 +191,13 @@ class Segmenter:
                 f"checkpoint {self.source} stores no task sequences for grammar decoding: give them with "
                 "set_task_sequences (the CLI does) or decode with 'median'"
             )
-        lp = self.log_probs(features, name)
-        length = features.shape[1]
-        if decoding == "median":
-            pred = np.repeat(lp.argmax(axis=1), self.sample_rate)[:length]
-            return (median_filter_labels(pred, median_window) if median_window > 1 else pred), None
+        return decoding
+
+    def _median(self, lp: np.ndarray, length: int, median_window: int) -> np.ndarray:
+        pred = np.repeat(lp.argmax(axis=1), self.sample_rate)[:length]
+        return median_filter_labels(pred, median_window) if median_window > 1 else pred
+
+    def _grammar(self, lp: np.ndarray, length: int) -> tuple[np.ndarray, GrammarDecoding]:
         steps = np.maximum(1, self.min_durations // self.sample_rate)
         found = decode_grammar(lp, self.task_sequences, steps)
         return np.repeat(found.labels, self.sample_rate)[:length], found
@@ -199,19 +212,23 @@ class Segmenter:
         self, features: np.ndarray, median_window: int = 3, name: str = "input", decoding: str | None = None
     ) -> Segmentation:
         """Post-processed frame labels and collapsed sub-task sequence of one video (see :meth:`decode`)."""
-        idx, found = self.decode(features, median_window, name, decoding)
+        decoding = self._resolve(decoding)
+        lp = self.log_probs(features, name)
+        own = self._median(lp, features.shape[1], median_window)
+        if decoding == "median":
+            names = [self.classes[i] for i in own]
+            return Segmentation(names, [str(x) for x in collapse_repetitions(names)])
+        idx, found = self._grammar(lp, features.shape[1])  # the same forward pass as the model's own labels
         names = [self.classes[i] for i in idx]
-        seq = [str(x) for x in collapse_repetitions(names)]
-        if found is None:
-            return Segmentation(names, seq)
         return Segmentation(
             names,
-            seq,
+            [str(x) for x in collapse_repetitions(names)],
             decoding="grammar",
             task=found.task,
             margin=found.margin,
             margin_per_frame=found.margin_per_frame,
             log_likelihoods=found.log_likelihoods,
+            agreement=float(np.mean(idx == own)),
         )
 
     def predict_videos(

@@ -193,6 +193,9 @@ def test_segmenter_grammar_decoding_and_median_fallback(tmp_path):
     assert res.low_confidence == (res.margin_per_frame < LOW_MARGIN_PER_FRAME)
     med = seg.segment(feats, decoding="median")
     assert med.decoding == "median" and med.task is None and med.margin is None and not med.low_confidence
+    # agreement: the share of frames where the grammar kept the model's own (median-filtered) label
+    own = np.mean([a == b for a, b in zip(res.frame_labels, med.frame_labels, strict=True)])
+    assert med.agreement is None and res.agreement == pytest.approx(own)
     assert seg.predict_indices(feats, decoding="median").tolist() == [
         LABELS.index(x) for x in med.frame_labels
     ]
