@@ -16,7 +16,7 @@ import numpy as np
 
 from robosubtask_env.demonstrator import record_demonstration, write_video
 from robosubtask_env.env import RoboSubtaskEnv
-from segmenter.extract.pipeline import extract_video, get_extractor
+from segmenter.extract.pipeline import video_features
 from segmenter.inference import Segmenter
 from skills.executor import execute_plan
 from skills.plan import make_plan
@@ -34,8 +34,7 @@ def main(out: Path) -> int:
     # 2. The shipped segmenter (no argument = the checkpoint inside the package) labels every frame, from
     #    features of the extractor it was trained on.
     segmenter = Segmenter.from_checkpoint(None)
-    (rgb, flow), _ = extract_video(get_extractor(segmenter.extractor), video, None, 1)
-    labels = segmenter.segment(np.concatenate([rgb, flow])).frame_labels
+    labels = segmenter.segment(video_features(video, segmenter.extractor)).frame_labels
 
     # 3. The dispatcher: frame labels -> a plan checked against the task grammars (the task is inferred).
     plan = make_plan(labels)

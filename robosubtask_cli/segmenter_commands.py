@@ -209,18 +209,10 @@ def _segment_inputs(inputs: list[str], extractor: str = "grid"):
             raise FileNotFoundError(f"no .npy feature files in {p}")
         return [(f.stem, load_feature_file(f)) for f in files]
     if p.suffix.lower() in VIDEO_SUFFIXES:
-        return [(p.stem, _video_features(p, extractor))]
+        from segmenter.extract.pipeline import video_features
+
+        return [(p.stem, video_features(p, extractor))]
     return [(p.stem, load_feature_file(p))]
-
-
-def _video_features(video: Path, extractor: str):
-    """RGB + flow features of a video with the same extractor the dataset used (``features`` command)."""
-    import numpy as np
-
-    from segmenter.extract.pipeline import extract_video, get_extractor
-
-    (rgb, flow), _ = extract_video(get_extractor(extractor), video, None, 1)
-    return np.concatenate([rgb, flow], axis=0)
 
 
 def cmd_segment(args: argparse.Namespace) -> int:

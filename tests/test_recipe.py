@@ -11,15 +11,14 @@ from robosubtask_cli.recipe import Recipe, build_checkpoint
 from robosubtask_env.demonstrator import record_demonstration, write_video
 from robosubtask_env.subtasks import TASK_SEQUENCES
 from segmenter.checkpoint import load_checkpoint
-from segmenter.extract.pipeline import extract_video, get_extractor
+from segmenter.extract.pipeline import video_features
 from segmenter.inference import Segmenter
 from segmenter.shipped import DEFAULT_CHECKPOINT, default_checkpoint
 from skills.plan import make_plan
 
 
 def _features(seg: Segmenter, video) -> np.ndarray:
-    (rgb, flow), _ = extract_video(get_extractor(seg.extractor), video, None, 1)
-    return np.concatenate([rgb, flow], axis=0)
+    return video_features(video, seg.extractor)
 
 
 def test_recipe_trains_a_tiny_checkpoint_that_records_itself(tmp_path):

@@ -122,6 +122,16 @@ def _model(name: str, options: dict[str, Any]):
     return _MODELS[key]
 
 
+def video_features(video: str | Path, extractor: str = "grid") -> np.ndarray:
+    """The (2D, T) features of one video file, RGB stacked over flow (the layout the models read).
+
+    Raises:
+        ValueError: for an unknown extractor or an unreadable or empty video. FileNotFoundError: no such file.
+    """
+    (rgb, flow), _ = extract_video(_model(extractor, {}), Path(video), None, 1)
+    return np.concatenate([rgb, flow], axis=0)
+
+
 def _extract_job(job: tuple) -> tuple[str, float]:
     """Worker: extract and write one video's features (and strided labels); returns its stem and seconds."""
     name, options, video, ground_truth, targets, stride = job
