@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from robosubtask_cli.jsonio import write_json
+from robosubtask_cli.progress import add_quiet_option
 
 TASKS = ("pick_place", "pick_pour", "pick_give", "cleaning")
 #: Per worker process: the loaded segmenter and skill library, keyed by checkpoint path.
@@ -67,7 +68,7 @@ def register(subparsers: Any) -> None:
         "--min-video-success", type=float, default=None, help="exit 1 if a task's from-video success is lower"
     )
     p.add_argument("--json", type=Path, default=None, help="write the table and every episode here")
-    p.add_argument("--quiet", action="store_true", help="no progress on the terminal")
+    add_quiet_option(p)
     p.set_defaults(func=run_benchmark)
 
 
@@ -178,6 +179,7 @@ def format_table(table: dict[str, Any]) -> str:
 def run_benchmark(args: argparse.Namespace) -> int:
     """Run every episode, print the table, write the JSON; 0 unless a floor is missed (1) or input is bad."""
     from robosubtask_cli.parallel import check_backend, run_jobs
+    from robosubtask_cli.progress import progress_bar
     from segmenter.checkpoint import load_checkpoint
     from segmenter.shipped import default_checkpoint
 
@@ -209,7 +211,6 @@ def run_benchmark(args: argparse.Namespace) -> int:
         for i in range(args.episodes)
     ]
     rows: list[dict[str, Any] | None] = [None] * len(jobs)
-    show = not args.quiet and sys.stderr.isatty()
     t0 = time.perf_counter()
     config = {
         "episodes": args.episodes,
@@ -235,16 +236,14 @@ def run_benchmark(args: argparse.Namespace) -> int:
         }
         write_json(args.json, body, make_parents=False, indent=1)
 
-    for done, (i, row) in enumerate(
-        run_jobs(run_episode, jobs, workers=args.workers, backend=args.backend), 1
-    ):
-        rows[i] = row
-        if show:
-            print(f"\r  episodes {done}/{len(jobs)} ({row['task']})   ", end="", file=sys.stderr, flush=True)
-        if args.json is not None and done < len(jobs):
-            save(False)
-    if show:
-        print(file=sys.stderr)
+    with progress_bar(len(jobs), "episodes", args.quiet, unit=" episodes") as bar:
+        for done, (i, row) in enumerate(
+            run_jobs(run_episode, jobs, workers=args.workers, backend=args.backend), 1
+        ):
+            rows[i] = row
+            bar.update(1)
+            if args.json is not None and done < len(jobs):
+                save(False)
     table = summarise([r for r in rows if r is not None])
     print(format_table(table))
     config["wall_s"] = round(time.perf_counter() - t0, 1)

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from robosubtask_cli.jsonio import write_json
+from robosubtask_cli.progress import add_quiet_option
 
 TASK_CHOICES = ("pick_place", "pick_pour", "pick_give", "cleaning", "all")
 PERCEPTION_CHOICES = ("camera", "oracle", "ground_truth")
@@ -64,7 +65,7 @@ def register(subparsers: Any) -> None:
         default="local",
         help="job backend (ray: RAY_ADDRESS or a local Ray)",
     )
-    parser.add_argument("--quiet", action="store_true", help="no progress on the terminal")
+    add_quiet_option(parser)
     parser.set_defaults(func=run_rollout)
 
     lib = subparsers.add_parser(
@@ -147,8 +148,9 @@ def rollout_episode(job: tuple[str, int, str, str | None, str | None, bool]) -> 
         env.close()
 
 
-def _run_task(task: str, args: argparse.Namespace, video: Path | None, progress: Any) -> dict[str, Any]:
+def _run_task(task: str, args: argparse.Namespace, video: Path | None) -> dict[str, Any]:
     from robosubtask_cli.parallel import run_jobs
+    from robosubtask_cli.progress import progress_bar
 
     jobs = [
         (
@@ -162,11 +164,10 @@ def _run_task(task: str, args: argparse.Namespace, video: Path | None, progress:
         for i in range(args.episodes)
     ]
     episodes: list[dict[str, Any]] = [{}] * len(jobs)
-    for done, (i, row) in enumerate(
-        run_jobs(rollout_episode, jobs, workers=args.workers, backend=args.backend), 1
-    ):
-        episodes[i] = row
-        progress(task, done, len(jobs))
+    with progress_bar(len(jobs), task, args.quiet, unit=" episodes") as bar:
+        for i, row in run_jobs(rollout_episode, jobs, workers=args.workers, backend=args.backend):
+            episodes[i] = row
+            bar.update(1)
     step_failures: Counter[str] = Counter()
     for e in episodes:
         if e["failed_step"] is not None:
@@ -190,18 +191,6 @@ def _run_task(task: str, args: argparse.Namespace, video: Path | None, progress:
     }
 
 
-def progress_printer(quiet: bool) -> Any:
-    """A ``(task, done, total)`` callback showing progress on a terminal's stderr (silent otherwise)."""
-    show = not quiet and sys.stderr.isatty()
-
-    def progress(task: str, done: int, total: int) -> None:
-        if show:
-            end = "\n" if done == total else ""
-            print(f"\r  {task:<11} episode {done}/{total}   ", end=end, file=sys.stderr, flush=True)
-
-    return progress
-
-
 def run_rollout(args: argparse.Namespace) -> int:
     """Run the rollouts, print the table, write the JSON; 0 on completion, 2 on bad arguments."""
     if args.episodes < 1:
@@ -222,7 +211,6 @@ def run_rollout(args: argparse.Namespace) -> int:
     except (ValueError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    progress = progress_printer(args.quiet)
     tasks = [t for t in TASK_CHOICES if t != "all"] if args.task == "all" else [args.task]
     t0 = time.perf_counter()
     report: dict[str, Any] = {
@@ -240,7 +228,7 @@ def run_rollout(args: argparse.Namespace) -> int:
     )
     for task in tasks:
         video = _video_path(Path(args.video), task, len(tasks) > 1) if args.video else None
-        row = _run_task(task, args, video, progress)
+        row = _run_task(task, args, video)
         report["tasks"][task] = row
         fails = ", ".join(f"{k} {v}" for k, v in row["step_failures"].items()) or "-"
         print(

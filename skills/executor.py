@@ -199,7 +199,7 @@ def _retry(
     """
     estimates = ctx.memory.setdefault("estimates", {})
     if step in RETRY_AFTER_REACH and "reach" in done:
-        reach_binding = done_bindings[len(done) - 1 - list(reversed(done)).index("reach")]
+        reach_binding = done_bindings[max(i for i, s in enumerate(done) if s == "reach")]
         prep = library.get("reach").execute(ctx, dataclasses.replace(reach_binding, scan=()))
         second = _monitored(library, step, ctx, binding) if prep.ok else prep
     else:
