@@ -72,6 +72,12 @@ def _decoding_payload(classes: list[str], train) -> dict:
     return {"task_sequences": grammar_sequences(classes), "min_durations": [int(d) for d in durations]}
 
 
+def _benchmark_grammar(classes: list[str], train) -> tuple[dict[str, list[int]], list[int]]:
+    """The task sequences and minimum durations a trained checkpoint stores, for benchmark decoding."""
+    fields = _decoding_payload(classes, train)
+    return fields["task_sequences"], fields["min_durations"]
+
+
 def _with_grammar(seg):
     """A loaded Segmenter with the project's task sequences (checkpoints from before they were stored)."""
     if seg.task_sequences is None:
@@ -317,12 +323,13 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         variants,
         _model_overrides(args),
         extra=extra,
+        grammar=_benchmark_grammar(classes, train) if args.decoding == "grammar" else None,
     )
     report.update({"data": str(args.data), "split": args.split, "videos": [len(train), len(val), len(test)]})
     report["extra_videos"] = {name: len(v) for name, v in extra.items()}
     print(
         f"\ntest split {args.split}: {len(test)} videos; train {len(train)}, val {len(val)}; "
-        f"seeds {args.seeds}"
+        f"seeds {args.seeds}; decoding {report['decoding']}"
     )
     print(format_table(report))
     for name, vids in extra.items():
@@ -508,5 +515,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="further held-out splits every model is scored on too (e.g. test_shift from `shift-split`)",
     )
     p.add_argument("--models", default=None, help="comma-separated subset, e.g. robosubtasknet")
+    p.add_argument(
+        "--decoding",
+        choices=("grammar", "median"),
+        default="grammar",
+        help="grammar: Viterbi over the task sequences (what segment/run use); median: median filter + collapse",
+    )
     p.add_argument("--plot", default=None, help="PNG: first test video, ground truth above each model")
     p.set_defaults(func=cmd_benchmark)

@@ -58,10 +58,12 @@ def inference_seconds(model_config: ModelConfig, steps: int = 750, repeats: int 
     return float(np.median(times))
 
 
-def score(segmenter: Segmenter, videos: list[Video], median_window: int) -> dict[str, float]:
-    """Overall test metrics of ``segmenter`` on ``videos``."""
+def score(
+    segmenter: Segmenter, videos: list[Video], median_window: int, decoding: str | None = None
+) -> dict[str, float]:
+    """Overall test metrics of ``segmenter`` on ``videos`` (``decoding``: ``None`` = its default)."""
     scores = SegmentationScores()
-    for v, pred in zip(videos, segmenter.predict_videos(videos, median_window), strict=True):
+    for v, pred in zip(videos, segmenter.predict_videos(videos, median_window, decoding), strict=True):
         scores.add(pred.tolist(), v.labels.tolist())
     return scores.summary()
 
@@ -78,6 +80,7 @@ def run_benchmark(
     model_overrides: dict | None = None,
     log: Callable[[str], None] = print,
     extra: dict[str, list[Video]] | None = None,
+    grammar: tuple[dict[str, list[int]], list[int]] | None = None,
 ) -> dict:
     """Train every variant with seeds 0..seeds-1 and return per-run and aggregated results.
 
@@ -87,12 +90,16 @@ def run_benchmark(
     ``example`` in the report holds the first test video's ground truth and each variant's seed-0
     prediction (label names), for a segmentation plot.
 
+    ``grammar`` (task -> class-index sequence, per-class minimum durations in frames) makes every model
+    decode under the task grammars, as ``segment`` and ``run`` do; ``None`` scores median filter + collapse.
+
     The full-loss RoboSubtaskNet row of the ablation is the model comparison's RoboSubtaskNet row, so it is
     not trained twice.
     """
     if seeds < 1:
         raise ValueError(f"seeds must be >= 1, got {seeds}")
     dim = train[0].features.shape[0]
+    decoding = "median" if grammar is None else "grammar"
     results: dict[str, dict] = {}
     example = {"video": test[0].name, "truth": [classes[i] for i in test[0].labels], "predictions": {}}
     for var in variants:
@@ -103,12 +110,14 @@ def run_benchmark(
             cfg = replace(train_config, seed=seed)
             res = train_segmenter(train, val, classes, mc, loss, transition_mask, cfg)
             seg = Segmenter(res.payload, device=cfg.device)
-            metrics = score(seg, test, cfg.median_window)
+            if grammar is not None:
+                seg.set_task_sequences(*grammar)
+            metrics = score(seg, test, cfg.median_window, decoding)
             extra_metrics = {
-                name: score(seg, vids, cfg.median_window) for name, vids in (extra or {}).items()
+                name: score(seg, vids, cfg.median_window, decoding) for name, vids in (extra or {}).items()
             }
             if seed == 0:
-                pred = seg.predict_indices(test[0].features, cfg.median_window, test[0].name)
+                pred = seg.predict_indices(test[0].features, cfg.median_window, test[0].name, decoding)
                 example["predictions"][var.label] = [classes[i] for i in pred]
             runs.append(
                 {
@@ -140,7 +149,13 @@ def run_benchmark(
             "extra": {name: _mean_std([r["extra"][name] for r in runs]) for name in extra or {}},
             "runs": runs,
         }
-    return {"seeds": seeds, "train_config": train_config.to_dict(), "results": results, "example": example}
+    return {
+        "seeds": seeds,
+        "train_config": train_config.to_dict(),
+        "decoding": decoding,
+        "results": results,
+        "example": example,
+    }
 
 
 def _mean_std(runs: list[dict]) -> dict[str, list[float]]:

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from robosubtask_cli import segmenter_commands
-from segmenter.data import read_bundle, read_ground_truth, video_stem
+from segmenter.data import read_bundle, read_ground_truth, read_mapping, video_stem
 from segmenter.metrics import evaluate
+from segmenter.postprocess import collapse_repetitions
 from segmenter.predictions import HEADER, read_prediction
 
 TINY_ARCH = ["--stages", "2", "--layers", "3", "--channels", "8", "--quiet", "--device", "cpu"]
@@ -109,6 +110,12 @@ def test_benchmark_command(workdir, capsys):
     assert "| RoboSubtaskNet |" in capsys.readouterr().out
     assert set(report["example"]["predictions"]) == set(report["results"])
     assert png.read_bytes()[:4] == b"\x89PNG"
+    # Scored as segment/run read a video: under the task grammars, so every prediction spells a task.
+    assert report["decoding"] == "grammar"
+    classes = read_mapping(workdir / "data" / "mapping.txt")
+    tasks = {tuple(classes[i] for i in seq) for seq in segmenter_commands.grammar_sequences(classes).values()}
+    for pred in report["example"]["predictions"].values():
+        assert tuple(collapse_repetitions(pred)) in tasks
 
 
 def test_benchmark_model_subset(workdir, capsys):
@@ -119,8 +126,9 @@ def test_benchmark_model_subset(workdir, capsys):
     extra.write_text("".join(f"{n}\n" for n in read_bundle(data / "splits" / "val.split1.bundle")[:2]))
     argv = ["benchmark-segmenter", "--data", data, "--seeds", "1", "--epochs", "1", "--json", out]
     assert run([*argv, "--models", "robosubtasknet", "--dilations", "fib-paper", "--fusion-dim", "4",
-                "--extra-splits", "heldout", *TINY_ARCH]) == 0  # fmt: skip
+                "--extra-splits", "heldout", "--decoding", "median", *TINY_ARCH]) == 0  # fmt: skip
     report = json.loads(out.read_text())
+    assert report["decoding"] == "median"
     assert list(report["results"]) == ["RoboSubtaskNet", "RoboSubtaskNet CE", "RoboSubtaskNet CE+T-MSE"]
     assert report["extra_videos"] == {"heldout": 2}
     for row in report["results"].values():
