@@ -11,6 +11,7 @@ import numpy as np
 
 from robosubtask_env.catalog import get_kind
 from skills.primitives.base import Binding, ExecutionContext, Skill, SkillFailure
+from skills.primitives.dirt_patch import reach_patch
 from skills.primitives.motion import transport_to, yaw_rotation
 
 __all__ = ["Pick", "Place", "Reach", "grasp_height", "grasp_quat", "require_held"]
@@ -62,8 +63,6 @@ class Reach(Skill):
         if binding.object is None:
             raise SkillFailure("reach needs an object")
         if binding.object == "dirt":
-            from skills.primitives.tools import reach_patch  # noqa: PLC0415 - cleaning's reach
-
             reach_patch(ctx, self)
             return
         kind = _kind(ctx, binding.object)

@@ -10,8 +10,7 @@ grows, reaching it by half the tilt so nothing flows before it is over the cup, 
 swings up and away from the rim. The bottle pours from the cup's +y or -y side (tilting about world +x or
 -x, the closing axis staying along y), whichever start is clearer of the other located objects.
 
-**Wipe.** ``reach`` locates the dirt spots (all of them, over several camera views), fits the patch (the
-direction along which the spots form two tight rows) and brings the mop head above the first row, turned along it;
+**Wipe.** ``reach`` locates the dirt spots and fits their patch (:mod:`skills.primitives.dirt_patch`);
 ``wipe`` lowers the head onto the table and runs a Cartesian DMP learnt from a U-shaped sweep (along the
 first row, across, back along the second), mapped from its normalised frame onto the fitted patch.
 """
@@ -21,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from robosubtask_env.catalog import MOP_SHAPE, get_kind
+from robosubtask_env.catalog import get_kind
 from skills.demos import minimum_jerk
 from skills.dmp import CartesianDMP
 from skills.dmp_orientation import (
@@ -32,9 +31,10 @@ from skills.dmp_orientation import (
     quat_to_rotvec,
 )
 from skills.primitives.base import Binding, ExecutionContext, Skill, SkillFailure
+from skills.primitives.dirt_patch import HEAD_REACH, patch_to_world
 from skills.primitives.goals import ObjectEstimate
 from skills.primitives.grasping import grasp_height, require_held
-from skills.primitives.motion import converge, follow, transport_to, yaw_rotation
+from skills.primitives.motion import converge, follow, transport_to
 
 __all__ = [
     "Pour",
@@ -43,7 +43,6 @@ __all__ = [
     "fit_wipe_dmp",
     "pour_demo",
     "pour_start",
-    "reach_patch",
     "sweep_demo",
 ]
 
@@ -53,8 +52,6 @@ POUR_START_OFFSET = (0.095, 0.09)
 POUR_END_OFFSET = (0.03, 0.05)
 #: Fraction of the full tilt by which the mouth has arrived over the cup (before the liquid can flow).
 MOUTH_LEAD = 0.5
-#: Camera views (pinch positions, world m) that the dirt search tries after the current view.
-PATCH_SURVEY = ((0.36, 0.0, 0.42), (0.36, 0.14, 0.42), (0.36, -0.14, 0.42), (0.46, 0.0, 0.45))
 
 
 def pour_demo(angle: float = 1.65, duration: float = 1.0, dt: float = 2e-3) -> tuple[NDArray, NDArray]:
@@ -167,58 +164,6 @@ def _rotate(q: NDArray, v: NDArray) -> NDArray:
     return quat_multiply(quat_multiply(q, np.concatenate([[0.0], v])), quat_conjugate(q))[1:]
 
 
-def _fit_patch(points: NDArray) -> dict[str, object]:
-    """Patch frame from spot positions: the direction (1 degree steps) along which the spots form two rows
-    most tightly, the rows' offsets across it and the spots' extent along it."""
-    centre = points.mean(axis=0)
-    xy = points[:, :2] - centre[:2]
-    best = None
-    for yaw in np.deg2rad(np.arange(-90.0, 90.0, 1.0)):
-        rot = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
-        local = xy @ rot
-        order = np.sort(local[:, 1])
-        cut = order[int(np.argmax(np.diff(order)))] if len(order) > 1 else order[0]
-        rows = [local[local[:, 1] <= cut], local[local[:, 1] > cut]]
-        rows = [r if len(r) else local for r in rows]
-        spread = max(float(np.max(np.abs(r[:, 1] - r[:, 1].mean()))) for r in rows)
-        if best is None or spread < best[0] - 1e-4:
-            best = (spread, yaw, rot, rows)
-    _, yaw, rot, rows = best
-    return {
-        "centre": centre,
-        "yaw": float(yaw),
-        "rot": rot,
-        "b": (float(rows[0][:, 1].mean()), float(rows[1][:, 1].mean())),
-        "a": (min(float(r[:, 0].min()) for r in rows), max(float(r[:, 0].max()) for r in rows)),
-    }
-
-
-def _patch_to_world(patch: dict, local: NDArray, head_reach: float) -> NDArray:
-    """Map normalised sweep points (a_n, b_n in [-1, 1]) onto the patch (world x, y)."""
-    lo, hi = patch["a"]
-    mid, half = (lo + hi) / 2, max((hi - lo) / 2 - head_reach, 0.0)
-    b0, b1 = patch["b"]
-    a = mid + local[:, 0] * half
-    b = (b0 + b1) / 2 + local[:, 1] * (b1 - b0) / 2
-    return patch["centre"][:2] + np.column_stack([a, b]) @ patch["rot"].T
-
-
-def reach_patch(ctx: ExecutionContext, skill: Skill) -> None:
-    """Cleaning's reach: find every dirt spot, fit the patch, bring the mop head above the sweep's start."""
-    count = ctx.env.spec_task.dirt_count
-    ctx.memory["group_survey"] = PATCH_SURVEY
-    spots = ctx.goals.locate_group(ctx, "dirt", count)
-    patch = _fit_patch(np.array([s.position for s in spots]))
-    quat = yaw_rotation(ctx.home_quat, patch["yaw"])
-    start_xy = _patch_to_world(patch, np.array([[-1.0, -1.0]]), MOP_SHAPE.head_half[0] - 0.01)[0]
-    # The tool's calibration: the mop is held at its catalogue grasp height above the head's underside.
-    head = ctx.memory.setdefault("head_offset", get_kind(ctx.env.spec_task.objects["mop"]).grasp_height)
-    above = np.array([start_xy[0], start_xy[1], head + skill.params["approach_height"]])
-    ctx.memory["patch"] = patch
-    ctx.memory["patch_spots"] = len(spots)
-    transport_to(ctx, skill.dmps["transport"], above, quat, speed=skill.params["speed"])
-
-
 class Wipe(Skill):
     """Press the mop head onto the patch and sweep it along the wipe DMP, then lift."""
 
@@ -237,7 +182,7 @@ class Wipe(Skill):
         _, local, _, _ = dmp.rollout(
             start=[-1.0, -1.0, 0.0], goal=[-1.0, 1.0, 0.0], tau=self.params["duration"], dt=ctx.env.control_dt
         )
-        xy = _patch_to_world(patch, local[:, :2], MOP_SHAPE.head_half[0] - 0.01)
+        xy = patch_to_world(patch, local[:, :2], HEAD_REACH)
         path = np.column_stack([xy, np.full(len(xy), z)])
         transport_to(ctx, self.dmps["transport"], path[0], quat, speed=self.params["speed"], tolerance=0.012)
         follow(ctx, path[1:], None)

@@ -16,6 +16,7 @@ from skills.dmp_orientation import quat_conjugate, quat_multiply, quat_to_rotvec
 from skills.primitives.base import Binding, ExecutionContext, Skill, SkillFailure
 from skills.primitives.grasping import grasp_height, require_held
 from skills.primitives.motion import transport_to
+from skills.primitives.tools import pour_start
 
 __all__ = ["Give", "Move", "Retract"]
 
@@ -56,8 +57,6 @@ class Move(Skill):
                 ctx, self.dmps["transport"], up, None, speed=self.params["speed"], gripper=1.0, tolerance=0.01
             )
         if target_kind is not None and get_kind(target_kind).container is not None:
-            from skills.primitives.tools import pour_start  # noqa: PLC0415
-
             goal, quat = pour_start(ctx, role, est)
             above = goal.copy()
             above[2] = max(goal[2], self.params["safe_height"] + grasp_height(kind))
