@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from robosubtask_cli.jsonio import write_json
+from robosubtask_cli.pipeline import add_variation_options
 from robosubtask_cli.progress import add_quiet_option
 
 TASKS = ("pick_place", "pick_pour", "pick_give", "cleaning")
@@ -54,16 +55,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--checkpoint", default=None, help="segmenter checkpoint (default: the shipped one)")
     p.add_argument("--perception", choices=("camera", "oracle", "ground_truth"), default="camera")
     p.add_argument("--no-retry", action="store_true", help="no re-perception and retry of a failed step")
-    p.add_argument(
-        "--variation",
-        default="default",
-        help="the simulated human's variation profile: default, heldout (outside the training ranges) or a JSON file",
-    )
-    p.add_argument(
-        "--scene-variation",
-        action="store_true",
-        help="the robot's scene varies too (light, table finish, clutter) for both plan and video runs",
-    )
+    add_variation_options(p)
     p.add_argument(
         "--min-video-success", type=float, default=None, help="exit 1 if a task's from-video success is lower"
     )

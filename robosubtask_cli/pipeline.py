@@ -92,6 +92,21 @@ class EpisodeReport:
         return asdict(self)
 
 
+def add_variation_options(parser: Any) -> None:
+    """``--variation`` (the simulated human's profile) and ``--scene-variation`` (the robot's scene) for the
+    commands that run a :class:`Pipeline` (``run``, ``benchmark``)."""
+    parser.add_argument(
+        "--variation",
+        default="default",
+        help="the simulated human's variation profile: default, heldout (outside the training ranges) or a JSON file",
+    )
+    parser.add_argument(
+        "--scene-variation",
+        action="store_true",
+        help="the robot's scene varies too (light, table finish, clutter) for both plan and video runs",
+    )
+
+
 class Pipeline:
     """Demonstration -> features -> segmentation -> plan -> execution -> verdict, for one episode at a time.
 

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from robosubtask_cli.jsonio import write_json
+from robosubtask_cli.pipeline import add_variation_options
 
 TASK_CHOICES = ("pick_place", "pick_pour", "pick_give", "cleaning", "all")
 
@@ -41,6 +42,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--perception", choices=("camera", "oracle", "ground_truth"), default="camera")
     p.add_argument("--out", type=Path, default=Path("out/run"), help="output folder")
     p.add_argument("--no-retry", action="store_true", help="no re-perception and retry of a failed step")
+    add_variation_options(p)
     p.add_argument("--quiet", action="store_true", help="no stage progress on stderr")
     p.set_defaults(func=run_run)
 
@@ -141,7 +143,12 @@ def run_run(args: argparse.Namespace) -> int:
         truth = dataset_truth(args.video)
     segmenter = Segmenter.from_checkpoint(args.checkpoint)
     pipeline = Pipeline(
-        segmenter, perception=args.perception, retry=not args.no_retry, on_stage=stage_printer(args.quiet)
+        segmenter,
+        perception=args.perception,
+        retry=not args.no_retry,
+        on_stage=stage_printer(args.quiet),
+        demo_variation=args.variation,
+        scene_variation=args.scene_variation,
     )
     if args.video is not None:
         tasks: list[str | None] = [None if args.task == "all" else args.task]

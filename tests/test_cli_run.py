@@ -138,3 +138,9 @@ def test_benchmark_refuses_an_unknown_variation_profile(tmp_path, capsys):
     out = tmp_path / "b.json"
     assert main(["benchmark", "--episodes", "1", "--variation", "nosuch", "--json", str(out), "--quiet"]) == 2
     assert not out.exists() and "nosuch" in capsys.readouterr().err
+
+
+def test_run_refuses_an_unknown_variation_profile_and_writes_nothing(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "--task", "cleaning", "--variation", "nosuch", "--out", str(out), "--quiet"]) == 2
+    assert not out.exists() and "nosuch" in capsys.readouterr().err
