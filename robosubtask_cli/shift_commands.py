@@ -59,8 +59,8 @@ def write_shifted_split(
     """
     import numpy as np
 
-    from robosubtask_env.demonstrator.dataset import atomic_text
     from robosubtask_env.demonstrator.video_writer import write_video
+    from robosubtask_io import write_text
     from segmenter.data import read_bundle, read_ground_truth, split_path
     from segmenter.extract.video import read_video
 
@@ -80,9 +80,9 @@ def write_shifted_split(
             rng = np.random.default_rng([seed, zlib.crc32(stem.encode())])
             out_frames, out_labels = shift_clip(frames, labels, rng, config)
             write_video(video, out_frames)
-            atomic_text(truth, "\n".join(out_labels) + "\n")
+            write_text(truth, "\n".join(out_labels) + "\n")
         ids.append(new)
-    atomic_text(split_path(root, name, split_id), "".join(f"{i}.txt\n" for i in ids))
+    write_text(split_path(root, name, split_id), "".join(f"{i}.txt\n" for i in ids))
     return ids
 
 

@@ -14,7 +14,7 @@ import pytest
 
 from robosubtask_cli.main import main
 from robosubtask_cli.parallel import run_jobs
-from robosubtask_env.demonstrator.output_folder import (
+from robosubtask_io import (
     PARTIAL_GLOB,
     FolderInUseError,
     folder_lock,

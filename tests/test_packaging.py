@@ -15,7 +15,9 @@ ROOT = Path(__file__).resolve().parent.parent
 def test_every_package_is_listed_in_pyproject() -> None:
     listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
     found = set(
-        find_packages(ROOT, include=["robosubtask_env*", "skills*", "segmenter*", "robosubtask_cli*"])
+        find_packages(
+            ROOT, include=["robosubtask_env*", "skills*", "segmenter*", "robosubtask_cli*", "robosubtask_io*"]
+        )
     )
     assert found <= listed, f"add to pyproject.toml [tool.setuptools] packages: {sorted(found - listed)}"
 

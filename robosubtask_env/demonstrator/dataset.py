@@ -17,14 +17,13 @@ flipped copy (``<id>_flip``) and a brightness-scaled copy (``<id>_bright``), as 
 seen from a changed camera view (``<id>_view``, :func:`~robosubtask_env.demonstrator.augment.view_change`). Every file is
 written under a unique temporary name and renamed; a video counts as done once its ground-truth file(s) exist, so
 an interrupted run resumes where it stopped. One run at a time writes a folder (``DIR/.lock``), and it removes the
-temporary files a killed run left (:mod:`~robosubtask_env.demonstrator.output_folder`). The demonstrations are
+temporary files a killed run left (:mod:`robosubtask_io.output_folder`). The demonstrations are
 rendered by ``map_jobs`` (the CLI passes its local process pool or Ray), else one by one in this process.
 """
 
 from __future__ import annotations
 
 import json
-import os
 import time
 import zlib
 from collections.abc import Callable, Iterable
@@ -35,10 +34,10 @@ from typing import Any
 
 import numpy as np
 
-from robosubtask_env.demonstrator.output_folder import folder_lock, partial_name, remove_partials
 from robosubtask_env.demonstrator.profiles import load_variation_profile
 from robosubtask_env.demonstrator.variation import DEFAULT_PROFILE, VariationProfile
 from robosubtask_env.subtasks import SUBTASKS, TASK_NAMES
+from robosubtask_io import folder_lock, remove_partials, write_text
 
 #: ``map_jobs(fn, jobs, workers=n)`` -> ``(index, fn(jobs[index]))`` pairs in any order; the CLI passes
 #: ``robosubtask_cli.parallel.run_jobs`` with the chosen backend.
@@ -170,13 +169,6 @@ def output_ids(vid: str, split: str, augment: bool) -> list[str]:
     )
 
 
-def atomic_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` under a hidden temporary name unique to this write, then rename it into place."""
-    tmp = partial_name(path)
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
 def _is_done(out: Path, ids: list[str]) -> bool:
     return all(
         (out / "groundTruth" / f"{i}.txt").is_file() and (out / "videos" / f"{i}.mp4").is_file() for i in ids
@@ -206,10 +198,10 @@ def _render_job(job: tuple) -> tuple[str, float, dict]:
     for name, frames in copies.items():
         write_video(out / "videos" / f"{name}.mp4", frames)
     meta = {"id": vid, "task": task, "split": split, "seed": demo.seed, "outcome": demo.outcome, **demo.info}
-    atomic_text(out / "meta" / f"{vid}.json", json.dumps(meta, indent=1, default=float))
+    write_text(out / "meta" / f"{vid}.json", json.dumps(meta, indent=1, default=float))
     text = "\n".join(demo.labels) + "\n"
     for name in list(copies)[1:] + [vid]:  # the original's labels last: they mark the video as done
-        atomic_text(out / "groundTruth" / f"{name}.txt", text)
+        write_text(out / "groundTruth" / f"{name}.txt", text)
     return vid, time.perf_counter() - start, demo.outcome
 
 
@@ -284,7 +276,7 @@ def _generate(config: DatasetConfig, progress: bool, map_jobs: MapJobs | None) -
                 report.skipped.append(vid)
             else:
                 jobs.append((root, task, k, config.seed, splits[vid], cfg))
-    atomic_text(settings, json.dumps({"content": config.content(), "tasks": list(config.tasks)}, indent=1))
+    write_text(settings, json.dumps({"content": config.content(), "tasks": list(config.tasks)}, indent=1))
     start = time.perf_counter()
     bar = None
     if progress:
@@ -311,7 +303,7 @@ def _generate(config: DatasetConfig, progress: bool, map_jobs: MapJobs | None) -
 
 def _write_index(out: Path, config: DatasetConfig, splits: dict[str, str]) -> None:
     """mapping.txt and the split bundles (listing every id of the configured tasks)."""
-    atomic_text(out / "mapping.txt", "".join(f"{i} {name}\n" for i, name in enumerate(SUBTASKS)))
+    write_text(out / "mapping.txt", "".join(f"{i} {name}\n" for i, name in enumerate(SUBTASKS)))
     for split in config.split_names():
         names = [
             f"{i}.txt"
@@ -319,4 +311,4 @@ def _write_index(out: Path, config: DatasetConfig, splits: dict[str, str]) -> No
             if splits[vid] == split
             for i in output_ids(vid, split, config.augment)
         ]
-        atomic_text(out / "splits" / f"{split}.split1.bundle", "".join(f"{n}\n" for n in names))
+        write_text(out / "splits" / f"{split}.split1.bundle", "".join(f"{n}\n" for n in names))

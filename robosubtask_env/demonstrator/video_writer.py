@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from robosubtask_env.demonstrator.output_folder import partial_name
+from robosubtask_io import partial_name
 
 
 def write_video(path: str | Path, frames: np.ndarray, fps: float = 30.0, quality: int = 7) -> None:

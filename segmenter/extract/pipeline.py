@@ -5,15 +5,15 @@ For every ``videos/<id>.mp4`` with its ``groundTruth/<id>.txt`` this writes ``fe
 stacked, (2D, T'), the MS-TCN layout). With a temporal stride K > 1 the features are averaged over windows
 of K frames and the labels reduced by a majority vote per window; the result then goes to a separate,
 self-contained dataset folder (default ``<data>/stride<K>``) with its own ``groundTruth/``, ``mapping.txt``
-and ``splits/``, so the segmenter reads features and labels of equal length from either folder. The videos are
-processed by ``map_jobs`` (the CLI passes its local process pool or Ray), else one by one in this process.
+and ``splits/``, so the segmenter reads features and labels of equal length from either folder. Every file is
+written under a unique temporary name and renamed; one run at a time writes a folder (``DIR/.lock``, as for
+``generate``), and it removes the temporary files a killed run left (:mod:`robosubtask_io.output_folder`). The
+videos are processed by ``map_jobs`` (the CLI passes its local process pool or Ray), else one by one here.
 """
 
 from __future__ import annotations
 
 import json
-import os
-import shutil
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from robosubtask_io import folder_lock, remove_partials, save_npy, write_bytes, write_text
 from segmenter.data import read_ground_truth
 from segmenter.extract.default import GridExtractor
 from segmenter.extract.video import read_video
@@ -72,19 +73,6 @@ def window_labels(labels: list[str], stride: int) -> list[str]:
             counts[name] = counts.get(name, 0) + 1
         out.append(max(counts, key=lambda k: (counts[k], -window.index(k))))
     return out
-
-
-def _save_npy(path: Path, array: np.ndarray) -> None:
-    tmp = path.with_name(f".{path.name}.partial")
-    with open(tmp, "wb") as fh:
-        np.save(fh, np.ascontiguousarray(array, dtype=np.float32))
-    os.replace(tmp, path)
-
-
-def _save_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.partial")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 @dataclass
@@ -139,11 +127,10 @@ def _extract_job(job: tuple) -> tuple[str, float]:
     start = time.perf_counter()
     (rgb, flow), strided = extract_video(_model(name, options), video, labels, stride)
     seconds = time.perf_counter() - start
-    _save_npy(targets[0], rgb)
-    _save_npy(targets[1], flow)
-    _save_npy(targets[2], np.concatenate([rgb, flow], axis=0))
+    for target, array in zip(targets[:3], (rgb, flow, np.concatenate([rgb, flow], axis=0)), strict=True):
+        save_npy(target, np.ascontiguousarray(array, dtype=np.float32))
     if len(targets) > 3:
-        _save_text(targets[3], "\n".join(strided) + "\n")
+        write_text(targets[3], "\n".join(strided) + "\n")
     return video.stem, seconds
 
 
@@ -167,6 +154,7 @@ def extract_dataset(
         FileNotFoundError: if ``data`` has no ``videos/`` folder or a video lacks its ground truth.
         ValueError: for a bad stride, an empty/unreadable video or a label count that does not match, or
             ``workers > 1`` without a ``map_jobs``.
+        FolderInUseError: (a ValueError) if another run is writing the output folder.
     """
     if workers < 1 or (workers > 1 and map_jobs is None):
         raise ValueError(f"workers={workers}: need at least 1, and a map_jobs to run more than 1")
@@ -185,14 +173,38 @@ def extract_dataset(
         dirs["groundTruth"] = out / "groundTruth"
     for d in dirs.values():
         d.mkdir(parents=True, exist_ok=True)
+    with folder_lock(out):  # one run at a time writes a folder (the same lock as `robosubtask generate`)
+        folders = [out, *dirs.values(), out / "splits"]
+        remove_partials(folders)  # left by a killed run: nobody else writes here while we hold the lock
+        report = _extract(
+            data, out, dirs, videos, extractor, stride, overwrite, progress, workers, map_jobs, options
+        )
+        remove_partials(folders)  # left by a worker that died and was rerun
+    return report
+
+
+def _extract(
+    data: Path,
+    out: Path,
+    dirs: dict[str, Path],
+    videos: list[Path],
+    extractor: str,
+    stride: int,
+    overwrite: bool,
+    progress: bool,
+    workers: int,
+    map_jobs: Callable[..., Iterable[tuple[int, Any]]] | None,
+    options: dict[str, Any],
+) -> FeatureReport:
     if out != data:
-        for name in ("mapping.txt",):
-            if (data / name).is_file():
-                shutil.copyfile(data / name, out / name)
-        if (data / "splits").is_dir():
-            shutil.copytree(data / "splits", out / "splits", dirs_exist_ok=True)
+        if (data / "mapping.txt").is_file():
+            write_bytes(out / "mapping.txt", (data / "mapping.txt").read_bytes())
+        for split in sorted((data / "splits").glob("*")) if (data / "splits").is_dir() else []:
+            if split.is_file() and not split.name.startswith("."):
+                (out / "splits").mkdir(exist_ok=True)
+                write_bytes(out / "splits" / split.name, split.read_bytes())
     _model(extractor, options)  # a bad name or option fails here, before any video
-    _save_text(out / FEATURES_INFO, json.dumps({"extractor": extractor, "stride": stride}) + "\n")
+    write_text(out / FEATURES_INFO, json.dumps({"extractor": extractor, "stride": stride}) + "\n")
     report = FeatureReport(out=out)
     jobs = []
     for video in videos:

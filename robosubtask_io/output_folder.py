@@ -1,21 +1,22 @@
 """One writer per dataset folder: a lock on the folder, unique temporary names, and stale ones removed.
 
-Every file of a dataset is written under a temporary name and renamed into place. The temporary name is
-unique per write (:func:`partial_name`: process id and a random token), so two writers never share one;
-:func:`folder_lock` makes a second ``generate`` into a folder that one is still writing refuse with a clear
-error (``fcntl.flock`` on ``DIR/.lock``: released by the kernel when the holder exits, even by ``kill -9``;
-it also holds across the nodes of a cluster on NFS, which maps flock onto its own locks). Temporary files
+Every file of a dataset is written under a temporary name and renamed into place
+(:mod:`robosubtask_io.atomic`). The temporary name is unique per write (:func:`~robosubtask_io.atomic.partial_name`),
+so two writers never share one; :func:`folder_lock` makes a second ``generate`` or ``features`` run into a folder
+that one is still writing refuse with a clear error (``fcntl.flock`` on ``DIR/.lock``: released by the kernel when
+the holder exits, even by ``kill -9``; it also holds across the nodes of a cluster on NFS, which maps flock onto its own locks). Temporary files
 that a killed run left behind are removed when the next run takes the lock (:func:`remove_partials`).
 """
 
 from __future__ import annotations
 
 import os
-import secrets
 import socket
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
+
+from robosubtask_io.atomic import PARTIAL_GLOB
 
 try:
     import fcntl
@@ -24,17 +25,10 @@ except ImportError:  # Windows: no flock; the folder is then not locked
 
 #: Name of the lock file inside the dataset folder.
 LOCK_NAME = ".lock"
-#: Glob of the temporary files :func:`partial_name` makes.
-PARTIAL_GLOB = ".*.partial*"
 
 
 class FolderInUseError(ValueError):
     """Another process holds the folder's lock (a ValueError, so the CLI reports it as bad input)."""
-
-
-def partial_name(path: Path) -> Path:
-    """A hidden temporary name beside ``path``, unique to this write, with the same suffix (for ffmpeg)."""
-    return path.with_name(f".{path.stem}.partial-{os.getpid()}-{secrets.token_hex(4)}{path.suffix}")
 
 
 def remove_partials(folders: Sequence[Path]) -> list[Path]:
