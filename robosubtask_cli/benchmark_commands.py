@@ -22,9 +22,9 @@ from typing import Any
 
 import numpy as np
 
-from robosubtask_cli.jsonio import write_json
 from robosubtask_cli.pipeline import add_variation_options
 from robosubtask_cli.progress import add_quiet_option
+from robosubtask_io import write_json
 
 TASKS = ("pick_place", "pick_pour", "pick_give", "cleaning")
 #: Per worker process: the loaded segmenter and skill library, keyed by checkpoint path.

@@ -9,8 +9,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from robosubtask_cli.jsonio import write_json
 from robosubtask_cli.progress import add_quiet_option, progress_bar
+from robosubtask_io import write_json
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -11,7 +11,7 @@ import os
 import platform
 from pathlib import Path
 
-from robosubtask_cli.jsonio import write_json
+from robosubtask_io import write_json
 
 #: The issue's goals: slip (mm) after the standard motion, creep (mm/s), fixed-box force band (%), finger
 #: motion (mm) on a fixed box.

@@ -200,8 +200,8 @@ def run_imitate(args: argparse.Namespace) -> int:
     if args.json is not None and not Path(args.json).resolve().parent.is_dir():
         print(f"error: folder for --json does not exist: {Path(args.json).resolve().parent}", file=sys.stderr)
         return 2
-    from robosubtask_cli.jsonio import write_json
     from robosubtask_cli.pipeline import Pipeline, dataset_truth
+    from robosubtask_io import write_json
     from segmenter.inference import Segmenter
     from skills.library import SkillLibrary, default_library
 

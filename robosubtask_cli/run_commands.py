@@ -13,12 +13,11 @@ from __future__ import annotations
 import argparse
 import shutil
 import sys
-import tempfile
 from pathlib import Path
 from typing import Any
 
-from robosubtask_cli.jsonio import write_json
 from robosubtask_cli.pipeline import add_variation_options
+from robosubtask_io import partial_name, write_json
 
 TASK_CHOICES = ("pick_place", "pick_pour", "pick_give", "cleaning", "all")
 
@@ -104,9 +103,6 @@ def write_episode_files(report: Any, workdir: Path, classes: list[str]) -> None:
 
 def publish(workdir: Path, final: Path) -> None:
     """Replace ``final`` by the complete ``workdir`` (a rename; the old folder goes only after it)."""
-    workdir.chmod(0o755)  # mkdtemp and the atomic writers create owner-only entries
-    for f in workdir.iterdir():
-        f.chmod(0o644)
     old = None
     if final.exists():
         old = final.with_name(f".{final.name}.old-{workdir.name}")
@@ -171,7 +167,8 @@ def _run_tasks(args: argparse.Namespace, pipeline: Any, segmenter: Any, tasks: l
     print(summary_header())
     failed = 0
     for task in tasks:
-        workdir = Path(tempfile.mkdtemp(dir=args.out, prefix=f".{task or 'video'}.partial-"))
+        workdir = partial_name(args.out / (task or "video"))  # unique; made with the umask's permissions
+        workdir.mkdir()
         try:
             report = pipeline.run(task, args.seed, workdir, video=args.video, record=True, truth=truth)
             if args.video is not None and task is None and report.plan is None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from robosubtask_cli.jsonio import write_json
+from robosubtask_io import write_json
 
 
 def grammar_mask(classes: list[str]):

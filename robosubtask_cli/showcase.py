@@ -9,6 +9,7 @@ import imageio.v2 as imageio
 import numpy as np
 
 from robosubtask_env.demonstrator.video_writer import write_video
+from robosubtask_io import atomic_path
 
 
 def write_start_and_motion(frames: Sequence[np.ndarray], out: Path, task: str, fps: int) -> tuple[Path, Path]:
@@ -23,8 +24,7 @@ def write_start_and_motion(frames: Sequence[np.ndarray], out: Path, task: str, f
         raise ValueError(f"no frames to write for task {task}")
     out.mkdir(parents=True, exist_ok=True)
     png, mp4 = out / f"{task}_start.png", out / f"{task}_motion.mp4"
-    tmp_png = png.with_name(png.stem + ".tmp.png")
-    imageio.imwrite(tmp_png, frames[0])
+    with atomic_path(png) as tmp_png:
+        imageio.imwrite(tmp_png, frames[0])
     write_video(mp4, np.stack([np.asarray(f) for f in frames]), fps)  # the project's one mp4 writer (atomic)
-    tmp_png.replace(png)
     return png, mp4

@@ -171,9 +171,9 @@ def run_execute(args: argparse.Namespace) -> int:
     except (ValueError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    from robosubtask_cli.jsonio import write_json
     from robosubtask_env.demonstrator.video_writer import write_video
     from robosubtask_env.env import RoboSubtaskEnv
+    from robosubtask_io import write_json
     from skills.executor import execute_plan
 
     env = RoboSubtaskEnv(plan.task, action_mode="ee_abs", render_mode="rgb_array" if args.video else None)

@@ -3,12 +3,12 @@ config, transition mask, sample rate), written atomically and validated on load.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import torch
+
+from robosubtask_io import atomic_path
 
 FORMAT = "robosubtask-segmenter/1"
 REQUIRED = (
@@ -31,14 +31,8 @@ def save_checkpoint(path: str | Path, payload: dict[str, Any]) -> Path:
     missing = [k for k in REQUIRED if k not in payload]
     if missing:
         raise ValueError(f"checkpoint payload lacks {missing}")
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            torch.save(payload, fh)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_path(path) as tmp, open(tmp, "xb") as fh:
+        torch.save(payload, fh)
     return path
 
 

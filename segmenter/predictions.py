@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
+
+from robosubtask_io import write_text
 
 HEADER = "### Frame level recognition: ###"
 
@@ -14,11 +14,7 @@ def write_prediction(path: str | Path, labels: Sequence[str]) -> Path:
     """Write ``HEADER`` and the space-separated frame labels to ``path`` (atomically)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(HEADER + "\n" + " ".join(labels) + "\n")
-    os.replace(tmp, path)
-    return path
+    return write_text(path, HEADER + "\n" + " ".join(labels) + "\n")
 
 
 def read_prediction(path: str | Path) -> list[str]:

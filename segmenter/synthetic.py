@@ -11,13 +11,13 @@ nothing about rendered demonstrations.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from robosubtask_io import save_npy, write_text
 
 #: Sub-task duration ranges in seconds (the authors' held-out samples, canonical names).
 DEFAULT_DURATIONS_S: dict[str, tuple[float, float]] = {
@@ -109,20 +109,6 @@ class SyntheticGenerator:
         return np.concatenate(streams).astype(np.float32), [self.labels[i] for i in lab]
 
 
-def _atomic_write_text(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
-
-
-def _atomic_save_npy(path: Path, arr: np.ndarray) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".npy")
-    with os.fdopen(fd, "wb") as fh:
-        np.save(fh, arr)
-    os.replace(tmp, path)
-
-
 def write_synthetic_dataset(
     out: str | Path,
     labels: Sequence[str],
@@ -163,15 +149,15 @@ def write_synthetic_dataset(
             stem = f"{task}_{j:03d}"
             feats, names = gen.video(sequence, durations_s, rng)
             if two_stream:
-                _atomic_save_npy(out / "features_rgb" / f"{stem}.npy", feats[:dim])
-                _atomic_save_npy(out / "features_flow" / f"{stem}.npy", feats[dim:])
+                save_npy(out / "features_rgb" / f"{stem}.npy", feats[:dim])
+                save_npy(out / "features_flow" / f"{stem}.npy", feats[dim:])
             else:
-                _atomic_save_npy(out / "features" / f"{stem}.npy", feats)
-            _atomic_write_text(out / "groundTruth" / f"{stem}.txt", "\n".join(names) + "\n")
+                save_npy(out / "features" / f"{stem}.npy", feats)
+            write_text(out / "groundTruth" / f"{stem}.txt", "\n".join(names) + "\n")
             rank = int(np.flatnonzero(order == j)[0])
             split = "test" if rank < n_test else "val" if rank < n_test + n_val else "train"
             splits[split].append(f"{stem}.txt")
-    _atomic_write_text(out / "mapping.txt", "".join(f"{i} {name}\n" for i, name in enumerate(labels)))
+    write_text(out / "mapping.txt", "".join(f"{i} {name}\n" for i, name in enumerate(labels)))
     for split, names in splits.items():
-        _atomic_write_text(out / "splits" / f"{split}.split1.bundle", "\n".join(names) + "\n")
+        write_text(out / "splits" / f"{split}.split1.bundle", "\n".join(names) + "\n")
     return {k: len(v) for k, v in splits.items()}

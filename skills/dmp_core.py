@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar, TypeVar
@@ -19,6 +18,7 @@ from typing import Any, ClassVar, TypeVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robosubtask_io import write_text
 from skills.dmp_basis import REGRESSIONS, PhaseBasis, positive
 
 __all__ = ["DMPBase", "DMPState", "as_trajectory", "sample_times"]
@@ -352,15 +352,7 @@ class DMPBase:
         target = Path(path)
         if not target.parent.is_dir():
             raise FileNotFoundError(f"folder for the DMP file does not exist: {target.parent}")
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                json.dump(self.to_dict(), fh, indent=1)
-            os.replace(tmp, target)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        return target
+        return write_text(target, json.dumps(self.to_dict(), indent=1))
 
     @classmethod
     def load(cls: type[_D], path: str | os.PathLike[str]) -> _D:

@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
+from robosubtask_io import write_text
 from skills.dmp import CartesianDMP
 from skills.dmp_orientation import OrientationDMP
 from skills.primitives import Give, Move, Pick, Place, Pour, Reach, Retract, Skill, Wipe
@@ -41,17 +41,6 @@ def register_behaviour(cls: type[Skill]) -> type[Skill]:
         raise ValueError(f"behaviour {cls.behaviour!r} is already registered by {existing.__name__}")
     BEHAVIOURS[cls.behaviour] = cls
     return cls
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 class SkillLibrary:
@@ -105,7 +94,7 @@ class SkillLibrary:
                 files[key] = filename
             index["skills"][name] = {"behaviour": skill.behaviour, "params": skill.params, "dmps": files}
         target = root / LIBRARY_FILE
-        _atomic_write(target, json.dumps(index, indent=1))
+        write_text(target, json.dumps(index, indent=1))
         return target
 
     @classmethod

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from robosubtask_io import partial_name
+from robosubtask_io import atomic_path
 
 
 def write_video(path: str | Path, frames: np.ndarray, fps: float = 30.0, quality: int = 7) -> None:
@@ -28,13 +28,12 @@ def write_video(path: str | Path, frames: np.ndarray, fps: float = 30.0, quality
     if frames.shape[1] % 2 or frames.shape[2] % 2:
         raise ValueError(f"H.264 needs even frame sizes, got {frames.shape[2]}x{frames.shape[1]}")
     path = Path(path)
-    tmp = partial_name(path)  # unique to this write: two writers never share a temporary file
-    writer = imageio.get_writer(
-        str(tmp), fps=fps, codec="libx264", quality=quality, macro_block_size=1, pixelformat="yuv420p"
-    )
-    try:
-        for frame in frames:
-            writer.append_data(frame)
-    finally:
-        writer.close()
-    tmp.replace(path)
+    with atomic_path(path) as tmp:  # unique to this write: two writers never share a temporary file
+        writer = imageio.get_writer(
+            str(tmp), fps=fps, codec="libx264", quality=quality, macro_block_size=1, pixelformat="yuv420p"
+        )
+        try:
+            for frame in frames:
+                writer.append_data(frame)
+        finally:
+            writer.close()
