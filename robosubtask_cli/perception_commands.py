@@ -21,7 +21,7 @@ import time
 from collections import Counter
 from typing import Any
 
-from robosubtask_io import write_json
+from robosubtask_cli.jsonio import write_json
 
 TASKS = ("pick_place", "pick_pour", "pick_give", "cleaning")
 #: The detector runs this many times on each frame; its time is the fastest run (the machine is shared).
@@ -75,7 +75,7 @@ def position_errors(layouts: int, seed: int, variation: bool) -> dict[str, Any]:
                     obs, info = env.reset(seed=seed + i)
                     goals = CameraGoals(env, perception=mode)
                     ctx = ExecutionContext(env=env, goals=goals, obs=obs, info=info, max_steps=10_000)
-                    ctx.memory["survey_dmp"] = survey
+                    ctx.memory.survey_dmp = survey
                     try:
                         est = goals.locate(ctx, role).position
                     except SkillFailure:

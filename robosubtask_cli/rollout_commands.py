@@ -20,8 +20,8 @@ from collections import Counter
 from pathlib import Path
 from typing import Any
 
+from robosubtask_cli.jsonio import write_json
 from robosubtask_cli.progress import add_quiet_option
-from robosubtask_io import write_json
 
 TASK_CHOICES = ("pick_place", "pick_pour", "pick_give", "cleaning", "all")
 PERCEPTION_CHOICES = ("camera", "oracle", "ground_truth")
@@ -284,7 +284,7 @@ def run_perception_error(args: argparse.Namespace) -> int:
                 obs, info = env.reset(seed=args.seed + i)
                 goals = CameraGoals(env, perception=args.perception)
                 ctx = ExecutionContext(env=env, goals=goals, obs=obs, info=info, max_steps=10_000)
-                ctx.memory["survey_dmp"] = survey
+                ctx.memory.survey_dmp = survey
                 try:
                     est = goals.locate(ctx, role).position
                 except SkillFailure:

@@ -142,7 +142,7 @@ def execute_plan(
         max_steps=max_steps or env.spec_task.max_episode_steps,
         on_step=on_step,
     )
-    ctx.memory["survey_dmp"] = library.get("reach").dmps["transport"]
+    ctx.memory.survey_dmp = library.get("reach").dmps["transport"]
     result = ExecutionResult(task=plan.task, plan=plan.steps, perception=perception)
     try:
         for i, (step, binding) in enumerate(zip(plan.steps, bindings, strict=True)):
@@ -197,14 +197,14 @@ def _retry(
     retry replays that reach (which locates the object or the dirt again) first. Other steps re-locate their
     free roles and run again.
     """
-    estimates = ctx.memory.setdefault("estimates", {})
+    estimates = ctx.memory.estimates
     if step in RETRY_AFTER_REACH and "reach" in done:
         reach_binding = done_bindings[max(i for i, s in enumerate(done) if s == "reach")]
         prep = library.get("reach").execute(ctx, dataclasses.replace(reach_binding, scan=()))
         second = _monitored(library, step, ctx, binding) if prep.ok else prep
     else:
         for role in (binding.object, binding.target):
-            if role in estimates and role != ctx.memory.get("held"):
+            if role in estimates and role != ctx.memory.held:
                 try:
                     estimates[role] = ctx.goals.locate(ctx, role)
                 except SkillFailure:

@@ -73,7 +73,7 @@ def test_hidden_object_is_a_failure_with_a_reason(place_env):
     goals = CameraGoals(place_env)
     ctx = ExecutionContext(env=place_env, goals=goals, obs=obs, info=info, max_steps=400)
     assert goals.detector.detect(goals.capture(ctx), "object", _base_pose(place_env)) is None
-    ctx.memory["survey_dmp"] = default_library().get("reach").dmps["transport"]
+    ctx.memory.survey_dmp = default_library().get("reach").dmps["transport"]
     with pytest.raises(SkillFailure, match="object not detected"):
         goals.locate(ctx, "object")
     goals.close()
@@ -83,7 +83,7 @@ def test_servoed_estimate_matches_ground_truth(place_env):
     obs, info = place_env.reset(seed=4)
     goals = CameraGoals(place_env)
     ctx = ExecutionContext(env=place_env, goals=goals, obs=obs, info=info, max_steps=400)
-    ctx.memory["survey_dmp"] = default_library().get("reach").dmps["transport"]
+    ctx.memory.survey_dmp = default_library().get("reach").dmps["transport"]
     est = goals.locate(ctx, "object")
     truth = GroundTruthGoals().locate(ctx, "object")
     assert np.linalg.norm(est.position - truth.position) < 0.005

@@ -3,13 +3,15 @@
 from skills.primitives.base import (
     Binding,
     ExecutionContext,
+    GoalResolver,
     Skill,
     SkillFailure,
     SkillOutcome,
     StepBudgetExceeded,
 )
-from skills.primitives.goals import CameraGoals, GoalResolver, GroundTruthGoals, ObjectEstimate
+from skills.primitives.goals import CameraGoals, GroundTruthGoals
 from skills.primitives.grasping import Pick, Place, Reach
+from skills.primitives.memory import DirtPatch, ObjectEstimate, PourStart, SkillMemory
 from skills.primitives.motion import fit_transport_dmp, transport_path, transport_to
 from skills.primitives.tools import Pour, Wipe, fit_tilt_dmp, fit_wipe_dmp
 from skills.primitives.transport import Give, Move, Retract
@@ -17,6 +19,7 @@ from skills.primitives.transport import Give, Move, Retract
 __all__ = [
     "Binding",
     "CameraGoals",
+    "DirtPatch",
     "ExecutionContext",
     "Give",
     "GoalResolver",
@@ -26,10 +29,12 @@ __all__ = [
     "Pick",
     "Place",
     "Pour",
+    "PourStart",
     "Reach",
     "Retract",
     "Skill",
     "SkillFailure",
+    "SkillMemory",
     "SkillOutcome",
     "StepBudgetExceeded",
     "Wipe",

@@ -11,15 +11,22 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 
-if TYPE_CHECKING:
-    from skills.primitives.goals import GoalResolver
+from skills.primitives.memory import ObjectEstimate, SkillMemory
 
-__all__ = ["Binding", "ExecutionContext", "Skill", "SkillFailure", "SkillOutcome", "StepBudgetExceeded"]
+__all__ = [
+    "Binding",
+    "ExecutionContext",
+    "GoalResolver",
+    "Skill",
+    "SkillFailure",
+    "SkillOutcome",
+    "StepBudgetExceeded",
+]
 
 
 class SkillFailure(RuntimeError):
@@ -78,7 +85,7 @@ class ExecutionContext:
         goals: resolves roles to positions (camera perception or ground truth).
         obs, info: the latest observation and info from the env.
         max_steps: the episode's control-step budget.
-        memory: facts skills pass on (e.g. the chosen grasp yaw, the pour pose).
+        memory: the facts skills pass on (located roles, the grasp orientation, the pour start ...).
         on_step: optional callback after every env step (video recording).
     """
 
@@ -87,7 +94,7 @@ class ExecutionContext:
     obs: dict[str, Any]
     info: dict[str, Any]
     max_steps: int
-    memory: dict[str, Any] = field(default_factory=dict)
+    memory: SkillMemory = field(default_factory=SkillMemory)
     on_step: Callable[[Any], None] | None = None
     steps: int = 0
     skill_deadline: int | None = None
@@ -136,6 +143,19 @@ class ExecutionContext:
         """Hold the current target for ``n_steps`` control steps."""
         for _ in range(int(n_steps)):
             self.act(self.target_pos, self.target_quat, gripper)
+
+
+class GoalResolver:
+    """Where is a role? :meth:`locate` one role, :meth:`locate_group` all roles with a prefix (the dirt spots);
+    the resolvers are in :mod:`skills.primitives.goals`."""
+
+    source = ""
+
+    def locate(self, ctx: ExecutionContext, role: str) -> ObjectEstimate:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def locate_group(self, ctx: ExecutionContext, prefix: str, count: int) -> list[ObjectEstimate]:
+        raise NotImplementedError  # pragma: no cover - interface
 
 
 class Skill:

@@ -12,6 +12,7 @@ from numpy.typing import NDArray
 
 from robosubtask_env.catalog import MOP_SHAPE, get_kind
 from skills.primitives.base import ExecutionContext, Skill
+from skills.primitives.memory import DirtPatch
 from skills.primitives.motion import transport_to, yaw_rotation
 
 __all__ = ["HEAD_REACH", "PATCH_SURVEY", "fit_patch", "patch_to_world", "reach_patch"]
@@ -22,7 +23,7 @@ PATCH_SURVEY = ((0.36, 0.0, 0.42), (0.36, 0.14, 0.42), (0.36, -0.14, 0.42), (0.4
 HEAD_REACH = MOP_SHAPE.head_half[0] - 0.01
 
 
-def fit_patch(points: NDArray) -> dict[str, object]:
+def fit_patch(points: NDArray) -> DirtPatch:
     """Patch frame from spot positions: the direction (1 degree steps) along which the spots form two rows
     most tightly, the rows' offsets across it and the spots' extent along it."""
     centre = points.mean(axis=0)
@@ -39,36 +40,37 @@ def fit_patch(points: NDArray) -> dict[str, object]:
         if best is None or spread < best[0] - 1e-4:
             best = (spread, yaw, rot, rows)
     _, yaw, rot, rows = best
-    return {
-        "centre": centre,
-        "yaw": float(yaw),
-        "rot": rot,
-        "b": (float(rows[0][:, 1].mean()), float(rows[1][:, 1].mean())),
-        "a": (min(float(r[:, 0].min()) for r in rows), max(float(r[:, 0].max()) for r in rows)),
-    }
+    return DirtPatch(
+        centre=centre,
+        yaw=float(yaw),
+        rot=rot,
+        b=(float(rows[0][:, 1].mean()), float(rows[1][:, 1].mean())),
+        a=(min(float(r[:, 0].min()) for r in rows), max(float(r[:, 0].max()) for r in rows)),
+    )
 
 
-def patch_to_world(patch: dict, local: NDArray, head_reach: float) -> NDArray:
+def patch_to_world(patch: DirtPatch, local: NDArray, head_reach: float) -> NDArray:
     """Map normalised sweep points (a_n, b_n in [-1, 1]) onto the patch (world x, y)."""
-    lo, hi = patch["a"]
+    lo, hi = patch.a
     mid, half = (lo + hi) / 2, max((hi - lo) / 2 - head_reach, 0.0)
-    b0, b1 = patch["b"]
+    b0, b1 = patch.b
     a = mid + local[:, 0] * half
     b = (b0 + b1) / 2 + local[:, 1] * (b1 - b0) / 2
-    return patch["centre"][:2] + np.column_stack([a, b]) @ patch["rot"].T
+    return patch.centre[:2] + np.column_stack([a, b]) @ patch.rot.T
 
 
 def reach_patch(ctx: ExecutionContext, skill: Skill) -> None:
     """Cleaning's reach: find every dirt spot, fit the patch, bring the mop head above the sweep's start."""
     count = ctx.env.spec_task.dirt_count
-    ctx.memory["group_survey"] = PATCH_SURVEY
+    ctx.memory.group_survey = PATCH_SURVEY
     spots = ctx.goals.locate_group(ctx, "dirt", count)
     patch = fit_patch(np.array([s.position for s in spots]))
-    quat = yaw_rotation(ctx.home_quat, patch["yaw"])
+    quat = yaw_rotation(ctx.home_quat, patch.yaw)
     start_xy = patch_to_world(patch, np.array([[-1.0, -1.0]]), HEAD_REACH)[0]
     # The tool's calibration: the mop is held at its catalogue grasp height above the head's underside.
-    head = ctx.memory.setdefault("head_offset", get_kind(ctx.env.spec_task.objects["mop"]).grasp_height)
+    if ctx.memory.head_offset is None:
+        ctx.memory.head_offset = get_kind(ctx.env.spec_task.objects["mop"]).grasp_height
+    head = ctx.memory.head_offset
     above = np.array([start_xy[0], start_xy[1], head + skill.params["approach_height"]])
-    ctx.memory["patch"] = patch
-    ctx.memory["patch_spots"] = len(spots)
+    ctx.memory.patch, ctx.memory.patch_spots = patch, len(spots)
     transport_to(ctx, skill.dmps["transport"], above, quat, speed=skill.params["speed"])

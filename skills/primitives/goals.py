@@ -12,18 +12,18 @@ return :class:`ObjectEstimate`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 from numpy.typing import NDArray
 
 from skills.camera_pose import WristCameraPose
 from skills.perception import Detection, Frame, SegmentationDetector, WristCamera
 from skills.pixel_detector import ColourDepthDetector
-from skills.primitives.base import ExecutionContext, SkillFailure
+from skills.primitives.base import ExecutionContext, GoalResolver, SkillFailure
+from skills.primitives.memory import ObjectEstimate
+from skills.primitives.motion import transport_to
 from skills.servo import ServoGains, servo_velocity
 
-__all__ = ["HAND_OFFSET", "SURVEY_POSES", "CameraGoals", "GoalResolver", "GroundTruthGoals", "ObjectEstimate"]
+__all__ = ["HAND_OFFSET", "SURVEY_POSES", "CameraGoals", "GroundTruthGoals"]
 
 #: Pinch-site positions (world, m) the camera looks from when a role is not in view, in order; the tool points
 #: down from each. Together they cover the table's reach band.
@@ -61,6 +61,15 @@ def _within_patch(found: dict[str, NDArray], radius: float | None) -> dict[str, 
     return {r: p for r, p in found.items() if np.linalg.norm(p[:2] - centre) <= radius + PATCH_MARGIN}
 
 
+def _survey_dmp(ctx: ExecutionContext):
+    """The transport DMP of the survey moves, which whoever runs the skills sets (the executor: reach's)."""
+    if ctx.memory.survey_dmp is None:
+        raise ValueError(
+            "camera perception needs ctx.memory.survey_dmp (the transport DMP of its survey moves)"
+        )
+    return ctx.memory.survey_dmp
+
+
 def _anti_windup(target: NDArray, ee: NDArray) -> NDArray:
     lead = target - ee
     dist = float(np.linalg.norm(lead))
@@ -72,28 +81,6 @@ def _stalled(trail: list[NDArray]) -> bool:
         len(trail) > STALL_STEPS
         and float(np.linalg.norm(trail[-1] - trail[-1 - STALL_STEPS])) < STALL_DISTANCE
     )
-
-
-@dataclass(frozen=True)
-class ObjectEstimate:
-    """A role's estimated base-centre position (world frame, m), its long-axis yaw if known, and its source."""
-
-    role: str
-    position: NDArray[np.float64]
-    yaw: float | None
-    source: str
-
-
-class GoalResolver:
-    """Interface: :meth:`locate` one role, :meth:`locate_group` all roles with a prefix (the dirt spots)."""
-
-    source = ""
-
-    def locate(self, ctx: ExecutionContext, role: str) -> ObjectEstimate:  # pragma: no cover - interface
-        raise NotImplementedError
-
-    def locate_group(self, ctx: ExecutionContext, prefix: str, count: int) -> list[ObjectEstimate]:
-        raise NotImplementedError  # pragma: no cover - interface
 
 
 class GroundTruthGoals(GoalResolver):
@@ -188,13 +175,11 @@ class CameraGoals(GoalResolver):
     def _find(self, ctx: ExecutionContext, role: str) -> Detection:
         """Look from the current pose, then from the survey poses, for a view of ``role`` clear of the image
         border; a view cut off by the border is the fallback (servoing then centres it)."""
-        from skills.primitives.motion import transport_to  # noqa: PLC0415 - avoids an import cycle
-
         det, _ = self._look(ctx, role)
         if det is not None and not det.touches_border:
             return det
         partial = None if det is None else (ctx.target_pos.copy(), det)
-        dmp = ctx.memory["survey_dmp"]
+        dmp = _survey_dmp(ctx)
         for pose in SURVEY_POSES:
             transport_to(ctx, dmp, np.asarray(pose), ctx.home_quat, speed=0.4, tolerance=0.02)
             det, _ = self._look(ctx, role)
@@ -242,13 +227,12 @@ class CameraGoals(GoalResolver):
         """All ``prefix`` roles (the dirt spots) over several views. The oracle stops once it has ``count``;
         the camera mode does not know the count: it stops after a view that has every spot it sees clear of
         the image border and adds none to those found before (``count`` is ignored)."""
-        from skills.primitives.motion import transport_to  # noqa: PLC0415
-
         found: dict[str, NDArray] = {}
-        poses = [None, *ctx.memory.get("group_survey", SURVEY_POSES)]
+        survey = ctx.memory.group_survey
+        poses = [None, *(SURVEY_POSES if survey is None else survey)]
         for pose in poses:
             if pose is not None:
-                transport_to(ctx, ctx.memory["survey_dmp"], np.asarray(pose), None, speed=0.3, tolerance=0.02)
+                transport_to(ctx, _survey_dmp(ctx), np.asarray(pose), None, speed=0.3, tolerance=0.02)
             frame = self.capture(ctx)
             if self.source == "oracle":
                 dets = [

@@ -66,13 +66,13 @@ class Reach(Skill):
             reach_patch(ctx, self)
             return
         kind = _kind(ctx, binding.object)
-        estimates = ctx.memory.setdefault("estimates", {})
+        estimates = ctx.memory.estimates
         for role in binding.scan:  # static targets first, seen with an empty gripper
             estimates[role] = ctx.goals.locate(ctx, role)
         est = ctx.goals.locate(ctx, binding.object)
         estimates[binding.object] = est
         quat = grasp_quat(ctx, est.yaw if kind.kind == "box" else None)
-        ctx.memory["grasp_quat"] = quat
+        ctx.memory.grasp_quat = quat
         above = est.position + np.array([0.0, 0.0, grasp_height(kind) + self.params["approach_height"]])
         transport_to(ctx, self.dmps["transport"], above, quat, speed=self.params["speed"], gripper=0.0)
 
@@ -86,11 +86,10 @@ class Pick(Skill):
 
     def run(self, ctx: ExecutionContext, binding: Binding) -> None:
         role = binding.object
-        est = ctx.memory.get("estimates", {}).get(role)
-        if est is None:
+        est, quat = ctx.memory.estimates.get(role), ctx.memory.grasp_quat
+        if est is None or quat is None:
             raise SkillFailure(f"pick before reach: {role} has not been located")
         kind = _kind(ctx, role)
-        quat = ctx.memory["grasp_quat"]
         grasp = est.position + np.array([0.0, 0.0, grasp_height(kind)])
         transport_to(ctx, self.dmps["transport"], grasp, quat, speed=self.params["speed"], gripper=0.0)
         ctx.wait(int(self.params["close_steps"]), gripper=1.0)
@@ -99,7 +98,7 @@ class Pick(Skill):
         lifted = ctx.target_pos + np.array([0.0, 0.0, self.params["lift"]])
         transport_to(ctx, self.dmps["transport"], lifted, quat, speed=self.params["speed"], gripper=1.0)
         require_held(ctx, role)
-        ctx.memory["held"] = role
+        ctx.memory.held = role
 
 
 class Place(Skill):
@@ -111,7 +110,7 @@ class Place(Skill):
 
     def run(self, ctx: ExecutionContext, binding: Binding) -> None:
         role, target = binding.object, binding.target
-        est = ctx.memory.get("estimates", {}).get(target)
+        est = ctx.memory.estimates.get(target)
         if est is None:
             raise SkillFailure(f"place target {target!r} has not been located (no move before place?)")
         require_held(ctx, role)
@@ -127,4 +126,4 @@ class Place(Skill):
         transport_to(
             ctx, self.dmps["transport"], up, None, speed=self.params["speed"], gripper=0.0, tolerance=0.01
         )
-        ctx.memory.pop("held", None)
+        ctx.memory.held = None

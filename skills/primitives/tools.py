@@ -32,8 +32,8 @@ from skills.dmp_orientation import (
 )
 from skills.primitives.base import Binding, ExecutionContext, Skill, SkillFailure
 from skills.primitives.dirt_patch import HEAD_REACH, patch_to_world
-from skills.primitives.goals import ObjectEstimate
 from skills.primitives.grasping import grasp_height, require_held
+from skills.primitives.memory import ObjectEstimate, PourStart
 from skills.primitives.motion import converge, follow, transport_to
 
 __all__ = [
@@ -101,7 +101,7 @@ def _pour_side(ctx: ExecutionContext, role: str, cup: ObjectEstimate) -> float:
     for side in (1.0, -1.0):
         start = cup.position[:2] + [0.0, side * POUR_START_OFFSET[0]]
         gaps = [np.inf]
-        for other, est in ctx.memory.get("estimates", {}).items():
+        for other, est in ctx.memory.estimates.items():
             kind = ctx.env.spec_task.objects.get(other)
             if other in (role, cup.role) or kind is None:
                 continue
@@ -117,8 +117,8 @@ def pour_start(ctx: ExecutionContext, role: str, cup: ObjectEstimate) -> tuple[N
     cup_kind = get_kind(ctx.env.spec_task.objects[cup.role])
     side = _pour_side(ctx, role, cup)
     mouth = _mouth_point(cup, cup_kind.height, POUR_START_OFFSET, side)
-    ctx.memory["pour"] = {"cup": cup, "mouth_offset": bottle.height - grasp_height(bottle), "side": side}
-    quat = ctx.memory.get("grasp_quat", ctx.home_quat)
+    ctx.memory.pour = PourStart(cup=cup, mouth_offset=bottle.height - grasp_height(bottle), side=side)
+    quat = ctx.home_quat if ctx.memory.grasp_quat is None else ctx.memory.grasp_quat
     return mouth - np.array([0.0, 0.0, bottle.height - grasp_height(bottle)]), quat
 
 
@@ -133,16 +133,16 @@ class Pour(Skill):
     default_params = {"duration": 7.0, "angle": 1.65, "timeout_s": 14.0}
 
     def run(self, ctx: ExecutionContext, binding: Binding) -> None:
-        pour = ctx.memory.get("pour")
-        if pour is None or ctx.memory.get("held") != binding.object:
+        pour = ctx.memory.pour
+        if pour is None or ctx.memory.held != binding.object:
             raise SkillFailure("pour needs the bottle held at the pour start pose (move to the cup first)")
         require_held(ctx, binding.object)
-        cup = pour["cup"]
+        cup = pour.cup
         cup_height = get_kind(ctx.env.spec_task.objects[cup.role]).height
         start_pos, q0 = ctx.target_pos.copy(), ctx.target_quat.copy()
         dmp: OrientationDMP = self.dmps["tilt"]
         _, quats, _, _ = dmp.rollout(start=q0, goal=q0, tau=self.params["duration"], dt=ctx.env.control_dt)
-        side = pour["side"]
+        side = pour.side
         mouth0 = _mouth_point(cup, cup_height, POUR_START_OFFSET, side)
         mouth1 = _mouth_point(cup, cup_height, POUR_END_OFFSET, side)
         positions, targets = np.empty((len(quats), 3)), np.empty((len(quats), 4))
@@ -154,7 +154,7 @@ class Pour(Skill):
             turn = quat_from_rotvec(rel * np.array([side, side, 1.0]))
             targets[i] = quat_multiply(turn, q0)
             up = _rotate(turn, np.array([0.0, 0.0, 1.0]))
-            positions[i] = mouth0 + frac * (mouth1 - mouth0) - pour["mouth_offset"] * up
+            positions[i] = mouth0 + frac * (mouth1 - mouth0) - pour.mouth_offset * up
         follow(ctx, positions[1:], targets[1:], gripper=1.0)
         converge(ctx, start_pos, q0, tolerance=0.005, max_steps=20)
         require_held(ctx, binding.object)
@@ -172,10 +172,10 @@ class Wipe(Skill):
     default_params = {"press": 0.008, "duration": 4.0, "lift": 0.06, "speed": 0.15, "timeout_s": 14.0}
 
     def run(self, ctx: ExecutionContext, binding: Binding) -> None:
-        patch = ctx.memory.get("patch")
+        patch = ctx.memory.patch
         if patch is None:
             raise SkillFailure("wipe needs the dirt patch located (reach first)")
-        head = ctx.memory["head_offset"]
+        head = ctx.memory.head_offset
         z = head - self.params["press"]
         quat = ctx.target_quat.copy()
         dmp: CartesianDMP = self.dmps["sweep"]

@@ -23,7 +23,7 @@ __all__ = ["Give", "Move", "Retract"]
 
 def _located(ctx: ExecutionContext, role: str):
     """The estimate of a static role made earlier in the episode (see ``Binding.scan``), else a new one."""
-    estimates = ctx.memory.setdefault("estimates", {})
+    estimates = ctx.memory.estimates
     if role not in estimates:
         estimates[role] = ctx.goals.locate(ctx, role)
     return estimates[role]
@@ -44,7 +44,7 @@ class Move(Skill):
         role, target = binding.object, binding.target
         if role is None or target is None:
             raise SkillFailure("move needs an object and a target")
-        if ctx.memory.get("held") != role:
+        if ctx.memory.held != role:
             raise SkillFailure(f"move: {role} is not held")
         kind = get_kind(ctx.env.spec_task.objects[role])
         target_kind = ctx.env.spec_task.objects.get(target)
@@ -77,7 +77,7 @@ class Give(Skill):
 
     def run(self, ctx: ExecutionContext, binding: Binding) -> None:
         role = binding.object
-        if ctx.memory.get("held") != role:
+        if ctx.memory.held != role:
             raise SkillFailure(f"give: {role} is not held")
         hand = _located(ctx, "hand")
         require_held(ctx, role)
@@ -85,7 +85,7 @@ class Give(Skill):
         goal = hand.position + np.array([0.0, 0.0, grasp_height(kind)])
         transport_to(ctx, self.dmps["transport"], goal, None, speed=self.params["speed"], gripper=1.0)
         ctx.wait(int(self.params["open_steps"]), gripper=0.0)
-        ctx.memory.pop("held", None)
+        ctx.memory.held = None
         # Back away from the hand (it lies on the -y side) towards the robot and up.
         away = ctx.target_pos + self.params["back_off"] * np.array([0.0, 0.8, 0.6])
         transport_to(

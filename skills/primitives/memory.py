@@ -1,0 +1,77 @@
+"""What the skills of one episode learn and pass on to the next: located roles, the grasp, the pour, the dirt.
+
+One typed record, :class:`SkillMemory`, held by the execution context (``ctx.memory``). A skill writes what
+a later step needs (``reach`` the estimates and the grasp orientation, ``pick`` the held role, ``move`` the
+pour start, cleaning's ``reach`` the dirt patch) and reads what an earlier step left; an unset field is
+``None`` (or an empty mapping), so a step run out of order fails with a clear reason.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from skills.dmp import CartesianDMP
+
+__all__ = ["DirtPatch", "ObjectEstimate", "PourStart", "SkillMemory"]
+
+
+@dataclass(frozen=True)
+class ObjectEstimate:
+    """A role's estimated base-centre position (world frame, m), its long-axis yaw if known, and its source."""
+
+    role: str
+    position: NDArray[np.float64]
+    yaw: float | None
+    source: str
+
+
+@dataclass(frozen=True)
+class PourStart:
+    """Where ``move`` brought the bottle for the pour: the cup's estimate, the mouth's height above the pinch
+    site (m) and the side of the cup it pours from (+1: +y, -1: -y)."""
+
+    cup: ObjectEstimate
+    mouth_offset: float
+    side: float
+
+
+@dataclass(frozen=True)
+class DirtPatch:
+    """The patch the dirt spots form: its centre (world, m), its direction ``yaw`` (rad) and that rotation
+    ``rot`` (2x2), the two rows' offsets ``b`` across it and the spots' extent ``a`` along it (m)."""
+
+    centre: NDArray[np.float64]
+    yaw: float
+    rot: NDArray[np.float64]
+    b: tuple[float, float]
+    a: tuple[float, float]
+
+
+@dataclass
+class SkillMemory:
+    """The facts the skills of one episode share (see module docstring).
+
+    Attributes:
+        estimates: role -> its latest estimate (static roles located once, re-located on a retry).
+        grasp_quat: the tool orientation ``reach`` chose for the grasp.
+        held: the role in the gripper (set by ``pick``, cleared by ``place`` and ``give``).
+        pour: the pour start ``move`` reached beside the cup.
+        patch: the dirt patch cleaning's ``reach`` fitted; ``patch_spots`` how many spots it was fitted to.
+        head_offset: the mop head's underside below the pinch site (m): the tool's calibration.
+        survey_dmp: the transport DMP perception uses for its survey moves (set by whoever runs the skills).
+        group_survey: the camera views a group search (the dirt) tries after the current one; ``None``: the
+            resolver's own survey poses.
+    """
+
+    estimates: dict[str, ObjectEstimate] = field(default_factory=dict)
+    grasp_quat: NDArray[np.float64] | None = None
+    held: str | None = None
+    pour: PourStart | None = None
+    patch: DirtPatch | None = None
+    patch_spots: int = 0
+    head_offset: float | None = None
+    survey_dmp: CartesianDMP | None = None
+    group_survey: tuple[tuple[float, float, float], ...] | None = None
