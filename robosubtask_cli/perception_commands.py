@@ -21,7 +21,7 @@ import time
 from collections import Counter
 from typing import Any
 
-from robosubtask_cli.jsonio import write_json
+from robosubtask_io import write_json
 
 TASKS = ("pick_place", "pick_pour", "pick_give", "cleaning")
 #: The detector runs this many times on each frame; its time is the fastest run (the machine is shared).

@@ -20,8 +20,8 @@ from collections import Counter
 from pathlib import Path
 from typing import Any
 
-from robosubtask_cli.jsonio import write_json
 from robosubtask_cli.progress import add_quiet_option
+from robosubtask_io import write_json
 
 TASK_CHOICES = ("pick_place", "pick_pour", "pick_give", "cleaning", "all")
 PERCEPTION_CHOICES = ("camera", "oracle", "ground_truth")
