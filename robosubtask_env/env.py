@@ -330,7 +330,16 @@ class RoboSubtaskEnv(gym.Env):
         return base_rot @ pos + base_pos, world_quat
 
     def _observation(self) -> dict[str, Any]:
-        return build_observation(self, self._rig)
+        return build_observation(
+            self.model,
+            self.data,
+            self.index,
+            self._ee_world(),
+            self.obs_mode,
+            self.cameras,
+            self.camera_size,
+            self._rig,
+        )
 
     def _info(self, health: PhysicsHealth) -> dict[str, Any]:
         predicates = self.spec_task.evaluate(self.index, self.model, self.data)

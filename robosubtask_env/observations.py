@@ -11,17 +11,17 @@ Every observation is a Dict:
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+import mujoco
 import numpy as np
 from gymnasium import spaces
+from numpy.typing import NDArray
 
 from robosubtask_env import gen3
+from robosubtask_env.cameras import CameraRig
+from robosubtask_env.scene import SceneIndex
 from robosubtask_env.task import TaskSpec
-
-if TYPE_CHECKING:
-    from robosubtask_env.cameras import CameraRig
-    from robosubtask_env.env import RoboSubtaskEnv
 
 OBS_MODES = ("state", "rgb", "rgbd")
 
@@ -56,9 +56,20 @@ def observation_space(
     return spaces.Dict(parts)
 
 
-def build_observation(env: RoboSubtaskEnv, rig: CameraRig | None) -> dict[str, Any]:
-    model, data, index = env.model, env.data, env.index
-    ee_pos, ee_quat = env._ee_world()
+def build_observation(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    index: SceneIndex,
+    ee_pose: tuple[NDArray, NDArray],
+    obs_mode: str,
+    cameras: tuple[str, ...],
+    size: tuple[int, int],
+    rig: CameraRig | None,
+) -> dict[str, Any]:
+    """The observation of the live state: ``ee_pose`` is the pinch site's world pose (position, w x y z
+    quaternion); images of ``cameras`` at ``size`` (width, height) are rendered by ``rig`` unless ``obs_mode``
+    is ``state``."""
+    ee_pos, ee_quat = ee_pose
     obs: dict[str, Any] = {
         "robot": {
             "qpos": data.qpos[index.arm_qpos].copy(),
@@ -77,12 +88,12 @@ def build_observation(env: RoboSubtaskEnv, rig: CameraRig | None) -> dict[str, A
             mocap = index.markers[role]
             objects[role] = np.concatenate([data.mocap_pos[mocap], data.mocap_quat[mocap]])
     obs["objects"] = objects
-    if env.obs_mode != "state" and rig is not None:
-        width, height = env.camera_size
+    if obs_mode != "state" and rig is not None:
+        width, height = size
         images = {}
-        for cam in env.cameras:
+        for cam in cameras:
             images[f"{cam}_rgb"] = rig.rgb(data, cam, width, height)
-            if env.obs_mode == "rgbd":
+            if obs_mode == "rgbd":
                 images[f"{cam}_depth"] = rig.depth(data, cam, width, height)[..., None]
         obs["images"] = images
     return obs

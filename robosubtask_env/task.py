@@ -8,15 +8,13 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import Any
 
+import mujoco
 import numpy as np
 
 from robosubtask_env.catalog import get_kind
 from robosubtask_env.subtasks import TASK_SEQUENCES
-
-if TYPE_CHECKING:
-    from robosubtask_env.scene import SceneIndex
 
 #: Horizontal distance band from the arm's base axis in which objects are placed (m): comfortably inside the
 #: Gen3's 0.902 m reach with the gripper pointing down.
@@ -47,7 +45,10 @@ class Layout:
     hand: tuple[float, float, float] | None = None
 
 
-Evaluator = Callable[["SceneIndex", object, object], dict[str, float | bool]]
+#: A task's success rule, called as ``evaluate(index, model, data)`` on the live state; ``index`` is the
+#: compiled scene's :class:`~robosubtask_env.scene.SceneIndex` (typed ``Any`` here: the scene is built from
+#: a spec, so this module cannot import it without a circle).
+Evaluator = Callable[[Any, mujoco.MjModel, mujoco.MjData], dict[str, float | bool]]
 
 
 @dataclass(frozen=True)
