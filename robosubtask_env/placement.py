@@ -20,6 +20,7 @@ DROP_HEIGHT = 0.002
 
 
 def yaw_quat(yaw: float) -> np.ndarray:
+    """Orientation (w, x, y, z) turned by ``yaw`` (rad) about world z: how objects stand on the table."""
     return np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
 
 

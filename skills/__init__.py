@@ -8,7 +8,7 @@ its names are imported on first use, so that DMPs and plans stay light to import
 from importlib import import_module
 from typing import Any
 
-from skills.demos import minimum_jerk, tilt_demo, transport_demo, wipe_demo
+from skills.demos import transport_demo
 from skills.dmp import CartesianDMP
 from skills.dmp_basis import PhaseBasis
 from skills.dmp_core import DMPState
@@ -65,7 +65,6 @@ __all__ = [
     "execute_plan",
     "make_plan",
     "median_filter",
-    "minimum_jerk",
     "plan_from_file",
     "quat_conjugate",
     "quat_from_rotvec",
@@ -74,7 +73,5 @@ __all__ = [
     "read_labels",
     "register_behaviour",
     "servo_velocity",
-    "tilt_demo",
     "transport_demo",
-    "wipe_demo",
 ]

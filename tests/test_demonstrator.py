@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from robosubtask_env.demonstrator import HandPose, Segment, Trajectory, min_jerk, record_demonstration
+from robosubtask_env.demonstrator import HandPose, Segment, Trajectory, record_demonstration
 from robosubtask_env.demonstrator.hand import FINGERS, closed_curl
 from robosubtask_env.demonstrator.trajectory import Event
 from robosubtask_env.demonstrator.variation import sample_variation
+from robosubtask_env.interpolation import minimum_jerk
 from robosubtask_env.subtasks import SUBTASKS, TASK_SEQUENCES
 
 W, H = 32, 24
@@ -21,10 +22,10 @@ def _pose(x: float, y: float, z: float, grip: float = 0.0) -> HandPose:
 
 def test_min_jerk_profile_starts_and_ends_at_rest():
     s = np.linspace(0, 1, 1001)
-    u = min_jerk(s)
+    u = minimum_jerk(s)
     assert u[0] == 0.0 and u[-1] == pytest.approx(1.0)
     assert np.all(np.diff(u) >= 0)
-    assert min_jerk(0.5) == pytest.approx(0.5)
+    assert minimum_jerk(0.5) == pytest.approx(0.5)
     vel = np.gradient(u, s)
     assert abs(vel[0]) < 1e-2 and abs(vel[-1]) < 1e-2 and vel.max() == pytest.approx(1.875, rel=1e-3)
 

@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+from demo_shapes import tilt_demo, wipe_demo
 
 from skills import (
     CartesianDMP,
@@ -14,9 +15,7 @@ from skills import (
     quat_from_rotvec,
     quat_multiply,
     quat_to_rotvec,
-    tilt_demo,
     transport_demo,
-    wipe_demo,
 )
 
 DT = 1e-3

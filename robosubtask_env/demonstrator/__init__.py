@@ -15,7 +15,7 @@ from robosubtask_env.demonstrator.dataset import (
 from robosubtask_env.demonstrator.demonstrate import FPS, Demonstration, record_demonstration
 from robosubtask_env.demonstrator.hand import HandStyle
 from robosubtask_env.demonstrator.profiles import HELDOUT_PROFILE, PROFILES, load_variation_profile
-from robosubtask_env.demonstrator.trajectory import HandPose, Segment, Trajectory, min_jerk
+from robosubtask_env.demonstrator.trajectory import HandPose, Segment, Trajectory
 from robosubtask_env.demonstrator.variation import (
     DEFAULT_PROFILE,
     Variation,
@@ -41,7 +41,6 @@ __all__ = [
     "assign_splits",
     "generate_dataset",
     "load_variation_profile",
-    "min_jerk",
     "record_demonstration",
     "sample_variation",
     "video_id",

@@ -17,6 +17,7 @@ import numpy as np
 from robosubtask_env.catalog import get_kind
 from robosubtask_env.demonstrator.trajectory import Event, HandPose, Segment, Trajectory
 from robosubtask_env.demonstrator.variation import Variation
+from robosubtask_env.placement import yaw_quat
 from robosubtask_env.subtasks import TASK_SEQUENCES
 
 #: Where the demonstrator's shoulder is (world x, y): across the table from the camera, a little to the left.
@@ -28,10 +29,6 @@ MIN_DURATION = 3.0
 #: between the bottle and the cup's rim.
 POUR_ANGLE = (np.deg2rad(115.0), np.deg2rad(130.0))
 POUR_CLEARANCE = 0.015
-
-
-def yaw_quat(yaw: float) -> np.ndarray:
-    return np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
 
 
 def approach_yaw(target_xy: np.ndarray) -> float:

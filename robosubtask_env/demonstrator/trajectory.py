@@ -14,13 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from robosubtask_env.interpolation import minimum_jerk
 from robosubtask_env.subtasks import SUBTASKS
-
-
-def min_jerk(s: np.ndarray | float) -> np.ndarray | float:
-    """Minimum-jerk progress for normalised time ``s`` in [0, 1] (clipped outside)."""
-    s = np.clip(s, 0.0, 1.0)
-    return s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
 
 
 def slerp(q0: np.ndarray, q1: np.ndarray, u: float) -> np.ndarray:
@@ -135,7 +130,7 @@ class Segment:
 
     def pose(self, t: float) -> HandPose:
         """Hand pose ``t`` seconds after the segment started (clamped to the segment)."""
-        u = float(min_jerk(t / self.duration))
+        u = float(minimum_jerk(t / self.duration))
         if self._spline is None:
             pos = self.start.pos + u * (self.end.pos - self.start.pos)
         else:
