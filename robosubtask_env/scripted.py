@@ -8,6 +8,7 @@ import numpy as np
 
 from robosubtask_env.catalog import get_kind
 from robosubtask_env.env import RoboSubtaskEnv
+from robosubtask_env.interpolation import slerp
 
 HOME_POS = np.array([0.497, 0.0013, 0.301])
 
@@ -40,16 +41,6 @@ def rotate_world(quat: np.ndarray, axis, angle: float) -> np.ndarray:
     out = np.empty(4)
     mujoco.mju_mulQuat(out, rot, quat)
     return out
-
-
-def slerp(q0: np.ndarray, q1: np.ndarray, t: float) -> np.ndarray:
-    if np.dot(q0, q1) < 0:
-        q1 = -q1
-    dot = float(np.clip(np.dot(q0, q1), -1.0, 1.0))
-    angle = np.arccos(dot)
-    if angle < 1e-6:
-        return q1.copy()
-    return (np.sin((1 - t) * angle) * q0 + np.sin(t * angle) * q1) / np.sin(angle)
 
 
 def move(

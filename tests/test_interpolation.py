@@ -1,0 +1,39 @@
+"""The one minimum-jerk profile and the one slerp (mink's SO3) of the world layer."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from robosubtask_env.interpolation import minimum_jerk, slerp
+
+
+def _axis_angle(axis, angle: float) -> np.ndarray:
+    axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    return np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis])
+
+
+def test_minimum_jerk_rests_at_both_ends_and_is_symmetric():
+    u = np.linspace(0.0, 1.0, 101)
+    p = minimum_jerk(u)
+    assert p[0] == 0.0 and p[-1] == 1.0 and np.all(np.diff(p) >= 0)
+    assert np.allclose(p + p[::-1], 1.0)
+    speed = np.gradient(p, u)
+    assert speed[0] < 1e-3 and speed[-1] < 1e-3 and speed[50] == pytest.approx(1.875, rel=1e-3)
+    assert minimum_jerk(-0.5) == 0.0 and minimum_jerk(2.0) == 1.0
+
+
+def test_slerp_turns_at_constant_rate_along_the_shortest_arc():
+    q0 = _axis_angle([0.3, -0.2, 1.0], 0.4)
+    q1 = _axis_angle([1.0, 0.5, 0.0], 2.0)
+    assert np.allclose(slerp(q0, q1, 0.0), q0) and np.allclose(slerp(q0, q1, 1.0), q1)
+    angles = []
+    for u in (0.25, 0.5, 0.75):
+        q = slerp(q0, q1, u)
+        assert np.linalg.norm(q) == pytest.approx(1.0)
+        angles.append(2 * np.arccos(min(1.0, abs(float(np.dot(q0, q))))))
+    assert np.allclose(np.diff([0.0, *angles]), angles[0])  # equal steps
+    assert np.allclose(slerp(q0, -q1, 0.5), slerp(q0, q1, 0.5))  # q and -q are one rotation
+    assert np.allclose(slerp(q0, q0, 0.3), q0)
+    with pytest.raises(ValueError):
+        slerp(q0, q1, 1.5)
