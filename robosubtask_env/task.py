@@ -1,4 +1,5 @@
-"""A task is data plus predicates: its sub-task sequence, object roles, layout regions and success rule.
+"""A task is data plus predicates: its sub-task sequence and the roles each step acts on, object roles,
+layout regions and success rule.
 
 The env is generic: it composes the scene from a :class:`TaskSpec`, samples a layout with
 :func:`sample_layout`, and judges success by calling the spec's ``evaluate`` on the live MuJoCo state.
@@ -38,6 +39,19 @@ class Region:
 
 
 @dataclass(frozen=True)
+class Binding:
+    """The roles a plan step acts on: the manipulated ``object`` role and an optional ``target`` role.
+
+    ``scan`` lists static roles a step locates first, while the gripper is still empty (a held object would
+    hide part of them from the wrist camera); later steps reuse those estimates.
+    """
+
+    object: str | None = None
+    target: str | None = None
+    scan: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
 class Layout:
     """One episode's placement: role -> (x, y, yaw) on the table, plus the human hand position if any."""
 
@@ -60,8 +74,9 @@ class TaskSpec:
         objects: role -> catalogue kind for free objects (e.g. ``{"source": "bottle", "target": "cup"}``).
         regions: role -> where it may be placed; roles without a region are not on the table at reset
             (none at present). Marker roles (``place``, ``dirt``) also get regions.
-        markers: marker role -> disc radius (m): flat, non-colliding discs such as a placement target.
         evaluate: ``(index, model, data) -> {predicate name: value}``; must include ``"success"``.
+        bindings: per step of :attr:`subtasks`, the roles it acts on (objects, markers or ``hand``).
+        markers: marker role -> disc radius (m): flat, non-colliding discs such as a placement target.
         particles: number of liquid particles poured from the ``source`` role (0 for none).
         dirt_count: number of dirt markers scattered in the ``dirt`` region.
         hand_region: where the human hand waits for a hand-over, (x, y, z) ranges; ``None`` for no hand.
@@ -74,6 +89,7 @@ class TaskSpec:
     objects: dict[str, str]
     regions: dict[str, Region]
     evaluate: Evaluator
+    bindings: tuple[Binding, ...]
     markers: dict[str, float] = field(default_factory=dict)
     particles: int = 0
     dirt_count: int = 0
@@ -96,6 +112,17 @@ class TaskSpec:
         for role in self.markers:
             if role not in self.regions:
                 raise ValueError(f"task {self.name}: marker role {role!r} has no placement region")
+        if len(self.bindings) != len(self.subtasks):
+            raise ValueError(
+                f"task {self.name}: {len(self.bindings)} step bindings for {len(self.subtasks)} sub-tasks"
+            )
+        known = {*self.objects, *self.markers, *(("hand",) if self.hand_region is not None else ())}
+        for step, binding in zip(self.subtasks, self.bindings, strict=True):
+            unknown = [
+                r for r in (binding.object, binding.target, *binding.scan) if r is not None and r not in known
+            ]
+            if unknown:
+                raise ValueError(f"task {self.name}: step {step!r} is bound to unknown roles {unknown}")
 
     def footprint(self, role: str) -> float:
         if role in self.objects:

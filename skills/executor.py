@@ -1,7 +1,7 @@
 """The dispatcher's execution half: run a validated :class:`~skills.plan.Plan` in an env, skill by skill.
 
 Each step's skill comes from the library by its canonical label and acts on the roles bound to it for the
-task (:data:`STEP_BINDINGS`). Execution stops at the first failed step. Success is the env's own predicate
+task (``TaskSpec.bindings``, the task's data). Execution stops at the first failed step. Success is the env's own predicate
 (``info["success"]``) after the last step; the result also carries every final predicate, each step's
 outcome and duration, and a failure cause.
 """
@@ -26,34 +26,12 @@ from skills.primitives import (
     SkillOutcome,
 )
 
-__all__ = ["PERCEPTION_MODES", "STEP_BINDINGS", "ExecutionResult", "execute_plan"]
+__all__ = ["PERCEPTION_MODES", "ExecutionResult", "execute_plan"]
 
 #: Steps whose retry starts by replaying the plan's reach (their start pose and their goal come from it).
 RETRY_AFTER_REACH = ("pick", "wipe")
 
 PERCEPTION_MODES = ("camera", "oracle", "ground_truth")
-
-#: Task -> the roles each step of its grammar acts on (object, target, static roles to locate first).
-STEP_BINDINGS: dict[str, tuple[Binding, ...]] = {
-    "pick_place": (
-        Binding("object", scan=("place",)),
-        Binding("object"),
-        Binding("object", "place"),
-        Binding("object", "place"),
-        Binding(),
-    ),
-    "pick_pour": (
-        Binding("source", scan=("target", "place", "distractor")),
-        Binding("source"),
-        Binding("source", "target"),
-        Binding("source", "target"),
-        Binding("source", "place"),
-        Binding("source", "place"),
-        Binding(),
-    ),
-    "pick_give": (Binding("object", scan=("hand",)), Binding("object"), Binding("object", "hand"), Binding()),
-    "cleaning": (Binding("dirt"), Binding("mop", "dirt"), Binding()),
-}
 
 
 @dataclass
@@ -130,7 +108,7 @@ def execute_plan(
     missing = [s for s in plan.steps if s not in library]
     if missing:
         raise ValueError(f"the skill library has no skill for {', '.join(sorted(set(missing)))}")
-    bindings = STEP_BINDINGS[plan.task]
+    bindings = env.spec_task.bindings
     t0 = time.perf_counter()
     obs, info = env.reset(seed=seed)
     goals = GroundTruthGoals() if perception == "ground_truth" else CameraGoals(env, perception=perception)

@@ -7,7 +7,7 @@ the gripper, held by friction like any other grasp.
 from __future__ import annotations
 
 from robosubtask_env import predicates as P
-from robosubtask_env.task import Region, TaskSpec
+from robosubtask_env.task import Binding, Region, TaskSpec
 from robosubtask_env.tasks.common import grasped, retracted
 
 #: Cleaning succeeds when at least this fraction of the dirt spots was covered by the mop head on the table.
@@ -36,5 +36,6 @@ CLEANING = TaskSpec(
     start_holding="mop",
     dirt_count=8,
     evaluate=evaluate,
+    bindings=(Binding("dirt"), Binding("mop", "dirt"), Binding()),  # reach, wipe, retract
     max_episode_steps=500,
 )

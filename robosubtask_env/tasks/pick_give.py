@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from robosubtask_env import predicates as P
-from robosubtask_env.task import Region, TaskSpec
+from robosubtask_env.task import Binding, Region, TaskSpec
 from robosubtask_env.tasks.common import grasped, retracted
 
 
@@ -24,5 +24,7 @@ PICK_GIVE = TaskSpec(
     regions={"object": Region(x=(0.4, 0.6), y=(0.0, 0.25))},
     hand_region=((0.4, 0.5), (-0.42, -0.32), (0.22, 0.3)),
     evaluate=evaluate,
+    # reach, pick, give, retract
+    bindings=(Binding("object", scan=("hand",)), Binding("object"), Binding("object", "hand"), Binding()),
     max_episode_steps=500,
 )

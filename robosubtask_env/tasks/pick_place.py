@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from robosubtask_env.task import Region, TaskSpec
+from robosubtask_env.task import Binding, Region, TaskSpec
 from robosubtask_env.tasks.common import PLACE_RADIUS, grasped, placed, retracted
 
 
@@ -27,5 +27,12 @@ PICK_PLACE = TaskSpec(
         "distractor": Region(x=(0.55, 0.65), y=(-0.15, 0.15)),
     },
     evaluate=evaluate,
+    bindings=(  # reach, pick, move, place, retract
+        Binding("object", scan=("place",)),
+        Binding("object"),
+        Binding("object", "place"),
+        Binding("object", "place"),
+        Binding(),
+    ),
     max_episode_steps=500,
 )

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from robosubtask_env import predicates as P
 from robosubtask_env.catalog import BOTTLE_SHAPE, CUP_SHAPE
-from robosubtask_env.task import Region, TaskSpec
+from robosubtask_env.task import Binding, Region, TaskSpec
 from robosubtask_env.tasks.common import PLACE_RADIUS, grasped, placed, retracted
 
 #: A pour succeeds when at least this fraction of the particles ends in the cup ...
@@ -50,6 +50,15 @@ PICK_POUR = TaskSpec(
         "distractor": Region(x=(0.57, 0.63), y=(-0.2, 0.1)),  # beyond the cup, clear of the side approach
     },
     evaluate=evaluate,
+    bindings=(  # reach, pick, move, pour, move, place, retract
+        Binding("source", scan=("target", "place", "distractor")),
+        Binding("source"),
+        Binding("source", "target"),
+        Binding("source", "target"),
+        Binding("source", "place"),
+        Binding("source", "place"),
+        Binding(),
+    ),
     particles=20,
     max_episode_steps=800,
 )

@@ -16,6 +16,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
+from robosubtask_env.task import Binding  # the roles of a step: the task's data, used by every skill
 from skills.primitives.memory import ObjectEstimate, SkillMemory
 
 __all__ = [
@@ -39,19 +40,6 @@ class SkillFailure(RuntimeError):
 
 class StepBudgetExceeded(SkillFailure):
     """The skill (or the episode) ran out of control steps."""
-
-
-@dataclass(frozen=True)
-class Binding:
-    """The objects a plan step acts on: the manipulated ``object`` role and an optional ``target`` role.
-
-    ``scan`` lists static roles a step locates first, while the gripper is still empty (a held object would
-    hide part of them from the wrist camera); later steps reuse those estimates.
-    """
-
-    object: str | None = None
-    target: str | None = None
-    scan: tuple[str, ...] = ()
 
 
 @dataclass
