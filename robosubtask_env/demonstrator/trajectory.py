@@ -14,22 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from robosubtask_env.interpolation import minimum_jerk
+from robosubtask_env.interpolation import minimum_jerk, slerp
 from robosubtask_env.subtasks import SUBTASKS
-
-
-def slerp(q0: np.ndarray, q1: np.ndarray, u: float) -> np.ndarray:
-    """Spherical interpolation between unit quaternions (w, x, y, z), shortest arc."""
-    q0 = np.asarray(q0, dtype=float)
-    q1 = np.asarray(q1, dtype=float)
-    dot = float(np.dot(q0, q1))
-    if dot < 0.0:
-        q1, dot = -q1, -dot
-    if dot > 0.9995:
-        q = q0 + u * (q1 - q0)
-        return q / np.linalg.norm(q)
-    theta = np.arccos(dot)
-    return (np.sin((1 - u) * theta) * q0 + np.sin(u * theta) * q1) / np.sin(theta)
 
 
 class NaturalSpline:
