@@ -69,14 +69,14 @@ def _probe_mjcf() -> dict[str, str]:
         facts["attach a scene part with mocap markers"] = "works"
     except ValueError as err:
         facts["attach a scene part with mocap markers"] = f"fails: {str(err).splitlines()[0]}"
-    # The arm attached after the task's free objects: is its `home` keyframe still the arm's home posture?
+    # The arm attached after the task's free objects: is its `ready` keyframe still the arm's ready posture?
     objects = mjcf.from_xml_string(compose_scene(TASKS["pick_place"], with_robot=False).to_xml())
     objects.attach(mjcf.from_path(str(gen3.GEN3_XML)))
     model = mujoco.MjModel.from_xml_string(objects.to_xml_string(), objects.get_assets())
     arm_q = model.key(0).qpos[gen3.arm_qpos_indices(model, prefix="kinova_gen3/")]
-    home = gen3.load_gen3_model().key("home").qpos[:7]
+    ready = gen3.load_gen3_model().key("ready").qpos[:7]
     facts["arm keyframe when attached after free objects"] = (
-        "correct" if np.allclose(arm_q, home) else f"wrong (arm joints get {np.round(arm_q, 2).tolist()})"
+        "correct" if np.allclose(arm_q, ready) else f"wrong (arm joints get {np.round(arm_q, 2).tolist()})"
     )
     return facts
 

@@ -55,7 +55,7 @@ def scripted_abs(out: Path) -> None:
     env = gym.make("RoboSubtask/PickPlace-v0", action_mode="ee_abs", render_mode="rgb_array")
     obs, info = env.reset(seed=2)
     bottle = obs["objects"]["object"][:3]  # the object's pose: position then quaternion (simulator state)
-    down = obs["robot"]["ee_quat"]  # keep the tool orientation of the home pose (pointing down)
+    down = obs["robot"]["ee_quat"]  # keep the tool orientation of the ready pose (pointing down)
     for t in range(90):
         height = 0.15 if t < 40 else 0.05  # above the bottle, then down around it
         gripper = 0.0 if t < 65 else 1.0  # close once the fingers surround it

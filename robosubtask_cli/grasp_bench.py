@@ -6,7 +6,7 @@ and a pour roll (the tool rolled 90 deg about world x at 60 deg/s and back). The
 tracked in the pinch-site frame; its drift from where it sat right after the gripper closed is the slip.
 Creep is the slip gained during the transport divided by the transport's duration.
 
-Fixed box: the arm alone at ``home`` closes on a box welded to the world between its pads. The left pad's
+Fixed box: the arm alone at ``ready`` closes on a box welded to the world between its pads. The left pad's
 normal force and the finger joints are sampled every physics step; the window that counts starts
 :data:`STEADY_AFTER` s after the first touch.
 """
@@ -123,12 +123,12 @@ def measure_slip(kind: str, seed: int) -> SlipResult:
 
 
 def _fixed_box_scene(width: float) -> tuple[mujoco.MjModel, mujoco.MjData]:
-    """The arm at ``home`` with a box of ``width`` (along the closing axis) welded to the world at the pinch
+    """The arm at ``ready`` with a box of ``width`` (along the closing axis) welded to the world at the pinch
     site: a body without joints, so it cannot move at all."""
     spec = gen3.load_gen3_spec()
     probe = spec.compile()
     probe_data = mujoco.MjData(probe)
-    gen3.apply_keyframe(probe, probe_data, "home")
+    gen3.apply_keyframe(probe, probe_data, "ready")
     site = probe_data.site(gen3.PINCH_SITE)
     quat = np.empty(4)
     mujoco.mju_mat2Quat(quat, site.xmat)
@@ -136,7 +136,7 @@ def _fixed_box_scene(width: float) -> tuple[mujoco.MjModel, mujoco.MjData]:
     box.add_geom(name="fixed_box", type=mujoco.mjtGeom.mjGEOM_BOX, size=[width / 2, 0.015, 0.015])
     model = spec.compile()
     data = mujoco.MjData(model)
-    gen3.apply_keyframe(model, data, "home")
+    gen3.apply_keyframe(model, data, "ready")
     return model, data
 
 
@@ -186,10 +186,10 @@ def squeeze_fixed_box(width: float) -> FixedBoxResult:
 
 
 def close_time(target: float = 0.001) -> float:
-    """Seconds from fully open to an opening of ``target`` (m) closing on nothing (arm at home)."""
+    """Seconds from fully open to an opening of ``target`` (m) closing on nothing (arm at the ready pose)."""
     model = gen3.load_gen3_model()
     data = mujoco.MjData(model)
-    gen3.apply_keyframe(model, data, "home")
+    gen3.apply_keyframe(model, data, "ready")
     data.ctrl[model.actuator(gen3.GRIPPER_ACTUATOR).id] = 1.0
     while gen3.gripper_opening(model, data) > target:
         mujoco.mj_step(model, data)

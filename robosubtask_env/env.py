@@ -137,7 +137,7 @@ class RoboSubtaskEnv(gym.Env):
         self.metadata = {**self.metadata, "render_fps": int(round(control_hz))}
         self.ik = ArmIK(self.control_dt)
         self._eq_data0 = self.model.eq_data.copy()
-        self._home_ctrl = self.model.key("home").ctrl.copy()
+        self._ready_ctrl = self.model.key("ready").ctrl.copy()
         self._receiver = self._make_receiver()
         self._dirt = self._make_dirt_tracker()
         self._dirt_discs = np.array(
@@ -223,7 +223,7 @@ class RoboSubtaskEnv(gym.Env):
         super().reset(seed=seed)
         self.model.eq_data[:] = self._eq_data0
         mujoco.mj_resetData(self.model, self.data)
-        gen3.apply_keyframe(self.model, self.data, "home")
+        gen3.apply_keyframe(self.model, self.data, "ready")
         self._layout = sample_layout(self.spec_task, self.np_random)
         apply_layout(self.model, self.data, self.index, self._layout, self.np_random)
         self._apply_variation(options)
@@ -284,7 +284,7 @@ class RoboSubtaskEnv(gym.Env):
         if not health.ok:
             # Restore a consistent state so observations stay finite; the episode is over.
             mujoco.mj_resetData(self.model, self.data)
-            gen3.apply_keyframe(self.model, self.data, "home")
+            gen3.apply_keyframe(self.model, self.data, "ready")
         info = self._info(health)
         terminated = bool(info["success"]) and health.ok
         return self._observation(), float(info["success"]), terminated, not health.ok, info

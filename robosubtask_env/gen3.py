@@ -4,7 +4,7 @@ The MJCF (``assets/kinova_gen3/gen3.xml``, installed as ``robosubtask_env.assets
 at :data:`BASE_BODY` with joints ``joint_1`` ... ``joint_7`` in the Kortex API angle convention (zero = arm
 straight up), position actuators ``actuator_1`` ... ``actuator_7``, one gripper actuator ``gripper``
 (ctrl 0 = open 85 mm, 1 = closed), the tool centre point site :data:`PINCH_SITE`, the tool interface site
-:data:`FLANGE_SITE` and the wrist camera :data:`WRIST_CAMERA`; keyframes ``home`` and ``retract``.
+:data:`FLANGE_SITE` and the wrist camera :data:`WRIST_CAMERA`; keyframes ``ready`` and ``retract``.
 
 Composing a scene (MuJoCo 4.0.1 MjSpec)::
 
@@ -14,7 +14,7 @@ Composing a scene (MuJoCo 4.0.1 MjSpec)::
     # MuJoCo's own call, which attach_gen3 wraps (with a non-empty prefix):
     # scene.worldbody.add_frame(pos=[0, 0, 0.75]).attach_body(load_gen3_spec().body("gen3_base"), "gen3/", "")
 
-Attaching copies the arm's keyframes (``home``/``retract``, prefixed), padding them with the scene's default
+Attaching copies the arm's keyframes (``ready``/``retract``, prefixed), padding them with the scene's default
 qpos for other bodies. :func:`attach_gen3` also copies the arm's ``<option>`` (timestep, integrator, cone,
 impratio) that friction grasps rely on, unless asked not to. Attached by hand with an empty prefix, MuJoCo
 4.0.1 warns on every compile and appends to ``MUJOCO_LOG.TXT``; :func:`attach_gen3` avoids that. Its
@@ -94,7 +94,7 @@ BASE_BODY: Final[str] = "gen3_base"
 #: Gripper body; its frame is the tool interface frame.
 GRIPPER_BODY: Final[str] = "gripper_base"
 #: Keyframes defined in the MJCF.
-KEYFRAMES: Final[tuple[str, ...]] = ("home", "retract")
+KEYFRAMES: Final[tuple[str, ...]] = ("ready", "retract")
 #: Gripper stroke (m): distance between the pads when fully open.
 GRIPPER_STROKE: Final[float] = 0.085
 

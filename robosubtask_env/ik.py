@@ -3,7 +3,7 @@
 The solver works on the arm alone (:func:`robosubtask_env.gen3.load_gen3_model`, base at its origin), so the
 scene's free objects never enter the QP. Targets are given in the arm's base frame. Each call to
 :meth:`ArmIK.solve` takes one step of length ``dt`` from the current reference configuration with a
-:class:`mink.FrameTask` on the pinch site, a low-weight :class:`mink.PostureTask` towards the ``home`` posture
+:class:`mink.FrameTask` on the pinch site, a low-weight :class:`mink.PostureTask` towards the ``ready`` posture
 (it settles the redundant elbow), and joint position and velocity limits, so the joint targets it returns
 never move faster than the Gen3's published joint speeds.
 """
@@ -38,7 +38,7 @@ class ArmIK:
         self.model = gen3.load_gen3_model()
         self.dt = float(dt)
         self.configuration = mink.Configuration(self.model)
-        self.configuration.update_from_keyframe("home")
+        self.configuration.update_from_keyframe("ready")
         self.arm_qpos = gen3.arm_qpos_indices(self.model)
         self.frame_task = mink.FrameTask(
             frame_name=gen3.PINCH_SITE,

@@ -208,10 +208,10 @@ class SceneIndex(TaskIds):
     robot_geoms: np.ndarray
     gripper_geoms: np.ndarray
     table_geom: int
-    home_q: np.ndarray = field(default_factory=lambda: np.zeros(7))
+    ready_q: np.ndarray = field(default_factory=lambda: np.zeros(7))
     retract_q: np.ndarray = field(default_factory=lambda: np.zeros(7))
-    home_pinch_pos: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    home_pinch_mat: np.ndarray = field(default_factory=lambda: np.eye(3))
+    ready_pinch_pos: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    ready_pinch_mat: np.ndarray = field(default_factory=lambda: np.eye(3))
 
     @classmethod
     def build(cls, model: mujoco.MjModel, spec: TaskSpec) -> SceneIndex:
@@ -242,13 +242,13 @@ class SceneIndex(TaskIds):
             table_geom=model.geom("table_top").id,
             **TaskIds.resolve(model, spec),
         )
-        index.home_q = model.key("home").qpos[index.arm_qpos].copy()
+        index.ready_q = model.key("ready").qpos[index.arm_qpos].copy()
         index.retract_q = model.key("retract").qpos[index.arm_qpos].copy()
         scratch = mujoco.MjData(model)
-        scratch.qpos[:] = model.key("home").qpos
+        scratch.qpos[:] = model.key("ready").qpos
         mujoco.mj_kinematics(model, scratch)
-        index.home_pinch_pos = scratch.site_xpos[index.pinch_site].copy()
-        index.home_pinch_mat = scratch.site_xmat[index.pinch_site].reshape(3, 3).copy()
+        index.ready_pinch_pos = scratch.site_xpos[index.pinch_site].copy()
+        index.ready_pinch_mat = scratch.site_xmat[index.pinch_site].reshape(3, 3).copy()
         return index
 
 

@@ -10,7 +10,7 @@ from robosubtask_env.catalog import get_kind
 from robosubtask_env.env import RoboSubtaskEnv
 from robosubtask_env.interpolation import slerp
 
-HOME_POS = np.array([0.497, 0.0013, 0.301])
+READY_POS = np.array([0.497, 0.0013, 0.301])
 
 
 def quat_from_matrix(rot) -> np.ndarray:
@@ -22,7 +22,7 @@ def quat_from_matrix(rot) -> np.ndarray:
 def top_down(yaw: float = 0.0) -> np.ndarray:
     """Tool pointing down, closing axis along world (cos yaw', sin yaw') with yaw' = yaw + 90 deg.
 
-    The parallel gripper is symmetric, so ``yaw`` is folded into [-90, 90) deg, the half nearest ``home``.
+    The parallel gripper is symmetric, so ``yaw`` is folded into [-90, 90) deg, the half nearest ``ready``.
     """
     yaw = (yaw + np.pi / 2) % np.pi - np.pi / 2
     c, s = np.cos(yaw), np.sin(yaw)
@@ -73,9 +73,11 @@ def move(
     return obs, info
 
 
-def go_home(env: RoboSubtaskEnv, gripper: float = 0.0):
-    move(env, HOME_POS, top_down(0.0), gripper, min_steps=20, max_steps=150, tol=0.002)
-    return move(env, HOME_POS, top_down(0.0), gripper, min_steps=10, max_steps=10, speed=None)  # come to rest
+def go_ready(env: RoboSubtaskEnv, gripper: float = 0.0):
+    move(env, READY_POS, top_down(0.0), gripper, min_steps=20, max_steps=150, tol=0.002)
+    return move(
+        env, READY_POS, top_down(0.0), gripper, min_steps=10, max_steps=10, speed=None
+    )  # come to rest
 
 
 def grasp_point_in_gripper(env: RoboSubtaskEnv, role: str, height: float) -> np.ndarray:
@@ -123,7 +125,7 @@ def wipe(env: RoboSubtaskEnv, obs, press: float) -> dict:
         _, info = move(env, [centre[0] + dx, centre[1] + 0.12, height], quat, 1.0, max_steps=25)
         move(env, [centre[0] + dx, centre[1] + 0.12, height + 0.03], quat, 1.0, max_steps=20)
     move(env, [centre[0], centre[1], height + 0.1], quat, 1.0, min_steps=10)
-    _, info = go_home(env, gripper=1.0)
+    _, info = go_ready(env, gripper=1.0)
     return info
 
 

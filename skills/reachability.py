@@ -8,7 +8,7 @@ optionally with an orientation (quaternion w, x, y, z). :meth:`ReachabilityCheck
    below it: unreachable, no IK needed;
 2. farther from the shoulder (joint 2's height on joint 1's axis) than the chain's length to the pinch site:
    unreachable, no IK needed;
-3. otherwise damped least-squares IK from the ``home`` posture and a few seeded random postures inside the
+3. otherwise damped least-squares IK from the ``ready`` posture and a few seeded random postures inside the
    joint limits (each step projected back into them). The goal is reachable if one run ends within the
    tolerances with the wrist and flange above the work surface; the result carries the residual and the joints.
 
@@ -42,7 +42,7 @@ TABLE_TOP_Z: Final[float] = 0.0
 #: A goal counts as reached within these residuals (m, rad).
 POSITION_TOLERANCE: Final[float] = 1e-3
 ORIENTATION_TOLERANCE: Final[float] = 1e-2
-#: IK: random seeds besides ``home``, iterations per seed, damping, and the largest joint step (rad) per iteration.
+#: IK: random seeds besides ``ready``, iterations per seed, damping, and the largest joint step (rad) per iteration.
 N_RANDOM_SEEDS: Final[int] = 8
 MAX_ITERATIONS: Final[int] = 100
 DAMPING: Final[float] = 1e-4
@@ -121,7 +121,7 @@ class ReachabilityChecker:
     Args:
         base_pos, base_quat: the arm's base pose in the world (default: the task scenes').
         surface_z: world height of the work surface (goals and the wrist must stay above it); ``None``: none.
-        n_random_seeds: random IK seeds besides ``home``; ``seed`` makes them reproducible.
+        n_random_seeds: random IK seeds besides ``ready``; ``seed`` makes them reproducible.
     """
 
     def __init__(
@@ -146,11 +146,11 @@ class ReachabilityChecker:
         self.base_pos = np.asarray(base_pos, dtype=float)
         self.base_rot = _quat_matrix(Pose(np.zeros(3), np.asarray(base_quat, dtype=float)).quat)
         self.surface_z = surface_z
-        home = full.referenceConfigurations["home"][
+        ready = full.referenceConfigurations["ready"][
             [full.idx_qs[full.getJointId(n)] for n in gen3.JOINT_NAMES]
         ]
         rng = np.random.default_rng(seed)
-        self.seeds = [home, *rng.uniform(self.lower, self.upper, size=(n_random_seeds, self.model.nq))]
+        self.seeds = [ready, *rng.uniform(self.lower, self.upper, size=(n_random_seeds, self.model.nq))]
         self.shoulder, self.reach = self._shoulder_and_reach()
         #: The pinch site in the flange frame (both on the last link: constant).
         self._pinch_in_flange = self.data.oMf[self.flange].actInv(self.data.oMf[self.pinch])

@@ -95,8 +95,8 @@ def test_time_limit_ends_with_discount_one_and_next_step_restarts():
 
 
 def _pinch_lowered(index, model, data) -> dict[str, float | bool]:
-    """Success rule of a reach-down task: the pinch site 4 cm below its home height."""
-    drop = float(index.home_pinch_pos[2] - data.site_xpos[index.pinch_site][2])
+    """Success rule of a reach-down task: the pinch site 4 cm below its ready height."""
+    drop = float(index.ready_pinch_pos[2] - data.site_xpos[index.pinch_site][2])
     return {"drop": drop, "success": drop > 0.04}
 
 

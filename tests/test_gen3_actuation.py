@@ -28,7 +28,7 @@ def arm():
 
 
 def _settle_at(model: mujoco.MjModel, data: mujoco.MjData, q: np.ndarray, seconds: float = 0.6) -> None:
-    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("ready").id)
     data.qpos[:7] = q
     data.ctrl[:7] = q
     for _ in range(int(seconds / DT)):
@@ -100,8 +100,8 @@ def test_keyframes_hold_still(arm, keyframe):
 def test_step_response_without_oscillation(arm):
     model, data = arm
     rng = np.random.default_rng(7)
-    home = model.key("home").qpos[:7]
-    starts = [home] + [home + rng.uniform(-0.6, 0.6, 7) for _ in range(3)]
+    ready = model.key("ready").qpos[:7]
+    starts = [ready] + [ready + rng.uniform(-0.6, 0.6, 7) for _ in range(3)]
     step = 0.05
     for q0 in starts:
         _settle_at(model, data, q0)
@@ -126,21 +126,21 @@ def test_step_response_without_oscillation(arm):
 
 def test_smooth_trajectory_tracking(arm):
     model, data = arm
-    home = model.key("home").qpos[:7]
-    _settle_at(model, data, home)
+    ready = model.key("ready").qpos[:7]
+    _settle_at(model, data, ready)
     amplitude, freq = 0.3, 0.5  # peak speed 0.94 rad/s, inside every joint's velocity limit
     assert amplitude * 2 * np.pi * freq < gen3.VELOCITY_LIMITS.min()
     errors = []
     for k in range(int(3.0 / DT)):
         t = (k + 1) * DT
-        data.ctrl[:7] = home + amplitude * np.sin(2 * np.pi * freq * t)
+        data.ctrl[:7] = ready + amplitude * np.sin(2 * np.pi * freq * t)
         mujoco.mj_step(model, data)
         errors.append(data.qpos[:7] - data.ctrl[:7])
     errors = np.abs(np.array(errors))
     # A PD servo lags by about kv/kp * speed: 0.05 s * 0.94 rad/s = 0.047 rad.
     assert errors.max() < 0.06
     assert np.all(np.isfinite(data.qpos))
-    data.ctrl[:7] = home
+    data.ctrl[:7] = ready
     for _ in range(int(1.0 / DT)):
         mujoco.mj_step(model, data)
-    assert np.abs(data.qpos[:7] - home).max() < 1e-3
+    assert np.abs(data.qpos[:7] - ready).max() < 1e-3

@@ -23,7 +23,7 @@ PREFIX = "gen3/"  # the grasp scene attaches the arm with a prefix, as a compose
 def arm():
     model = gen3.load_gen3_model()
     data = mujoco.MjData(model)
-    gen3.apply_keyframe(model, data, "home")
+    gen3.apply_keyframe(model, data, "ready")
     return model, data
 
 
@@ -76,13 +76,13 @@ def test_intermediate_command_is_proportional(arm):
 def _grasp_scene(
     box_size: float = 0.05, box_mass: float = 0.2, offset: float = 0.0
 ) -> tuple[mujoco.MjModel, mujoco.MjData]:
-    """The arm (attached with MjSpec) at home, a free box between the open pads, resting on a support.
+    """The arm (attached with MjSpec) at the ready pose, a free box between the open pads, resting on a support.
 
     ``offset`` shifts the box from the pad centre towards the left pad (m).
     """
     probe = gen3.load_gen3_model()
     probe_data = mujoco.MjData(probe)
-    gen3.apply_keyframe(probe, probe_data, "home")
+    gen3.apply_keyframe(probe, probe_data, "ready")
     site = probe_data.site(gen3.PINCH_SITE)
     pinch = site.xpos.copy()
     box_pos = pinch + offset * site.xmat.reshape(3, 3)[:, 0]
@@ -103,7 +103,7 @@ def _grasp_scene(
     )
     model = scene.compile()
     data = mujoco.MjData(model)
-    gen3.apply_keyframe(model, data, "home", prefix=PREFIX)
+    gen3.apply_keyframe(model, data, "ready", prefix=PREFIX)
     return model, data
 
 
@@ -117,7 +117,7 @@ def test_friction_grasp_holds_box_during_fast_motion():
     assert model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC  # copied from the arm's <option>
     gripper = model.actuator(PREFIX + gen3.GRIPPER_ACTUATOR).id
     arm_act = [model.actuator(PREFIX + name).id for name in gen3.ACTUATOR_NAMES]
-    home = data.ctrl[arm_act].copy()
+    ready = data.ctrl[arm_act].copy()
     data.ctrl[gripper] = 1.0
     for _ in range(int(0.8 / DT)):
         mujoco.mj_step(model, data)
@@ -143,7 +143,7 @@ def test_friction_grasp_holds_box_during_fast_motion():
     for k in range(int(duration / DT)):
         t = (k + 1) * DT
         ramp = min(t / 0.5, 1.0)
-        target = home.copy()
+        target = ready.copy()
         target[0] += 0.4 * np.sin(np.pi * t)
         target[1] -= 0.35 * ramp
         target[5] -= 0.35 * ramp

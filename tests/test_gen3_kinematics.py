@@ -93,18 +93,18 @@ def test_pinocchio_parses_same_mjcf_and_agrees(mj):
     assert worst_vs_dh < 1e-3
 
 
-def test_home_keyframe_is_a_ready_pose(mj):
+def test_ready_keyframe_is_a_tool_down_pose(mj):
     model, data = mj
-    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("ready").id)
     mujoco.mj_forward(model, data)
     pinch = data.site(gen3.PINCH_SITE)
     assert 0.45 <= pinch.xpos[0] <= 0.55
     assert abs(pinch.xpos[1]) < 0.05
     assert 0.25 <= pinch.xpos[2] <= 0.35
     approach = pinch.xmat.reshape(3, 3)[:, 2]
-    assert approach[2] < -0.99, "tool should point down at home"
+    assert approach[2] < -0.99, "tool should point down at the ready pose"
     assert gen3.gripper_opening(model, data) == pytest.approx(gen3.GRIPPER_STROKE, abs=1e-6)
-    assert data.ncon == 0, "home pose must be free of self-collision"
+    assert data.ncon == 0, "ready pose must be free of self-collision"
 
 
 def test_retract_keyframe_is_folded_and_collision_free(mj):
@@ -112,10 +112,10 @@ def test_retract_keyframe_is_folded_and_collision_free(mj):
     mujoco.mj_resetDataKeyframe(model, data, model.key("retract").id)
     mujoco.mj_forward(model, data)
     pinch = data.site(gen3.PINCH_SITE).xpos
-    home_q = model.key("home").qpos[:7]
+    ready_q = model.key("ready").qpos[:7]
     assert np.linalg.norm(pinch[:2]) < 0.25, "retract keeps the tool close to the base"
     assert data.ncon == 0
-    assert not np.allclose(model.key("retract").qpos[:7], home_q)
+    assert not np.allclose(model.key("retract").qpos[:7], ready_q)
 
 
 def test_wrist_camera_looks_along_tool_axis(mj):
@@ -134,7 +134,7 @@ def test_wrist_camera_looks_along_tool_axis(mj):
 
 def test_attach_places_arm_and_carries_keyframes_and_option(mj):
     model, data = mj
-    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("ready").id)
     mujoco.mj_kinematics(model, data)
     alone = data.site(gen3.PINCH_SITE).xpos.copy()
 
@@ -148,11 +148,11 @@ def test_attach_places_arm_and_carries_keyframes_and_option(mj):
     scene_data = mujoco.MjData(scene_model)
     assert scene_model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
     assert scene_model.opt.impratio == pytest.approx(10.0)
-    gen3.apply_keyframe(scene_model, scene_data, "home", prefix="r/")
+    gen3.apply_keyframe(scene_model, scene_data, "ready", prefix="r/")
     expected = np.array([0.1 - alone[1], 0.2 + alone[0], 0.75 + alone[2]])
     np.testing.assert_allclose(scene_data.site("r/" + gen3.PINCH_SITE).xpos, expected, atol=1e-9)
     np.testing.assert_allclose(scene_data.body("other").xpos, [2.0, 0.0, 0.5])
-    assert scene_model.key("r/home").id >= 0
+    assert scene_model.key("r/ready").id >= 0
 
 
 def test_loader_rejects_bad_input():

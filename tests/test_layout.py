@@ -34,7 +34,7 @@ def test_layouts_are_seeded_and_never_overlap(name: str) -> None:
 
 
 def solve(ik: ArmIK, pos: np.ndarray, quat: np.ndarray, steps: int = 80) -> float:
-    ik.reset(gen3.load_gen3_model().key("home").qpos[:7])
+    ik.reset(gen3.load_gen3_model().key("ready").qpos[:7])
     for _ in range(steps):
         ik.solve(pos, quat)
     reached, _ = ik.pinch_pose()

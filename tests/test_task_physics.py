@@ -8,7 +8,7 @@ import pytest
 from robosubtask_cli.grasp_bench import GRASP_OBJECTS, measure_slip
 from robosubtask_env.catalog import get_kind
 from robosubtask_env.env import RoboSubtaskEnv
-from robosubtask_env.scripted import go_home, grasp_point_in_gripper, move, pick, pour, wipe
+from robosubtask_env.scripted import go_ready, grasp_point_in_gripper, move, pick, pour, wipe
 
 
 @pytest.mark.parametrize(
@@ -118,6 +118,6 @@ def test_hand_over_to_the_human() -> None:
     obs, info = move(env, obs["robot"]["ee_pos"], quat, 0.0, min_steps=15, max_steps=15)
     back = obs["robot"]["ee_pos"] + [0.0, 0.12, 0.05]
     move(env, back, quat, 0.0, min_steps=10)
-    _, info = go_home(env)
+    _, info = go_ready(env)
     assert info["held_by_human"] and info["retracted"] and info["success"], info
     assert env.data.xpos[env.index.bodies["object"]][2] > 0.15  # still in the air, in the human's hand

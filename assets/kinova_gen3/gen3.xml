@@ -209,8 +209,9 @@
   </actuator>
 
   <keyframe>
-    <!-- home: pinch_site 0.497 m in front of the base, 0.301 m above it, tool pointing down. -->
-    <key name="home" qpos="0 0.47 3.1416 -1.33 0 -1.34 1.5708 0 0" ctrl="0 0.47 3.1416 -1.33 0 -1.34 1.5708 0"/>
+    <!-- ready: the project's own pose over the table, not Kortex's Home (which points the tool forward):
+         pinch_site 0.497 m in front of the base, 0.301 m above it, tool pointing down. -->
+    <key name="ready" qpos="0 0.47 3.1416 -1.33 0 -1.34 1.5708 0 0" ctrl="0 0.47 3.1416 -1.33 0 -1.34 1.5708 0"/>
     <!-- retract: the Kortex "Retract" pose (0, 340, 180, 214, 0, 310, 90 deg). -->
     <key name="retract" qpos="0 -0.35 3.14 -2.54 0 -0.87 1.57 0 0" ctrl="0 -0.35 3.14 -2.54 0 -0.87 1.57 0"/>
   </keyframe>

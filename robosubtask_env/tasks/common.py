@@ -14,9 +14,9 @@ REST_SPEED = 0.05
 
 
 def retracted(index: SceneIndex, data: mujoco.MjData) -> bool:
-    """The tool is back at its ``home`` pose (2 cm, 10 deg) and the arm nearly still."""
+    """The tool is back at its ``ready`` pose (2 cm, 10 deg) and the arm nearly still."""
     return P.at_pinch_pose(
-        data, index.pinch_site, index.home_pinch_pos, index.home_pinch_mat, data.qvel[index.arm_dof]
+        data, index.pinch_site, index.ready_pinch_pos, index.ready_pinch_mat, data.qvel[index.arm_dof]
     )
 
 
