@@ -27,6 +27,9 @@ COMMAND_MODULES: tuple[str, ...] = (
     "robosubtask_cli.recipe",
     "robosubtask_cli.run_commands",
     "robosubtask_cli.benchmark_commands",
+    "robosubtask_cli.mjcf_commands",
+    "robosubtask_cli.reachability_commands",
+    "robosubtask_cli.scale_out_commands",
 )
 
 

@@ -3,6 +3,7 @@
 from robosubtask_io.atomic import (
     PARTIAL_GLOB,
     atomic_path,
+    check_parent_folder,
     partial_name,
     save_npy,
     write_bytes,
@@ -16,6 +17,7 @@ __all__ = [
     "PARTIAL_GLOB",
     "FolderInUseError",
     "atomic_path",
+    "check_parent_folder",
     "folder_lock",
     "partial_name",
     "remove_partials",

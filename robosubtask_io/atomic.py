@@ -79,9 +79,20 @@ def write_json(
     path = Path(path)
     if make_parents:
         path.parent.mkdir(parents=True, exist_ok=True)
-    elif not path.parent.is_dir():
-        raise FileNotFoundError(f"folder for the JSON file does not exist: {path.parent}")
+    else:
+        check_parent_folder(path, "the JSON file")
     return write_text(path, json.dumps(data, indent=indent, **dumps))
+
+
+def check_parent_folder(path: str | os.PathLike[str], what: str) -> None:
+    """Fail early, before a long run, if the folder that is to hold ``path`` does not exist.
+
+    Raises:
+        FileNotFoundError: ``folder for WHAT does not exist: FOLDER``.
+    """
+    folder = Path(path).resolve().parent
+    if not folder.is_dir():
+        raise FileNotFoundError(f"folder for {what} does not exist: {folder}")
 
 
 def save_npy(path: str | os.PathLike[str], array: np.ndarray) -> Path:
