@@ -10,16 +10,17 @@ angular velocity ``omega`` (world frame), ``eta = tau * omega`` and the rotation
     tau * eta' = K e(g, q) - D eta - K e(g, q0) s + K f(s)
     tau * q'   = 1/2 eta * q                 (integrated exactly over a step: q <- exp(h omega / 2) * q)
 
-Quaternions are ``(w, x, y, z)``, MuJoCo's order. The demonstration's angular velocities, when not given,
+Quaternions are ``(w, x, y, z)``, MuJoCo's order; their products, conjugates, logarithms and exponentials are
+MuJoCo's ``mju_*`` functions. The demonstration's angular velocities, when not given,
 come from the relative rotations of consecutive samples; accelerations by finite differences.
 Errors are taken on the shortest arc (rotation angle <= pi).
 """
 
 from __future__ import annotations
 
-import math
 from typing import ClassVar
 
+import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -28,61 +29,57 @@ from skills.dmp_core import DMPBase, as_trajectory
 __all__ = ["OrientationDMP", "quat_conjugate", "quat_from_rotvec", "quat_multiply", "quat_to_rotvec"]
 
 
+def _floats(values: ArrayLike) -> NDArray[np.float64]:
+    return np.ascontiguousarray(values, dtype=float)  # MuJoCo's functions take contiguous float64 arrays
+
+
+def _rowwise(function, size: int, *arrays: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Apply a MuJoCo ``mju_*(out, *rows)`` function to every row of the broadcast ``arrays``; ``size`` is
+    the length of one result (4 for a quaternion, 3 for a rotation vector)."""
+    if all(a.ndim == 1 for a in arrays):  # the integrator's single quaternions: no broadcasting
+        out = np.empty(size)
+        function(out, *arrays)
+        return out
+    lead = np.broadcast_shapes(*(a.shape[:-1] for a in arrays))
+    rows = [
+        np.ascontiguousarray(np.broadcast_to(a, (*lead, a.shape[-1]))).reshape(-1, a.shape[-1])
+        for a in arrays
+    ]
+    out = np.empty((len(rows[0]), size))
+    for i, row in enumerate(zip(*rows, strict=True)):
+        function(out[i], *row)
+    return out.reshape(*lead, size)
+
+
 def quat_multiply(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
-    """Hamilton product ``a * b`` of ``(w, x, y, z)`` quaternions (broadcasts over leading axes)."""
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    if a.shape == b.shape == (4,):  # fast path for the integrator's single quaternions
-        w1, x1, y1, z1 = a.tolist()
-        w2, x2, y2, z2 = b.tolist()
-        return np.array(
-            [
-                w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-                w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-                w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-            ]
-        )
-    aw, av = a[..., :1], a[..., 1:]
-    bw, bv = b[..., :1], b[..., 1:]
-    w = aw * bw - np.sum(av * bv, axis=-1, keepdims=True)
-    v = aw * bv + bw * av + np.cross(av, bv)
-    return np.concatenate([w, v], axis=-1)
+    """Hamilton product ``a * b`` of ``(w, x, y, z)`` quaternions (``mju_mulQuat``; broadcasts over leading
+    axes)."""
+    return _rowwise(mujoco.mju_mulQuat, 4, _floats(a), _floats(b))
 
 
 def quat_conjugate(q: ArrayLike) -> NDArray[np.float64]:
-    """Conjugate (the inverse of a unit quaternion)."""
-    q = np.asarray(q, dtype=float)
-    return np.concatenate([q[..., :1], -q[..., 1:]], axis=-1)
+    """Conjugate (the inverse of a unit quaternion; ``mju_negQuat``)."""
+    return _rowwise(mujoco.mju_negQuat, 4, _floats(q))
+
+
+def _log(out: NDArray[np.float64], q: NDArray[np.float64]) -> None:
+    mujoco.mju_quat2Vel(out, q, 1.0)  # the rotation in unit time: axis times angle, the angle wrapped to pi
 
 
 def quat_to_rotvec(q: ArrayLike) -> NDArray[np.float64]:
-    """Rotation vector (axis times angle, angle in ``[0, pi]``) of a unit quaternion, ``2 log(q)``."""
-    q = np.asarray(q, dtype=float)
-    if q.shape == (4,):
-        w, x, y, z = q.tolist() if q[0] >= 0 else (-q).tolist()
-        n = math.sqrt(x * x + y * y + z * z)
-        k = 2.0 / max(w, 1e-300) if n < 1e-8 else 2.0 * math.atan2(n, w) / n
-        return np.array([k * x, k * y, k * z])
-    q = np.where(q[..., :1] < 0, -q, q)
-    w, v = q[..., :1], q[..., 1:]
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
-    small = n < 1e-8
-    factor = np.where(small, 2.0 / np.maximum(w, 1e-300), 2.0 * np.arctan2(n, w) / np.where(small, 1.0, n))
-    return factor * v
+    """Rotation vector (axis times angle, angle in ``[0, pi]``) of a unit quaternion, ``2 log(q)``
+    (``mju_quat2Vel`` over unit time)."""
+    return _rowwise(_log, 3, _floats(q))
+
+
+def _exp(out: NDArray[np.float64], r: NDArray[np.float64]) -> None:
+    axis = r.copy()
+    mujoco.mju_axisAngle2Quat(out, axis, mujoco.mju_normalize3(axis))
 
 
 def quat_from_rotvec(r: ArrayLike) -> NDArray[np.float64]:
-    """Unit quaternion of a rotation vector, ``exp(r / 2)``."""
-    r = np.asarray(r, dtype=float)
-    if r.shape == (3,):
-        x, y, z = r.tolist()
-        th = math.sqrt(x * x + y * y + z * z)
-        k = 0.5 - th * th / 48.0 if th < 1e-8 else math.sin(th / 2.0) / th
-        return np.array([math.cos(th / 2.0), k * x, k * y, k * z])
-    theta = np.linalg.norm(r, axis=-1, keepdims=True)
-    small = theta < 1e-8
-    half_sinc = np.where(small, 0.5 - theta**2 / 48.0, np.sin(theta / 2.0) / np.where(small, 1.0, theta))
-    return np.concatenate([np.cos(theta / 2.0), half_sinc * r], axis=-1)
+    """Unit quaternion of a rotation vector, ``exp(r / 2)`` (``mju_axisAngle2Quat``)."""
+    return _rowwise(_exp, 4, _floats(r))
 
 
 def _unit_quaternions(values: ArrayLike, name: str) -> NDArray[np.float64]:

@@ -7,7 +7,7 @@ is as close to world up as possible, scaled down with the horizontal travel when
 demonstration's (so short and vertical moves carry no arc); the DMP is rolled out there from the origin to
 the demonstration's goal and mapped back. Because the Hoffmann/Pastor forcing term is an absolute shape, this keeps the demonstrated
 profile and arc whatever the direction and length of the move. Orientation, when it changes, follows a
-minimum-jerk slerp on the same clock.
+minimum-jerk slerp (:func:`robosubtask_env.interpolation.slerp`) on the same clock.
 """
 
 from __future__ import annotations
@@ -15,9 +15,11 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from skills.demos import minimum_jerk, transport_demo
+from robosubtask_env.interpolation import minimum_jerk, slerp
+from robosubtask_env.placement import yaw_quat
+from skills.demos import transport_demo
 from skills.dmp import CartesianDMP
-from skills.dmp_orientation import quat_conjugate, quat_from_rotvec, quat_multiply, quat_to_rotvec
+from skills.dmp_orientation import quat_conjugate, quat_multiply, quat_to_rotvec
 from skills.primitives.base import ExecutionContext, SkillFailure
 from skills.reachability import reachable
 
@@ -26,7 +28,6 @@ __all__ = [
     "converge",
     "fit_transport_dmp",
     "follow",
-    "slerp",
     "transport_path",
     "transport_to",
     "yaw_rotation",
@@ -69,20 +70,9 @@ def transport_path(
     return start + local[:n] @ frame.T
 
 
-def slerp(q0: NDArray, q1: NDArray, u: float) -> NDArray[np.float64]:
-    """Shortest-arc spherical interpolation of unit quaternions at fraction ``u``."""
-    rel = quat_multiply(q1, quat_conjugate(q0))
-    if rel[0] < 0:
-        rel = -rel
-    q = quat_multiply(quat_from_rotvec(u * quat_to_rotvec(rel)), q0)
-    return q / np.linalg.norm(q)
-
-
 def yaw_rotation(quat: NDArray, yaw: float) -> NDArray[np.float64]:
     """``quat`` turned by ``yaw`` rad about the world z axis."""
-    return quat_multiply(
-        np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]), np.asarray(quat, dtype=float)
-    )
+    return quat_multiply(yaw_quat(yaw), quat)
 
 
 def follow(

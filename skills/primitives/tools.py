@@ -17,11 +17,12 @@ first row, across, back along the second), mapped from its normalised frame onto
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from robosubtask_env.catalog import get_kind
-from skills.demos import minimum_jerk
+from robosubtask_env.interpolation import minimum_jerk
 from skills.dmp import CartesianDMP
 from skills.dmp_orientation import (
     OrientationDMP,
@@ -161,7 +162,9 @@ class Pour(Skill):
 
 
 def _rotate(q: NDArray, v: NDArray) -> NDArray:
-    return quat_multiply(quat_multiply(q, np.concatenate([[0.0], v])), quat_conjugate(q))[1:]
+    out = np.empty(3)
+    mujoco.mju_rotVecQuat(out, v, q)
+    return out
 
 
 class Wipe(Skill):
