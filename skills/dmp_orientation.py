@@ -18,6 +18,7 @@ Errors are taken on the shortest arc (rotation angle <= pi).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import ClassVar
 
 import mujoco
@@ -33,7 +34,7 @@ def _floats(values: ArrayLike) -> NDArray[np.float64]:
     return np.ascontiguousarray(values, dtype=float)  # MuJoCo's functions take contiguous float64 arrays
 
 
-def _rowwise(function, size: int, *arrays: NDArray[np.float64]) -> NDArray[np.float64]:
+def _rowwise(function: Callable[..., None], size: int, *arrays: NDArray[np.float64]) -> NDArray[np.float64]:
     """Apply a MuJoCo ``mju_*(out, *rows)`` function to every row of the broadcast ``arrays``; ``size`` is
     the length of one result (4 for a quaternion, 3 for a rotation vector)."""
     if all(a.ndim == 1 for a in arrays):  # the integrator's single quaternions: no broadcasting

@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from skills.camera_pose import WristCameraPose
+from skills.dmp import CartesianDMP
 from skills.perception import Detection, Frame, SegmentationDetector, WristCamera
 from skills.pixel_detector import ColourDepthDetector
 from skills.primitives.base import ExecutionContext, GoalResolver, SkillFailure
@@ -61,7 +62,7 @@ def _within_patch(found: dict[str, NDArray], radius: float | None) -> dict[str, 
     return {r: p for r, p in found.items() if np.linalg.norm(p[:2] - centre) <= radius + PATCH_MARGIN}
 
 
-def _survey_dmp(ctx: ExecutionContext):
+def _survey_dmp(ctx: ExecutionContext) -> CartesianDMP:
     """The transport DMP of the survey moves, which whoever runs the skills sets (the executor: reach's)."""
     if ctx.memory.survey_dmp is None:
         raise ValueError(
