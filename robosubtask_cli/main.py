@@ -22,6 +22,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "robosubtask_cli.rollout_commands",
     "robosubtask_cli.perception_commands",
     "robosubtask_cli.data_commands",
+    "robosubtask_cli.encoder_commands",
     "robosubtask_cli.imitate_commands",
     "robosubtask_cli.shift_commands",
     "robosubtask_cli.recipe",

@@ -1,18 +1,22 @@
-"""The segmenter checkpoint that ships inside the package, used when a command gets no ``--checkpoint``.
+"""What ships inside the package: the segmenter checkpoint (used when a command gets no ``--checkpoint``)
+and the frame encoder of the ``cnn`` feature extractor.
 
-It is produced by the project's own recipe (``robosubtask make-checkpoint``: generate + features + train;
-docs/segmenter.md gives the commands, sizes and time) and records that recipe, the project version and the
-feature extractor it expects, so loading it with another extractor is a clear error.
+The checkpoint is produced by the project's own recipe (``robosubtask make-checkpoint``: generate + features +
+train; docs/segmenter.md gives the commands, sizes and time) and records that recipe, the project version and
+the feature extractor it expects, so loading it with another extractor is a clear error. The encoder is
+produced by ``robosubtask train-encoder`` on the recipe's training split and records its settings.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["DEFAULT_CHECKPOINT", "default_checkpoint"]
+__all__ = ["DEFAULT_CHECKPOINT", "DEFAULT_ENCODER", "default_checkpoint", "default_encoder"]
 
 #: Where the shipped checkpoint lives (package data of ``segmenter``).
 DEFAULT_CHECKPOINT = Path(__file__).resolve().parent / "weights" / "default.pt"
+#: The frame encoder of the ``cnn`` extractor (package data too; ``robosubtask train-encoder`` made it).
+DEFAULT_ENCODER = Path(__file__).resolve().parent / "weights" / "encoder.pt"
 
 
 def default_checkpoint() -> Path:
@@ -27,3 +31,17 @@ def default_checkpoint() -> Path:
             "rebuild it with `robosubtask make-checkpoint --out segmenter/weights/default.pt`"
         )
     return DEFAULT_CHECKPOINT
+
+
+def default_encoder() -> Path:
+    """Path of the shipped frame encoder (the ``cnn`` extractor's weights).
+
+    Raises:
+        FileNotFoundError: if the installed package lacks it.
+    """
+    if not DEFAULT_ENCODER.is_file():
+        raise FileNotFoundError(
+            f"the shipped frame encoder is missing ({DEFAULT_ENCODER}); pass weights=, or train one with "
+            "`robosubtask train-encoder --data DATA --out segmenter/weights/encoder.pt`"
+        )
+    return DEFAULT_ENCODER
