@@ -57,7 +57,9 @@ def test_names_limits_and_constants(arm):
     np.testing.assert_allclose(gen3.VELOCITY_LIMITS, [1.3963] * 4 + [1.2218] * 3)
     np.testing.assert_allclose(gen3.TORQUE_LIMITS, [39.0] * 4 + [9.0] * 3)
     assert model.opt.timestep == pytest.approx(0.002)
-    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    # Euler since issue 13: implicitfast's implicit servo damping (M + dt kv) disagrees with the M the contact
+    # solver sizes friction with, and held objects slipped 0.86 mm over the standard motion (Euler: 0.38).
+    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER
     assert model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
     assert model.opt.impratio == pytest.approx(10.0)
 
@@ -95,6 +97,26 @@ def test_keyframes_hold_still(arm, keyframe):
         mujoco.mj_step(model, data)
     assert np.abs(data.qpos[:7] - model.key(keyframe).qpos[:7]).max() < 1e-3
     assert data.ncon == 0
+
+
+def test_explicit_servo_damping_is_stable(arm):
+    """Euler integrates the servos' kv explicitly: each step scales a velocity error by 1 - dt M^-1 kv, stable
+    while the largest eigenvalue stays below 2. The 0.2 kg m^2 armature keeps it near 1 (0.1 on J1-J4: 1.99)."""
+    model, data = arm
+    kv = -model.actuator_biasprm[:7, 2]
+    assert np.all(kv > 0), "position servos with velocity feedback"
+    rng = np.random.default_rng(0)
+    lo, hi = gen3.POSITION_LIMITS.T
+    lo, hi = np.where(np.isfinite(lo), lo, -np.pi), np.where(np.isfinite(hi), hi, np.pi)
+    inertia = np.zeros((model.nv, model.nv))
+    worst = 0.0
+    for _ in range(300):
+        data.qpos[:7] = rng.uniform(lo, hi)
+        mujoco.mj_forward(model, data)
+        mujoco.mj_fullM(model, data, inertia)
+        rate = np.linalg.solve(inertia[:7, :7], np.diag(kv)) * model.opt.timestep
+        worst = max(worst, float(np.abs(np.linalg.eigvals(rate)).max()))
+    assert worst < 1.5, f"dt M^-1 kv reaches {worst:.2f}"
 
 
 def test_step_response_without_oscillation(arm):

@@ -36,18 +36,19 @@ def test_friction_grasp_holds_through_lift_and_fast_moves(task: str, role: str) 
     assert set(names) <= {"finger_coupling", "human_grasp"}
 
 
-@pytest.mark.parametrize("seed", [0, 1])
+# Seeds 3 and 8: the layouts that slipped most before, in the pour roll (3) and in the transport (8).
+@pytest.mark.parametrize("seed", [3, 8])
 @pytest.mark.parametrize("kind", sorted(GRASP_OBJECTS))
 def test_standard_motion_slip_below_goal(kind: str, seed: int) -> None:
     """Lift 20 cm, out and back at 0.5 m/s, a 90 deg pour roll: after the motion the grasp point is within the
-    issue's 0.5 mm of where it was in the pinch frame (before issue 13: up to 9 mm). Creep during the transport
-    is bounded by what the model achieves over seeds 0-9 (0.33 mm/s; the issue's goal of 0.2 is not met, see
-    the Gen3 README), down from 3 mm/s."""
+    issue's 0.5 mm of where it was in the pinch frame, at every sample of the motion too, and it creeps at most
+    the issue's 0.2 mm per second of transport (before issue 13: up to 9 mm and 3 mm/s; seeds 0-9 now: at most
+    0.38 mm and 0.10 mm/s)."""
     result = measure_slip(kind, seed)
     assert result.grasped, "both pads must still touch the object"
     assert result.after_roll_mm <= 0.5, f"{kind} moved {result.after_roll_mm:.2f} mm in the grasp"
-    assert result.max_mm <= 1.0, f"{kind} moved up to {result.max_mm:.2f} mm during the motion"
-    assert result.creep_mm_per_s <= 0.35, f"{kind} crept {result.creep_mm_per_s:.3f} mm/s"
+    assert result.max_mm <= 0.5, f"{kind} moved up to {result.max_mm:.2f} mm during the motion"
+    assert result.creep_mm_per_s <= 0.2, f"{kind} crept {result.creep_mm_per_s:.3f} mm/s"
 
 
 def test_mop_is_held_by_friction_from_reset() -> None:

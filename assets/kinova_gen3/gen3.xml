@@ -10,15 +10,19 @@
 -->
 <mujoco model="kinova_gen3">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.002" integrator="implicitfast" cone="elliptic" impratio="10"/>
+  <!-- Euler, not implicitfast: implicitfast integrates the servos' kv with M + dt kv while the contact solver
+       sizes forces with M, so a held object slips whenever the arm accelerates (issue 13; README.md, "Grasp
+       dynamics"). Euler keeps actuator damping explicit (dt M^-1 kv <= 0.99 over random poses with the 0.2
+       armature, stable below 2); joint damping, as on the fingers, stays implicit in both. -->
+  <option timestep="0.002" integrator="Euler" cone="elliptic" impratio="10"/>
 
   <default>
     <default class="gen3">
       <joint axis="0 0 1" actuatorgravcomp="true"/>
       <site group="4" rgba="1 0.3 0.3 1" size="0.005"/>
-      <!-- Armature 0.2 kg m^2 (reflected rotor inertia, an estimate): implicitfast integrates the servo's kv
-           implicitly (M + dt kv) while the contact solver predicts with M alone; with 0.05 on the wrist the two
-           differ 2:1 and held objects creep. See README.md, "Grasp dynamics". -->
+      <!-- Armature 0.2 kg m^2 (reflected rotor inertia, an estimate): keeps the explicit servo damping of the
+           Euler integrator stable (with 0.1 on J1-J4, dt M^-1 kv reaches 1.99). See README.md, "Grasp
+           dynamics". -->
       <default class="large_joint">
         <joint armature="0.2" damping="1.0" frictionloss="0.2" actuatorfrcrange="-39 39"/>
         <position kp="2000" kv="100" forcerange="-39 39"/>
@@ -47,11 +51,12 @@
           <geom group="2" contype="0" conaffinity="0" density="0" rgba="0.12 0.12 0.13 1"/>
         </default>
         <!-- priority 1: the pad's contact parameters govern its contacts (no averaging with the object's
-             solref). solref -62500 -750: stiffness as timeconst 4 ms, damping 750 1/s = 1.5 / timestep, the
-             only term of the friction rows (slip speed = unmodelled relative acceleration / damping). -->
+             solref). solref -62500 -825: stiffness as timeconst 4 ms, damping 825 1/s = 1.65 / timestep, the
+             only term of the friction rows (slip speed = unmodelled relative acceleration / damping); 900 lets
+             the skill library's grasped bottle slip out. -->
         <default class="pad">
           <geom type="box" group="3" density="0" size="0.004 0.011 0.019" friction="1.2 0.01 0.0002"
-                condim="4" priority="1" solref="-62500 -750" solimp="0.95 0.99 0.001" rgba="0.05 0.05 0.05 1"/>
+                condim="4" priority="1" solref="-62500 -825" solimp="0.95 0.99 0.001" rgba="0.05 0.05 0.05 1"/>
         </default>
       </default>
     </default>
