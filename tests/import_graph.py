@@ -56,7 +56,9 @@ def import_graph(root: Path = ROOT, packages: Iterable[str] = PACKAGES) -> dict[
                 continue
             names = _imported(node, module, path.name == "__init__.py")
             if isinstance(node, ast.ImportFrom):  # `from a import b`: the module a.b if it is one, else a
-                targets = [n for n in names[:-1] if n in modules] or [names[-1]]
+                targets = [n for n in names[:-1] if n in modules]
+                if len(targets) < len(names) - 1:
+                    targets.append(names[-1])
             else:
                 targets = names
             for name in targets:

@@ -44,13 +44,13 @@ def test_type_checking_and_relative_imports_count(tmp_path: Path) -> None:
             "pkg/__init__.py": "from pkg.sub.c import C\n",
             "pkg/sub/__init__.py": "",
             "pkg/sub/c.py": "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from ..d import D\n",
-            "pkg/d.py": "import numpy\nfrom .sub import c\n",
+            "pkg/d.py": "import numpy\nfrom .sub import c\nfrom . import sub, D0\n",
         },
     )
     graph = import_graph(tmp_path, ["pkg"])
     assert graph["pkg.sub.c"] == {"typing": 1, "pkg.d": 3}
-    assert graph["pkg.d"] == {"numpy": 1, "pkg.sub.c": 2}
-    assert find_cycle(graph) == ["pkg.sub.c", "pkg.d", "pkg.sub.c"]
+    assert graph["pkg.d"] == {"numpy": 1, "pkg.sub.c": 2, "pkg.sub": 3, "pkg": 3}
+    assert find_cycle(graph) == ["pkg", "pkg.sub.c", "pkg.d", "pkg"]  # D0 comes from pkg itself
 
 
 def test_a_package_re_exporting_its_modules_is_no_cycle(tmp_path: Path) -> None:
