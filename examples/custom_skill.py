@@ -6,7 +6,7 @@ The plan grammar is closed: a plan's steps are the paper's eight sub-task labels
 place, give, wipe, retract) in one of the four task sequences, so a new label such as "wave" is rejected by
 ``make_plan``. What the library is open to is *how* each label is done: this example
 
-1. writes a new behaviour, ``WavingRetract`` (retract, wave the tool twice, come to rest at home), registers
+1. writes a new behaviour, ``WavingRetract`` (retract, wave the tool twice, come to rest at the ready pose), registers
    it, and puts it in the library under the label ``retract`` with a slower speed than the built-in one;
 2. replaces the DMP of a built-in skill (``move`` with a higher arc) without writing code;
 3. saves the library to a folder and loads it back (what ``robosubtask rollout --library DIR`` does), and
@@ -36,11 +36,11 @@ from skills.primitives import Binding, ExecutionContext, Move, Retract, fit_tran
 
 @register_behaviour  # makes the class loadable by its behaviour key when a saved library is read back
 class WavingRetract(Retract):
-    """Retract to the home pose, wave the tool sideways, and come to rest at home again.
+    """Retract to the ready pose, wave the tool sideways, and come to rest there again.
 
     A skill drives the robot only through ``ctx.act`` (one 20 Hz control step towards a pinch-site target);
     a failure is a ``SkillFailure`` with a reason. The post-condition is the built-in retract's: the tool
-    at rest at the home pose, which the final ``super().run`` checks.
+    at rest at the ready pose, which the final ``super().run`` checks.
     """
 
     behaviour = "waving_retract"
@@ -54,13 +54,13 @@ class WavingRetract(Retract):
     }
 
     def run(self, ctx: ExecutionContext, binding: Binding) -> None:
-        super().run(ctx, binding)  # home, at rest
+        super().run(ctx, binding)  # ready pose, at rest
         steps = int(round(self.params["waves"] * self.params["wave_s"] / ctx.env.control_dt))
         side = np.array([0.0, 1.0, 0.0])
         for k in range(1, steps + 1):
             phase = 2 * np.pi * self.params["waves"] * k / steps
-            ctx.act(ctx.home_pos + self.params["amplitude"] * np.sin(phase) * side, ctx.home_quat)
-        super().run(ctx, binding)  # back at rest at home: the retract's post-condition holds
+            ctx.act(ctx.ready_pos + self.params["amplitude"] * np.sin(phase) * side, ctx.ready_quat)
+        super().run(ctx, binding)  # back at rest at the ready pose: the retract's post-condition holds
 
 
 def main(out: Path) -> int:

@@ -2,7 +2,7 @@
 
 Two parts, both with and without the scene variation:
 
-- **Position error.** For each task and layout, every role is located from the home pose of a fresh reset (as a
+- **Position error.** For each task and layout, every role is located from the ready pose of a fresh reset (as a
   reach would: survey, P-law servoing, box centre, depth, deprojection) by the ``camera`` perception (pixels
   only) and by the ``oracle`` (segmentation, exact depth and poses); both are compared with the simulator's
   pose. Mean and 95th percentile per object kind (mm), and misses.

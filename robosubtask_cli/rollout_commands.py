@@ -280,7 +280,7 @@ def run_perception_error(args: argparse.Namespace) -> int:
     for task, roles in PERCEIVED_ROLES.items():
         env = RoboSubtaskEnv(task, action_mode="ee_abs", variation=args.variation)
         for i in range(args.episodes):
-            for role in roles:  # each role from the home pose of a fresh reset, as a reach would see it
+            for role in roles:  # each role from the ready pose of a fresh reset, as a reach would see it
                 obs, info = env.reset(seed=args.seed + i)
                 goals = CameraGoals(env, perception=args.perception)
                 ctx = ExecutionContext(env=env, goals=goals, obs=obs, info=info, max_steps=10_000)

@@ -73,7 +73,7 @@ def test_skill_timeout_is_a_failure_not_an_exception(library):
     obs, info = env.reset(seed=0)
     ctx = ExecutionContext(env=env, goals=GroundTruthGoals(), obs=obs, info=info, max_steps=400)
     slow = Retract(dmps=library.get("retract").dmps, params={"timeout_s": 0.2})
-    ctx.act(ctx.home_pos + [0.0, 0.2, -0.1])
+    ctx.act(ctx.ready_pos + [0.0, 0.2, -0.1])
     outcome = slow.execute(ctx, Binding())
     assert not outcome.ok and "timed out" in outcome.reason and outcome.steps == 4
     env.close()

@@ -91,8 +91,8 @@ class ExecutionContext:
     def __post_init__(self) -> None:
         if self.env.action_mode != "ee_abs":
             raise ValueError(f"skills need an env with action_mode='ee_abs', got {self.env.action_mode!r}")
-        self.home_pos = self.obs["robot"]["ee_pos"].copy()
-        self.home_quat = self.obs["robot"]["ee_quat"].copy()
+        self.ready_pos = self.obs["robot"]["ee_pos"].copy()
+        self.ready_quat = self.obs["robot"]["ee_quat"].copy()
         self.gripper = float(self.env.gripper_command)
         self.target_pos, self.target_quat = self.env.target_pose
 

@@ -65,7 +65,7 @@ def reach_patch(ctx: ExecutionContext, skill: Skill) -> None:
     ctx.memory.group_survey = PATCH_SURVEY
     spots = ctx.goals.locate_group(ctx, "dirt", count)
     patch = fit_patch(np.array([s.position for s in spots]))
-    quat = yaw_rotation(ctx.home_quat, patch.yaw)
+    quat = yaw_rotation(ctx.ready_quat, patch.yaw)
     start_xy = patch_to_world(patch, np.array([[-1.0, -1.0]]), HEAD_REACH)[0]
     # The tool's calibration: the mop is held at its catalogue grasp height above the head's underside.
     if ctx.memory.head_offset is None:

@@ -182,7 +182,7 @@ class CameraGoals(GoalResolver):
         partial = None if det is None else (ctx.target_pos.copy(), det)
         dmp = _survey_dmp(ctx)
         for pose in SURVEY_POSES:
-            transport_to(ctx, dmp, np.asarray(pose), ctx.home_quat, speed=0.4, tolerance=0.02)
+            transport_to(ctx, dmp, np.asarray(pose), ctx.ready_quat, speed=0.4, tolerance=0.02)
             det, _ = self._look(ctx, role)
             if det is not None and not det.touches_border:
                 return det
@@ -190,7 +190,7 @@ class CameraGoals(GoalResolver):
                 partial = (ctx.target_pos.copy(), det)
         if partial is None:
             raise SkillFailure(f"{role} not detected by the wrist camera from any survey pose")
-        transport_to(ctx, dmp, partial[0], ctx.home_quat, speed=0.4, tolerance=0.01)
+        transport_to(ctx, dmp, partial[0], ctx.ready_quat, speed=0.4, tolerance=0.01)
         return partial[1]
 
     def locate(self, ctx: ExecutionContext, role: str) -> ObjectEstimate:

@@ -31,11 +31,11 @@ def grasp_height(kind) -> float:
 
 
 def grasp_quat(ctx: ExecutionContext, yaw: float | None) -> np.ndarray:
-    """Tool-down orientation whose closing axis is across an object's long axis at ``yaw`` (home yaw if None)."""
+    """Tool-down orientation whose closing axis is across an object's long axis at ``yaw`` (the ready pose's yaw if None)."""
     if yaw is None:
-        return ctx.home_quat.copy()
+        return ctx.ready_quat.copy()
     psi = (float(yaw) + np.pi / 2) % np.pi - np.pi / 2  # the same grasp, turned the short way
-    return yaw_rotation(ctx.home_quat, psi)
+    return yaw_rotation(ctx.ready_quat, psi)
 
 
 def require_held(ctx: ExecutionContext, role: str) -> None:

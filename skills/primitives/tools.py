@@ -119,7 +119,7 @@ def pour_start(ctx: ExecutionContext, role: str, cup: ObjectEstimate) -> tuple[N
     side = _pour_side(ctx, role, cup)
     mouth = _mouth_point(cup, cup_kind.height, POUR_START_OFFSET, side)
     ctx.memory.pour = PourStart(cup=cup, mouth_offset=bottle.height - grasp_height(bottle), side=side)
-    quat = ctx.home_quat if ctx.memory.grasp_quat is None else ctx.memory.grasp_quat
+    quat = ctx.ready_quat if ctx.memory.grasp_quat is None else ctx.memory.grasp_quat
     return mouth - np.array([0.0, 0.0, bottle.height - grasp_height(bottle)]), quat
 
 

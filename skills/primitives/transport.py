@@ -1,9 +1,9 @@
-"""Move, give and retract: carrying a held object somewhere, handing it over, and going home.
+"""Move, give and retract: carrying a held object somewhere, handing it over, and going back to the ready pose.
 
 ``move`` carries the held object along the arc-shaped transport DMP to the next step's start: above a place
 marker (object base a few centimetres over it) or, when the target is a container, to the pour start pose
 (see :func:`skills.primitives.tools.pour_start`). ``give`` presents the object at the human hand and opens
-once it is there, so the hand takes it; ``retract`` returns the tool to the home pose and waits until the
+once it is there, so the hand takes it; ``retract`` returns the tool to the ready pose and waits until the
 arm is still there.
 """
 
@@ -94,11 +94,11 @@ class Give(Skill):
 
 
 class Retract(Skill):
-    """Return the tool to its home pose and wait until the arm is still there.
+    """Return the tool to its ready pose and wait until the arm is still there.
 
     Post-condition (proprioceptive): the pinch site within ``pos_tolerance`` m and ``rot_tolerance`` rad of
-    the home pose and every joint slower than ``rest_speed`` rad/s; the IK's posture task meanwhile draws
-    the redundant elbow back towards the home configuration.
+    the ready pose and every joint slower than ``rest_speed`` rad/s; the IK's posture task meanwhile draws
+    the redundant elbow back towards the ready configuration.
     """
 
     name = "retract"
@@ -112,17 +112,17 @@ class Retract(Skill):
     }
 
     def run(self, ctx: ExecutionContext, binding: Binding) -> None:
-        transport_to(ctx, self.dmps["transport"], ctx.home_pos, ctx.home_quat, speed=self.params["speed"])
+        transport_to(ctx, self.dmps["transport"], ctx.ready_pos, ctx.ready_quat, speed=self.params["speed"])
         pos_err = rot_err = np.inf
         for _ in range(80):
-            pos_err = float(np.linalg.norm(ctx.ee_pos - ctx.home_pos))
+            pos_err = float(np.linalg.norm(ctx.ee_pos - ctx.ready_pos))
             rot_err = float(
-                np.linalg.norm(quat_to_rotvec(quat_multiply(ctx.ee_quat, quat_conjugate(ctx.home_quat))))
+                np.linalg.norm(quat_to_rotvec(quat_multiply(ctx.ee_quat, quat_conjugate(ctx.ready_quat))))
             )
             still = np.max(np.abs(ctx.obs["robot"]["qvel"])) <= self.params["rest_speed"]
             if pos_err <= self.params["pos_tolerance"] and rot_err <= self.params["rot_tolerance"] and still:
                 return
-            ctx.act(ctx.home_pos, ctx.home_quat)
+            ctx.act(ctx.ready_pos, ctx.ready_quat)
         raise SkillFailure(
-            f"the tool did not come to rest at the home pose ({pos_err * 1000:.1f} mm, {rot_err:.3f} rad off)"
+            f"the tool did not come to rest at the ready pose ({pos_err * 1000:.1f} mm, {rot_err:.3f} rad off)"
         )
