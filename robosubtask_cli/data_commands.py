@@ -60,7 +60,13 @@ def register(subparsers: Any) -> None:
         ),
     )
     feat.add_argument("--data", required=True, type=Path, help="dataset folder (with videos/, groundTruth/)")
-    feat.add_argument("--extractor", default="grid", choices=("grid", "i3d"), help="grid: offline default")
+    feat.add_argument(
+        "--extractor",
+        default="grid",
+        choices=("grid", "cnn", "i3d"),
+        help="grid: colour + flow grids (offline default); cnn: the shipped frame encoder's embedding + flow grid",
+    )
+    feat.add_argument("--encoder", type=Path, default=None, help="cnn: frame encoder weights (train-encoder)")
     feat.add_argument("--stride", type=int, default=1, help="frames per feature (I3D's native stride is 8)")
     feat.add_argument("--out", type=Path, default=None, help="output dataset folder")
     feat.add_argument("--overwrite", action="store_true", help="recompute existing feature files")
@@ -132,6 +138,10 @@ def run_features(args: argparse.Namespace) -> int:
         options = {"rgb_weights": args.i3d_rgb, "flow_weights": args.i3d_flow}
     elif args.i3d_rgb or args.i3d_flow:
         raise ValueError("--i3d-rgb/--i3d-flow only apply to --extractor i3d")
+    if args.extractor == "cnn" and args.encoder is not None:
+        options = {"weights": args.encoder}
+    elif args.encoder is not None:
+        raise ValueError("--encoder only applies to --extractor cnn")
     report = extract_dataset(
         args.data,
         extractor=args.extractor,
@@ -178,7 +188,7 @@ def run_bench_features(args: argparse.Namespace) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "bench.mp4"
         write_video(path, frames)
-        names = ["grid"] + (["i3d"] if args.with_i3d else [])
+        names = ["grid", "cnn"] + (["i3d"] if args.with_i3d else [])
         for name in names:
             options = {"allow_random": True} if name == "i3d" else {}
             extractor = get_extractor(name, **options)

@@ -1,7 +1,7 @@
 """``robosubtask make-checkpoint``: the recipe that produces the shipped segmenter checkpoint.
 
 Three steps, each the same code path as its own command: ``generate`` (simulated human demonstrations),
-``features`` (the default grid extractor) and ``train`` (parsed by the real ``train`` parser, so the recipe
+``features`` (the recipe's extractor: ``grid``, or ``cnn`` into ``WORK/cnn``) and ``train`` (parsed by the real ``train`` parser, so the recipe
 cannot drift from the command). The checkpoint records the recipe (the equivalent commands, sizes, seeds and
 the seconds each step took), the project version and the feature extractor. Generation and features resume,
 so an interrupted recipe continues where it stopped.
@@ -29,6 +29,7 @@ class Recipe:
 
     per_task: int = 40
     data_seed: int = 0
+    extractor: str = "grid"
     model: str = "robosubtasknet"
     loss: str = "ce"
     sample_rate: int = 2
@@ -37,6 +38,18 @@ class Recipe:
     stages: int | None = None
     layers: int | None = None
     channels: int | None = None
+
+    def features_dir(self, work: Path) -> Path:
+        """The dataset folder training reads: WORK for grid features, else its own WORK/<extractor> folder."""
+        return work if self.extractor == "grid" else work / self.extractor
+
+    def features_command(self, work: Path) -> str:
+        """The ``robosubtask features`` command of the recipe's features step."""
+        if self.extractor == "grid":
+            return f"robosubtask features --data {work}"
+        return (
+            f"robosubtask features --data {work} --extractor {self.extractor} --out {self.features_dir(work)}"
+        )
 
     def train_argv(self, data: Path, out: Path, threads: int) -> list[str]:
         """Arguments of the ``robosubtask train`` command this recipe runs."""
@@ -75,32 +88,28 @@ def build_checkpoint(
     )
     seconds["generate"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    extract_dataset(work, extractor="grid", progress=progress)
+    data = recipe.features_dir(work)
+    extract_dataset(work, extractor=recipe.extractor, out=None if data == work else data, progress=progress)
     seconds["features"] = time.perf_counter() - t0
-    argv = recipe.train_argv(work, out, threads)
+    argv = recipe.train_argv(data, out, threads)
     args = build_parser().parse_args(argv)
     commands = [
         f"robosubtask generate --out {work} --per-task {recipe.per_task} --seed {recipe.data_seed} "
         f"--workers {workers}",
-        f"robosubtask features --data {work}",
+        recipe.features_command(work),
         "robosubtask " + " ".join(argv),
     ]
     t0 = time.perf_counter()
-    args.payload_extra = {"recipe": {**asdict(recipe), "commands": commands, "seconds": seconds}}
-    seconds["train"] = 0.0  # filled in below, after training (the dict is shared with the payload)
+
+    def payload_extra() -> dict[str, Any]:
+        # called by `train` after training, right before its one save: the training time is known by then
+        seconds["train"] = time.perf_counter() - t0
+        rounded = {k: round(v, 1) for k, v in seconds.items()}
+        return {"recipe": {**asdict(recipe), "commands": commands, "seconds": rounded}}
+
+    args.payload_extra = payload_extra
     args.func(args)
-    seconds["train"] = time.perf_counter() - t0
-    _rewrite_seconds(out, seconds)
     return out
-
-
-def _rewrite_seconds(path: Path, seconds: dict[str, float]) -> None:
-    """Store the training time too (only known once the checkpoint is written)."""
-    from segmenter.checkpoint import load_checkpoint, save_checkpoint
-
-    payload = load_checkpoint(path)
-    payload["recipe"]["seconds"] = {k: round(v, 1) for k, v in seconds.items()}
-    save_checkpoint(path, payload)
 
 
 def register(subparsers: Any) -> None:
@@ -116,6 +125,12 @@ def register(subparsers: Any) -> None:
     p.add_argument("--work", required=True, type=Path, help="dataset folder (created; resumable)")
     p.add_argument("--out", required=True, type=Path, help="checkpoint path to write")
     p.add_argument("--preset", choices=sorted(PRESETS), default="default", help="named recipe")
+    p.add_argument(
+        "--extractor",
+        choices=("grid", "cnn"),
+        default=None,
+        help="override: feature extractor (default grid)",
+    )
     p.add_argument("--per-task", type=int, default=None, help="override: demonstrations per task")
     p.add_argument("--epochs", type=int, default=None, help="override: training epochs")
     p.add_argument("--stages", type=int, default=None, help="override: model stages")
@@ -132,7 +147,7 @@ def run_make_checkpoint(args: argparse.Namespace) -> int:
     recipe = PRESETS[args.preset]
     overrides = {
         k: getattr(args, k)
-        for k in ("per_task", "epochs", "stages", "layers", "channels")
+        for k in ("per_task", "extractor", "epochs", "stages", "layers", "channels")
         if getattr(args, k)
     }
     recipe = replace(recipe, **overrides)

@@ -180,6 +180,8 @@ def cmd_train(args: argparse.Namespace) -> int:
 
     provenance = {"extractor": dataset_extractor(args.data), "version": version("robosubtask")}
     extra = getattr(args, "payload_extra", None) or {}  # e.g. the recipe, from `make-checkpoint`
+    if callable(extra):  # make-checkpoint's: it adds the training time, so the checkpoint is written once
+        extra = extra()
     save_checkpoint(args.out, {**result.payload, "history": result.history, **provenance, **extra})
     best = result.payload["val_scores"]
     print(
@@ -226,9 +228,9 @@ def cmd_segment(args: argparse.Namespace) -> int:
 
     from segmenter.inference import Segmenter
 
-    seg = _with_grammar(Segmenter.from_checkpoint(args.checkpoint, _device(args.device)))
+    seg = _with_grammar(Segmenter.from_checkpoint(args.checkpoint, _device(args.device), args.extractor))
     out = {}
-    for name, feats in _segment_inputs(args.input, args.extractor):
+    for name, feats in _segment_inputs(args.input, seg.extractor):
         res = seg.segment(feats, args.median_window, name, args.decoding)
         out[name] = {"frame_labels": res.frame_labels, "sequence": res.sequence, "decoding": res.decoding}
         note = ""
@@ -467,7 +469,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "2048 for i3d (1024 + 1024) and for synth-data",
     )
     p.add_argument(
-        "--extractor", default="grid", help="feature extractor for a video input (as for `features`)"
+        "--extractor",
+        default=None,
+        help="feature extractor for a video input (default: the checkpoint's; another one is an error)",
     )
     p.add_argument("--checkpoint", default=None, help="segmenter checkpoint (default: the shipped one)")
     p.add_argument("--json", default=None)

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import socket
+from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
 
+from robosubtask_env.demonstrator.video_writer import write_video
 from segmenter.extract.augment import augment
 from segmenter.extract.cnn import CnnExtractor
 from segmenter.extract.default import GridExtractor
@@ -20,6 +22,7 @@ from segmenter.extract.encoder import (
     save_encoder,
 )
 from segmenter.extract.encoder_train import STORE_HEIGHT, STORE_WIDTH, EncoderConfig, train_encoder
+from segmenter.extract.pipeline import EXTRACTORS, dataset_extractor, extract_dataset, get_extractor
 from segmenter.shipped import DEFAULT_ENCODER
 
 
@@ -121,3 +124,27 @@ def test_training_is_seeded_and_learns_two_easy_classes():
     assert info["history"][-1]["train_aug_acc"] > 80
     with pytest.raises(ValueError, match="labels must lie in"):
         train_encoder(frames, labels + 1, 2, config, log=lambda _: None)
+
+
+def _tiny_dataset(root: Path) -> None:
+    (root / "videos").mkdir(parents=True)
+    (root / "groundTruth").mkdir()
+    (root / "mapping.txt").write_text("0 reach\n1 pick\n")
+    for i, n in enumerate((8, 6)):
+        write_video(root / "videos" / f"v{i}.mp4", _frames(n, seed=i))
+        (root / "groundTruth" / f"v{i}.txt").write_text("reach\n" * (n // 2) + "pick\n" * (n - n // 2))
+
+
+def test_the_features_pipeline_knows_cnn_and_keeps_extractors_apart(random_encoder, tmp_path):
+    assert "cnn" in EXTRACTORS and isinstance(get_extractor("cnn", weights=random_encoder), CnnExtractor)
+    root = tmp_path / "data"
+    _tiny_dataset(root)
+    extract_dataset(root, progress=False)  # grid features in the folder itself
+    out = tmp_path / "cnn"
+    report = extract_dataset(root, extractor="cnn", out=out, progress=False, weights=random_encoder)
+    assert sorted(report.written) == ["v0", "v1"] and dataset_extractor(out) == "cnn"
+    both = np.load(out / "features" / "v0.npy")
+    assert both.shape == (1536, 8)
+    assert np.allclose(both[768:], np.load(root / "features_flow" / "v0.npy"), atol=1e-5)  # same flow stream
+    with pytest.raises(ValueError, match="'grid' features.*not 'cnn'"):
+        extract_dataset(root, extractor="cnn", progress=False, weights=random_encoder)  # would skip them all

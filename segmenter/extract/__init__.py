@@ -1,7 +1,7 @@
 """Video features for the segmenter: optical flow, the offline grid extractor, I3D, dataset extraction.
 
 This subpackage reads videos from disk and never imports MuJoCo or the simulated world. Torch is imported
-only by the I3D extractor.
+only by the cnn and I3D extractors (when built).
 """
 
 from segmenter.extract.default import GridExtractor

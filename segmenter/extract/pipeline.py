@@ -27,19 +27,25 @@ from segmenter.data import read_ground_truth
 from segmenter.extract.default import GridExtractor
 from segmenter.extract.video import read_video
 
-EXTRACTORS = ("grid", "i3d")
+EXTRACTORS = ("grid", "cnn", "i3d")
+#: What ``features`` and ``make-checkpoint`` use unless told otherwise (docs/segmenter.md says why).
+DEFAULT_EXTRACTOR = "grid"
 #: Written beside the features: which extractor (and stride) made them; training copies it into the checkpoint.
 FEATURES_INFO = "features.json"
 
 
 def get_extractor(name: str, **options):
-    """Build the extractor ``name`` (``grid`` = the offline default, ``i3d``) with its keyword options.
+    """Build the extractor ``name`` (``grid``, ``cnn`` = the shipped frame encoder + grid flow, ``i3d``).
 
     Raises:
         ValueError: for an unknown name.
     """
     if name == "grid":
         return GridExtractor(**options)
+    if name == "cnn":
+        from segmenter.extract.cnn import CnnExtractor  # torch only when asked for
+
+        return CnnExtractor(**options)
     if name == "i3d":
         from segmenter.extract.i3d import I3DExtractor
 
@@ -110,7 +116,7 @@ def _model(name: str, options: dict[str, Any]):
     return _MODELS[key]
 
 
-def video_features(video: str | Path, extractor: str = "grid") -> np.ndarray:
+def video_features(video: str | Path, extractor: str = DEFAULT_EXTRACTOR) -> np.ndarray:
     """The (2D, T) features of one video file, RGB stacked over flow (the layout the models read).
 
     Raises:
@@ -136,7 +142,7 @@ def _extract_job(job: tuple) -> tuple[str, float]:
 
 def extract_dataset(
     data: str | Path,
-    extractor: str = "grid",
+    extractor: str = DEFAULT_EXTRACTOR,
     stride: int = 1,
     out: str | Path | None = None,
     overwrite: bool = False,
@@ -204,6 +210,12 @@ def _extract(
                 (out / "splits").mkdir(exist_ok=True)
                 write_bytes(out / "splits" / split.name, split.read_bytes())
     _model(extractor, options)  # a bad name or option fails here, before any video
+    if not overwrite and (out / FEATURES_INFO).is_file() and dataset_extractor(out) != extractor:
+        # resuming would keep the other extractor's files as if they were these (same names, same sizes)
+        raise ValueError(
+            f"{out} holds {dataset_extractor(out)!r} features, not {extractor!r}: give another --out "
+            "(or --overwrite)"
+        )
     write_text(out / FEATURES_INFO, json.dumps({"extractor": extractor, "stride": stride}) + "\n")
     report = FeatureReport(out=out)
     jobs = []
