@@ -62,7 +62,7 @@ def compose_scene(spec: TaskSpec, with_robot: bool = True, clutter_slots: int = 
     """
     scene = mujoco.MjSpec()
     scene.modelname = f"robosubtask_{spec.name}"
-    # Physics options come from the arm model (2 ms, implicitfast, elliptic cones, impratio 10); resting
+    # Physics options come from the arm model (2 ms, Euler, elliptic cones, impratio 10; assets/kinova_gen3/README.md); resting
     # objects and particles are put to sleep so that a quiet scene costs little.
     if with_robot:
         gen3.attach_gen3(scene, pos=ARM_BASE_POS)
