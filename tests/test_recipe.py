@@ -3,6 +3,9 @@ shipped checkpoint reads a freshly rendered demonstration of every task into the
 
 from __future__ import annotations
 
+from dataclasses import replace
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -21,10 +24,19 @@ def _features(seg: Segmenter, video) -> np.ndarray:
     return video_features(video, seg.extractor)
 
 
-def test_recipe_trains_a_tiny_checkpoint_that_records_itself(tmp_path):
+def test_recipe_trains_a_tiny_checkpoint_that_records_itself(tmp_path, monkeypatch):
+    import segmenter.checkpoint
+
+    saves = []
+    real_save = segmenter.checkpoint.save_checkpoint
+    monkeypatch.setattr(
+        segmenter.checkpoint, "save_checkpoint", lambda *a: saves.append(a[0]) or real_save(*a)
+    )
     recipe = Recipe(per_task=2, epochs=2, stages=1, layers=2, channels=8)
     out = build_checkpoint(recipe, tmp_path / "data", tmp_path / "tiny.pt")
+    assert [Path(p) for p in saves] == [out]  # written once, with the training time already in it
     payload = load_checkpoint(out)
+    assert payload["recipe"]["seconds"]["train"] > 0
     assert payload["extractor"] == "grid" and payload["version"]
     assert payload["recipe"]["per_task"] == 2 and payload["recipe"]["loss"] == "ce"
     assert any(c.startswith("robosubtask train") for c in payload["recipe"]["commands"])
@@ -35,6 +47,11 @@ def test_recipe_trains_a_tiny_checkpoint_that_records_itself(tmp_path):
     assert len(seg.segment(feats).frame_labels) == feats.shape[1]
     with pytest.raises(ValueError, match="'grid' extractor, not 'i3d'"):
         Segmenter.from_checkpoint(out, extractor="i3d")
+    cnn = build_checkpoint(replace(recipe, extractor="cnn"), tmp_path / "data", tmp_path / "tiny_cnn.pt")
+    payload = load_checkpoint(cnn)  # same demonstrations (generation resumes), features in data/cnn
+    assert payload["extractor"] == "cnn" and "--extractor cnn" in payload["recipe"]["commands"][1]
+    assert (tmp_path / "data" / "cnn" / "features.json").is_file()
+    assert Segmenter.from_checkpoint(cnn).segment(video_features(video, "cnn")).frame_labels
 
 
 def test_the_shipped_checkpoint_is_small_and_records_its_recipe():
