@@ -312,6 +312,13 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
                 f"unknown --models {sorted(unknown)}; choose from mstcn, mstcnpp, robosubtasknet"
             )
         variants = tuple(v for v in variants if v.model in wanted)
+    if args.variants:
+        labels = [label.strip() for label in args.variants.split(",")]
+        known = {v.label: v for v in variants}
+        unknown = [label for label in labels if label not in known]
+        if unknown:
+            raise ValueError(f"unknown --variants {unknown}; choose from {', '.join(known)}")
+        variants = tuple(known[label] for label in labels)
     extra = {name: load_split(args.data, name, classes, args.split) for name in args.extra_splits}
     cfg = _train_config(args)
     report = run_benchmark(
@@ -519,6 +526,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="further held-out splits every model is scored on too (e.g. test_shift from `shift-split`)",
     )
     p.add_argument("--models", default=None, help="comma-separated subset, e.g. robosubtasknet")
+    p.add_argument(
+        "--variants",
+        default=None,
+        help="comma-separated rows by label, in this order, e.g. 'RoboSubtaskNet CE,RoboSubtaskNet,MS-TCN'",
+    )
     p.add_argument(
         "--decoding",
         choices=("grammar", "median"),

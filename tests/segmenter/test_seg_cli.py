@@ -138,3 +138,12 @@ def test_benchmark_model_subset(workdir, capsys):
     extra.unlink()
     with pytest.raises(ValueError, match="unknown --models"):
         run([*argv, "--models", "tcn", *TINY_ARCH])
+    with pytest.raises(ValueError, match="unknown --variants"):
+        run([*argv, "--variants", "RoboSubtaskNet CE,TCN", *TINY_ARCH])
+
+
+def test_benchmark_variants_by_label_in_order(workdir):
+    out = workdir / "bench_variants.json"
+    argv = ["benchmark-segmenter", "--data", workdir / "data", "--seeds", "1", "--epochs", "1", "--json", out]
+    assert run([*argv, "--variants", "RoboSubtaskNet CE,MS-TCN", *TINY_ARCH]) == 0
+    assert list(json.loads(out.read_text())["results"]) == ["RoboSubtaskNet CE", "MS-TCN"]
