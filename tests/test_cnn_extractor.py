@@ -59,6 +59,13 @@ def test_same_frames_same_features_across_instances(random_encoder):
     assert np.array_equal(first, again)
     single = CnnExtractor(random_encoder).embed(frames[2:3])
     assert np.allclose(single[:, 0], first[:, 2], atol=1e-5)  # a frame's embedding ignores its batch
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        assert np.allclose(CnnExtractor(random_encoder, threads=1).embed(frames), first, atol=1e-5)
+        assert torch.get_num_threads() == 2  # the extractor's thread setting does not leak to the caller
+    finally:
+        torch.set_num_threads(before)
 
 
 @pytest.mark.parametrize(

@@ -28,7 +28,9 @@ class CnnExtractor:
 
     Args:
         weights: encoder file (default: the shipped one).
-        threads: torch CPU threads for the encoder (``None``: leave torch's setting alone).
+        threads: torch CPU threads for the encoder, set around each call and restored after (``None``: torch's
+            setting). One by default: 64 x 48 frames in batches of 256 are too small to share, and on the
+            2-core VM two threads took 1.02 s for a 750-frame video against 0.44 s for one.
 
     Raises:
         FileNotFoundError / ValueError: for a missing or malformed weights file.
@@ -37,7 +39,7 @@ class CnnExtractor:
     name = "cnn"
     native_stride = 1
 
-    def __init__(self, weights: str | Path | None = None, threads: int | None = None) -> None:
+    def __init__(self, weights: str | Path | None = None, threads: int | None = 1) -> None:
         path = Path(weights) if weights is not None else default_encoder()
         self.encoder, self.info = load_encoder(path)
         self.weights = path
@@ -52,13 +54,17 @@ class CnnExtractor:
     def embed(self, frames: np.ndarray) -> np.ndarray:
         """(D, T) float32 encoder embeddings of (T, H, W, 3) uint8 RGB frames."""
         inputs = resize_frames(frames)
+        previous = torch.get_num_threads()
         if self.threads is not None:
             torch.set_num_threads(self.threads)
         out = np.empty((self.encoder.embed_dim, len(inputs)), dtype=np.float32)
-        with torch.inference_mode():
-            for i in range(0, len(inputs), BATCH):
-                batch = torch.from_numpy(inputs[i : i + BATCH])
-                out[:, i : i + BATCH] = self.encoder.embed(normalise(batch)).numpy().T
+        try:
+            with torch.inference_mode():
+                for i in range(0, len(inputs), BATCH):
+                    batch = torch.from_numpy(inputs[i : i + BATCH])
+                    out[:, i : i + BATCH] = self.encoder.embed(normalise(batch)).numpy().T
+        finally:
+            torch.set_num_threads(previous)
         return out
 
     def __call__(self, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
