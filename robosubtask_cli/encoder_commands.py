@@ -33,7 +33,9 @@ def register(subparsers: Any) -> None:
     p.add_argument("--batch-size", type=int, default=128)
     p.add_argument("--lr", type=float, default=2e-3)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--threads", type=int, default=1, help="torch CPU threads (2 stall on a loaded 2-core machine)")
+    p.add_argument(
+        "--threads", type=int, default=1, help="torch CPU threads (2 stall on a loaded 2-core machine)"
+    )
     p.add_argument("--quiet", action="store_true", help="no per-epoch lines")
     p.set_defaults(func=run_train_encoder)
 
