@@ -33,6 +33,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--batch-size", type=int, default=128)
     p.add_argument("--lr", type=float, default=2e-3)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--clutter", type=int, default=0, help="coloured clutter patches per image, at most")
     p.add_argument(
         "--threads", type=int, default=1, help="torch CPU threads (2 stall on a loaded 2-core machine)"
     )
@@ -51,10 +52,15 @@ def run_train_encoder(args: argparse.Namespace) -> int:
     if not args.out.resolve().parent.is_dir():
         raise FileNotFoundError(f"folder for --out does not exist: {args.out.resolve().parent}")
     config = EncoderConfig(
-        per_video=args.per_video, epochs=args.epochs, batch_size=args.batch_size, lr=args.lr, seed=args.seed
+        per_video=args.per_video,
+        epochs=args.epochs,
+        batch_size=args.batch_size,
+        lr=args.lr,
+        seed=args.seed,
+        clutter=args.clutter,
     )
-    if config.epochs < 1 or config.batch_size < 1 or config.lr <= 0:
-        raise ValueError("--epochs and --batch-size must be >= 1 and --lr > 0")
+    if config.epochs < 1 or config.batch_size < 1 or config.lr <= 0 or config.clutter < 0:
+        raise ValueError("--epochs and --batch-size must be >= 1, --lr > 0 and --clutter >= 0")
     torch.set_num_threads(args.threads)
     classes = read_mapping(args.data / "mapping.txt")
     frames, labels = sample_frames(args.data, args.split, config.per_video, config.seed)

@@ -115,6 +115,9 @@ def test_resize_and_augment_give_encoder_inputs_deterministically():
     b = augment(stored, torch.Generator().manual_seed(4))
     c = augment(stored, torch.Generator().manual_seed(5))
     assert a.shape == (6, 3, INPUT_HEIGHT, INPUT_WIDTH) and torch.equal(a, b) and not torch.equal(a, c)
+    cluttered = augment(stored, torch.Generator().manual_seed(4), clutter=3)
+    assert torch.equal(cluttered, augment(stored, torch.Generator().manual_seed(4), clutter=3))
+    assert not torch.equal(cluttered, a)
 
 
 def test_training_is_seeded_and_learns_two_easy_classes():

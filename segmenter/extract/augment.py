@@ -33,6 +33,8 @@ NOISE_SIGMA = 0.03
 #: Probability and side range (fraction of the image side) of one grey occluding rectangle.
 OCCLUDE_P = 0.3
 OCCLUDE_SIDE = (0.1, 0.3)
+#: Side range of the coloured clutter patches (``augment(..., clutter=K)``: 0-K per image, distractor-like).
+CLUTTER_SIDE = (0.05, 0.15)
 
 
 def _uniform(n: int, lo: float, hi: float, gen: torch.Generator) -> torch.Tensor:
@@ -89,8 +91,24 @@ def _occlude(images: torch.Tensor, gen: torch.Generator) -> None:
         images[i, :, top : top + side_h, left : left + side_w] = float(_uniform(1, 0.2, 0.8, gen))
 
 
-def augment(batch: torch.Tensor, gen: torch.Generator) -> torch.Tensor:
-    """uint8 (B, 3, H, W) frames -> float32 (B, 3, INPUT_HEIGHT, INPUT_WIDTH) augmented, normalised inputs."""
+def _clutter(images: torch.Tensor, gen: torch.Generator, most: int) -> None:
+    """Paint 0..``most`` small rectangles of random colour into every image (in place): extra objects."""
+    n, _, h, w = images.shape
+    for i in range(n):
+        for _ in range(int(torch.randint(0, most + 1, (1,), generator=gen))):
+            side_h = max(1, int(h * float(_uniform(1, *CLUTTER_SIDE, gen))))
+            side_w = max(1, int(w * float(_uniform(1, *CLUTTER_SIDE, gen))))
+            top = int(torch.randint(0, h - side_h + 1, (1,), generator=gen))
+            left = int(torch.randint(0, w - side_w + 1, (1,), generator=gen))
+            colour = torch.rand(3, 1, 1, generator=gen)
+            images[i, :, top : top + side_h, left : left + side_w] = colour
+
+
+def augment(batch: torch.Tensor, gen: torch.Generator, clutter: int = 0) -> torch.Tensor:
+    """uint8 (B, 3, H, W) frames -> float32 (B, 3, INPUT_HEIGHT, INPUT_WIDTH) augmented, normalised inputs.
+
+    ``clutter`` > 0 also paints up to that many coloured patches per image (0 draws nothing for them, so
+    the other draws are those of an augmentation without clutter)."""
     n = batch.shape[0]
     x = _warp(batch.float() / 255.0, gen)
     gain = _uniform(n, *BRIGHTNESS, gen).view(n, 1, 1, 1) * _uniform(3 * n, *CHANNEL_GAIN, gen).view(
@@ -111,6 +129,8 @@ def augment(batch: torch.Tensor, gen: torch.Generator) -> torch.Tensor:
     x = _blur(x, gen)
     x = x + NOISE_SIGMA * torch.rand(n, 1, 1, 1, generator=gen) * torch.randn(x.shape, generator=gen)
     _occlude(x, gen)
+    if clutter > 0:
+        _clutter(x, gen, clutter)
     x = x.clamp(0.0, 1.0)
     mean_t = torch.tensor(PIXEL_MEAN).view(1, 3, 1, 1)
     std_t = torch.tensor(PIXEL_STD).view(1, 3, 1, 1)

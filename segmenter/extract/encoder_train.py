@@ -40,6 +40,8 @@ class EncoderConfig:
     lr: float = 2e-3
     weight_decay: float = 1e-4
     seed: int = 0
+    #: Coloured clutter patches per training image, at most (0: none).
+    clutter: int = 0
 
 
 def sample_frames(
@@ -144,7 +146,7 @@ def train_encoder(
             idx = order[i : i + config.batch_size]
             for group in opt.param_groups:
                 group["lr"] = lr_at(step)
-            logits = model(augment(data[idx], gen))
+            logits = model(augment(data[idx], gen, config.clutter))
             loss = F.cross_entropy(logits, target[idx], weight=weights)
             opt.zero_grad(set_to_none=True)
             loss.backward()
