@@ -33,7 +33,9 @@ def register(subparsers: Any) -> None:
     p.add_argument("--batch-size", type=int, default=128)
     p.add_argument("--lr", type=float, default=2e-3)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--clutter", type=int, default=0, help="coloured clutter patches per image, at most")
+    p.add_argument(
+        "--clutter", type=int, default=4, help="coloured clutter patches per image, at most (shipped: 4)"
+    )
     p.add_argument(
         "--threads", type=int, default=1, help="torch CPU threads (2 stall on a loaded 2-core machine)"
     )
