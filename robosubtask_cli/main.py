@@ -18,6 +18,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "robosubtask_cli.env_commands",
     "robosubtask_cli.grasp_commands",
     "robosubtask_cli.segmenter_commands",
+    "robosubtask_cli.segmenter_bench_commands",
     "robosubtask_cli.skill_commands",
     "robosubtask_cli.rollout_commands",
     "robosubtask_cli.perception_commands",

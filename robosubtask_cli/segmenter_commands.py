@@ -64,7 +64,7 @@ def grammar_sequences(classes: list[str]) -> dict[str, list[int]]:
     return out
 
 
-def _decoding_payload(classes: list[str], train) -> dict:
+def decoding_payload(classes: list[str], train) -> dict:
     """Checkpoint fields for grammar decoding: the task sequences and per-class minimum durations (frames)."""
     from segmenter.decode import min_durations_from_labels
 
@@ -72,20 +72,14 @@ def _decoding_payload(classes: list[str], train) -> dict:
     return {"task_sequences": grammar_sequences(classes), "min_durations": [int(d) for d in durations]}
 
 
-def _benchmark_grammar(classes: list[str], train) -> tuple[dict[str, list[int]], list[int]]:
-    """The task sequences and minimum durations a trained checkpoint stores, for benchmark decoding."""
-    fields = _decoding_payload(classes, train)
-    return fields["task_sequences"], fields["min_durations"]
-
-
-def _with_grammar(seg):
+def with_grammar(seg):
     """A loaded Segmenter with the project's task sequences (checkpoints from before they were stored)."""
     if seg.task_sequences is None:
         seg.set_task_sequences(grammar_sequences(seg.classes))
     return seg
 
 
-def _load_splits(data: str, split_id: int, seed: int):
+def load_splits(data: str, split_id: int, seed: int):
     """Train and validation videos (validation from ``val`` if present, else held out of ``train``)."""
     from segmenter.batching import hold_out
     from segmenter.data import has_split, load_split, read_mapping
@@ -107,7 +101,7 @@ def _device(name: str) -> str:
     return name
 
 
-def _train_config(args: argparse.Namespace):
+def train_config(args: argparse.Namespace):
     import torch
 
     from segmenter.train import TrainConfig
@@ -127,7 +121,7 @@ def _train_config(args: argparse.Namespace):
     )
 
 
-def _model_overrides(args: argparse.Namespace) -> dict:
+def model_overrides(args: argparse.Namespace) -> dict:
     return {
         "stages": args.stages,
         "layers": args.layers,
@@ -165,15 +159,15 @@ def cmd_train(args: argparse.Namespace) -> int:
     from segmenter.models import ModelConfig
     from segmenter.train import train_segmenter
 
-    classes, train, val = _load_splits(args.data, args.split, args.seed)
+    classes, train, val = load_splits(args.data, args.split, args.seed)
     loss = LOSS_PRESETS[args.loss or ("full" if args.model == "robosubtasknet" else "mstcn")]
     if args.no_tmse:
         loss = dataclasses.replace(loss, lam=0.0)
     if args.no_transition:
         loss = dataclasses.replace(loss, gamma=0.0)
-    mc = ModelConfig.defaults(args.model, train[0].features.shape[0], len(classes), **_model_overrides(args))
-    result = train_segmenter(train, val, classes, mc, loss, grammar_mask(classes), _train_config(args))
-    result.payload.update(_decoding_payload(classes, train))
+    mc = ModelConfig.defaults(args.model, train[0].features.shape[0], len(classes), **model_overrides(args))
+    result = train_segmenter(train, val, classes, mc, loss, grammar_mask(classes), train_config(args))
+    result.payload.update(decoding_payload(classes, train))
     from importlib.metadata import version
 
     from segmenter.extract.pipeline import dataset_extractor
@@ -228,7 +222,7 @@ def cmd_segment(args: argparse.Namespace) -> int:
 
     from segmenter.inference import Segmenter
 
-    seg = _with_grammar(Segmenter.from_checkpoint(args.checkpoint, _device(args.device), args.extractor))
+    seg = with_grammar(Segmenter.from_checkpoint(args.checkpoint, _device(args.device), args.extractor))
     out = {}
     for name, feats in _segment_inputs(args.input, seg.extractor):
         res = seg.segment(feats, args.median_window, name, args.decoding)
@@ -260,7 +254,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from segmenter.postprocess import collapse_repetitions
     from segmenter.predictions import write_prediction
 
-    seg = _with_grammar(Segmenter.from_checkpoint(args.checkpoint, _device(args.device)))
+    seg = with_grammar(Segmenter.from_checkpoint(args.checkpoint, _device(args.device)))
     mapping = Path(args.data) / "mapping.txt"
     classes = read_mapping(mapping)
     seg.check_classes(classes, str(mapping))
@@ -297,64 +291,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_benchmark(args: argparse.Namespace) -> int:
-    from segmenter.benchmark import ABLATION_VARIANTS, MODEL_VARIANTS, format_table, run_benchmark
-    from segmenter.data import load_split
-
-    classes, train, val = _load_splits(args.data, args.split, 0)
-    test = load_split(args.data, "test", classes, args.split)
-    variants = MODEL_VARIANTS if args.no_ablation else MODEL_VARIANTS + ABLATION_VARIANTS[:2]
-    if args.models:
-        wanted = set(args.models.split(","))
-        unknown = wanted - {v.model for v in variants}
-        if unknown:
-            raise ValueError(
-                f"unknown --models {sorted(unknown)}; choose from mstcn, mstcnpp, robosubtasknet"
-            )
-        variants = tuple(v for v in variants if v.model in wanted)
-    if args.variants:
-        labels = [label.strip() for label in args.variants.split(",")]
-        known = {v.label: v for v in variants}
-        unknown = [label for label in labels if label not in known]
-        if unknown:
-            raise ValueError(f"unknown --variants {unknown}; choose from {', '.join(known)}")
-        variants = tuple(known[label] for label in labels)
-    extra = {name: load_split(args.data, name, classes, args.split) for name in args.extra_splits}
-    cfg = _train_config(args)
-    report = run_benchmark(
-        train,
-        val,
-        test,
-        classes,
-        grammar_mask(classes),
-        args.seeds,
-        cfg,
-        variants,
-        _model_overrides(args),
-        extra=extra,
-        grammar=_benchmark_grammar(classes, train) if args.decoding == "grammar" else None,
-    )
-    report.update({"data": str(args.data), "split": args.split, "videos": [len(train), len(val), len(test)]})
-    report["extra_videos"] = {name: len(v) for name, v in extra.items()}
-    print(
-        f"\ntest split {args.split}: {len(test)} videos; train {len(train)}, val {len(val)}; "
-        f"seeds {args.seeds}; decoding {report['decoding']}"
-    )
-    print(format_table(report))
-    for name, vids in extra.items():
-        print(f"\nsplit {name}: {len(vids)} videos")
-        print(format_table(report, name))
-    if args.plot:
-        from segmenter.plot import plot_segmentation
-
-        ex = report["example"]
-        plot_segmentation(args.plot, ex["truth"], ex["predictions"], classes, f"test video {ex['video']}")
-    if args.json:
-        write_json(args.json, report)
-    return 0
-
-
-def _add_training_options(p: argparse.ArgumentParser, epochs: int) -> None:
+def add_training_options(p: argparse.ArgumentParser, epochs: int) -> None:
     p.add_argument("--data", required=True, help="dataset folder in the MS-TCN layout")
     p.add_argument("--split", type=int, default=1, help="split number k of splits/*.split<k>.bundle")
     p.add_argument("--epochs", type=int, default=epochs)
@@ -377,58 +314,6 @@ def _add_training_options(p: argparse.ArgumentParser, epochs: int) -> None:
     )
     p.add_argument("--threads", type=int, default=None, help="CPU threads for torch (default: torch's)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-
-
-def cmd_bench_decode(args: argparse.Namespace) -> int:
-    """Time grammar decoding of a FRAMES-long video (random frame probabilities; the cost does not depend on
-    them) with the task sequences and minimum durations of a checkpoint, or the project's and a default."""
-    import os
-    import platform
-    import time
-
-    import numpy as np
-
-    from segmenter.decode import DEFAULT_MIN_FRAMES, decode_grammar
-
-    rate = args.sample_rate
-    if args.frames < 1 or args.repeats < 1 or (rate is not None and rate < 1):
-        raise ValueError("--frames, --repeats and --sample-rate must be >= 1")
-    if args.checkpoint:
-        from segmenter.inference import Segmenter
-
-        seg = _with_grammar(Segmenter.from_checkpoint(args.checkpoint))
-        classes, tasks, frames_min = seg.classes, seg.task_sequences, seg.min_durations
-        rate = rate or seg.sample_rate
-    else:
-        from robosubtask_env.subtasks import SUBTASKS
-
-        classes = list(SUBTASKS)
-        tasks, frames_min = grammar_sequences(classes), np.full(len(classes), DEFAULT_MIN_FRAMES)
-    rate = rate or 2
-    steps = -(-args.frames // rate)
-    durations = np.maximum(1, np.asarray(frames_min) // rate)
-    rng = np.random.default_rng(0)
-    seconds = []
-    for _ in range(args.repeats):
-        lp = np.log(rng.dirichlet(np.ones(len(classes)), size=steps))
-        start = time.perf_counter()
-        decode_grammar(lp, tasks, durations)
-        seconds.append(time.perf_counter() - start)
-    states = int(sum(durations[seq].sum() for seq in tasks.values()))
-    row = {
-        "frames": args.frames,
-        "steps": steps,
-        "tasks": len(tasks),
-        "states": states,
-        "median_ms": round(1000 * float(np.median(seconds)), 3),
-        "max_ms": round(1000 * max(seconds), 3),
-    }
-    print("| frames | steps | tasks | states | median ms | max ms |\n|---|---|---|---|---|---|")
-    print("| " + " | ".join(str(row[k]) for k in row) + " |")
-    if args.json:
-        machine = {"machine": platform.processor() or platform.machine(), "cpus": os.cpu_count()}
-        write_json(args.json, {**row, **machine, "checkpoint": args.checkpoint, "repeats": args.repeats})
-    return 0
 
 
 def _add_decoding_options(p: argparse.ArgumentParser) -> None:
@@ -454,7 +339,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_synth_data)
 
     p = subparsers.add_parser("train", help="train a sub-task segmenter")
-    _add_training_options(p, epochs=50)
+    add_training_options(p, epochs=50)
     p.add_argument("--model", choices=("robosubtasknet", "mstcn", "mstcnpp"), default="robosubtasknet")
     p.add_argument(
         "--loss",
@@ -497,45 +382,3 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     _add_decoding_options(p)
     p.add_argument("--device", default="cpu")
     p.set_defaults(func=cmd_evaluate)
-
-    p = subparsers.add_parser(
-        "bench-decode",
-        help="time grammar decoding of one video",
-        description="Time segmenter.decode.decode_grammar on FRAMES frames (random probabilities at the sample "
-        "rate) with a checkpoint's task sequences and minimum durations, or the project's grammar and the "
-        "default minimum duration; prints a table, --json writes it.",
-    )
-    p.add_argument("--checkpoint", default=None, help="take the tasks, durations and sample rate from here")
-    p.add_argument("--frames", type=int, default=750)
-    p.add_argument("--sample-rate", type=int, default=None, help="default: the checkpoint's, else 2")
-    p.add_argument("--repeats", type=int, default=50)
-    p.add_argument("--json", default=None)
-    p.set_defaults(func=cmd_bench_decode)
-
-    p = subparsers.add_parser(
-        "benchmark-segmenter", help="compare MS-TCN, MS-TCN++, RoboSubtaskNet over seeds"
-    )
-    _add_training_options(p, epochs=50)
-    p.add_argument("--seeds", type=int, default=3)
-    p.add_argument("--json", default=None)
-    p.add_argument("--no-ablation", action="store_true", help="skip the loss ablation rows")
-    p.add_argument(
-        "--extra-splits",
-        nargs="+",
-        default=[],
-        help="further held-out splits every model is scored on too (e.g. test_shift from `shift-split`)",
-    )
-    p.add_argument("--models", default=None, help="comma-separated subset, e.g. robosubtasknet")
-    p.add_argument(
-        "--variants",
-        default=None,
-        help="comma-separated rows by label, in this order, e.g. 'RoboSubtaskNet CE,RoboSubtaskNet,MS-TCN'",
-    )
-    p.add_argument(
-        "--decoding",
-        choices=("grammar", "median"),
-        default="grammar",
-        help="grammar: Viterbi over the task sequences (what segment/run use); median: median filter + collapse",
-    )
-    p.add_argument("--plot", default=None, help="PNG: first test video, ground truth above each model")
-    p.set_defaults(func=cmd_benchmark)

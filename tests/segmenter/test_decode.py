@@ -10,7 +10,7 @@ import pytest
 import torch
 from segtest_helpers import LABELS, TASKS
 
-from robosubtask_cli import segmenter_commands
+from robosubtask_cli import segmenter_bench_commands, segmenter_commands
 from segmenter.checkpoint import load_checkpoint, save_checkpoint
 from segmenter.decode import decode_grammar, min_durations_from_labels
 from segmenter.grammar import transition_mask_from_sequences
@@ -219,7 +219,9 @@ def test_low_confidence_flags_small_margins_only():
 
 def run_cli(argv):
     parser = argparse.ArgumentParser()
-    segmenter_commands.register(parser.add_subparsers(dest="command", required=True))
+    sub = parser.add_subparsers(dest="command", required=True)
+    segmenter_commands.register(sub)
+    segmenter_bench_commands.register(sub)
     args = parser.parse_args([str(a) for a in argv])
     return args.func(args)
 

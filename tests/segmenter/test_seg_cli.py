@@ -7,7 +7,7 @@ import shutil
 import numpy as np
 import pytest
 
-from robosubtask_cli import segmenter_commands
+from robosubtask_cli import segmenter_bench_commands, segmenter_commands
 from segmenter.data import read_bundle, read_ground_truth, read_mapping, video_stem
 from segmenter.metrics import evaluate
 from segmenter.postprocess import collapse_repetitions
@@ -18,7 +18,9 @@ TINY_ARCH = ["--stages", "2", "--layers", "3", "--channels", "8", "--quiet", "--
 
 def run(argv):
     parser = argparse.ArgumentParser()
-    segmenter_commands.register(parser.add_subparsers(dest="command", required=True))
+    sub = parser.add_subparsers(dest="command", required=True)
+    segmenter_commands.register(sub)
+    segmenter_bench_commands.register(sub)
     args = parser.parse_args([str(a) for a in argv])
     return args.func(args)
 
