@@ -48,6 +48,24 @@ def test_flow_recovers_a_uniform_shift(method):
     assert abs(np.median(centre[..., 1])) < 0.3
 
 
+@pytest.mark.parametrize("method", ["dis", "farneback"])
+def test_a_clips_flow_does_not_depend_on_the_clip_before(method):
+    # OpenCV's DIS keeps state between calls: a reused engine changed the first pair of the next clip by
+    # 1.4 px, so a video's features depended on the video a worker had processed before it.
+    clip = np.stack([np.roll(_texture(60, 80), 2 * t, axis=1) for t in range(4)])
+    clip = np.repeat(clip[..., None], 3, axis=-1)
+    other = np.repeat(np.repeat(_texture(60, 80, seed=5)[None, ..., None], 4, axis=0), 3, axis=-1)
+    other[1:, 10:30, 10:40] = 250
+    fresh = FlowEstimator(method).clip(clip)
+    reused = FlowEstimator(method)
+    reused.clip(other)
+    np.testing.assert_allclose(reused.clip(clip), fresh, atol=1e-4)  # OpenCV threads: last-bit noise only
+    grid = GridExtractor()
+    first = grid(clip)[1]
+    grid(other)
+    np.testing.assert_allclose(grid(clip)[1], first, atol=1e-4)
+
+
 def test_flow_method_errors():
     with pytest.raises(ValueError, match="unknown flow method"):
         FlowEstimator("magic")

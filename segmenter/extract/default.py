@@ -55,6 +55,7 @@ class GridExtractor:
         frames = np.asarray(frames)
         if frames.ndim != 4 or frames.shape[-1] != 3 or len(frames) == 0:
             raise ValueError(f"frames must be a non-empty (T, H, W, 3) array, got {frames.shape}")
+        self.flow.reset()  # a new clip: its flow must not depend on the clip before
         g = self.grid
         n = len(frames)
         rgb_feat = np.empty((n, g, g, 3), dtype=np.float32)

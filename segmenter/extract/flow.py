@@ -35,12 +35,22 @@ class FlowEstimator:
         if method not in available_methods():
             raise ValueError(f"flow method {method!r} needs opencv-contrib-python (cv2.optflow is missing)")
         self.method = method
-        if method == "dis":
-            self._engine = cv2.DISOpticalFlow_create(dis_preset)
-        elif method == "tvl1":
-            self._engine = cv2.optflow.DualTVL1OpticalFlow_create()
-        else:
-            self._engine = None
+        self.dis_preset = dis_preset
+        self._engine = self._new_engine()
+
+    def reset(self) -> None:
+        """Start a new clip: OpenCV's DIS carries state from one call into the next, so without a fresh engine
+        the first pair of a clip would depend on the clip computed before it (in a worker, on whichever video
+        came earlier)."""
+        self._engine = self._new_engine()
+
+    def _new_engine(self):
+        """A fresh OpenCV flow engine (``None`` for Farneback, a plain function)."""
+        if self.method == "dis":
+            return cv2.DISOpticalFlow_create(self.dis_preset)
+        if self.method == "tvl1":
+            return cv2.optflow.DualTVL1OpticalFlow_create()
+        return None
 
     def pair(self, prev: np.ndarray, nxt: np.ndarray) -> np.ndarray:
         """(H, W, 2) float32 flow (dx, dy in pixels) from grey image ``prev`` to ``nxt``."""
@@ -58,6 +68,7 @@ class FlowEstimator:
         if frames.ndim != 4 or frames.shape[-1] != 3 or len(frames) == 0:
             raise ValueError(f"frames must be a non-empty (T, H, W, 3) array, got {frames.shape}")
         grey = [cv2.cvtColor(np.ascontiguousarray(f), cv2.COLOR_RGB2GRAY) for f in frames]
+        self.reset()
         out = np.zeros((len(frames), *grey[0].shape, 2), dtype=np.float32)
         for t in range(1, len(grey)):
             out[t] = self.pair(grey[t - 1], grey[t])
