@@ -35,5 +35,8 @@ def test_slerp_turns_at_constant_rate_along_the_shortest_arc():
     assert np.allclose(np.diff([0.0, *angles]), angles[0])  # equal steps
     assert np.allclose(slerp(q0, -q1, 0.5), slerp(q0, q1, 0.5))  # q and -q are one rotation
     assert np.allclose(slerp(q0, q0, 0.3), q0)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="fraction"):
         slerp(q0, q1, 1.5)
+    # A rounding error past the end (minimum_jerk(1 - 1e-16) gives 1.0000000000000002) is the end itself:
+    # it once stopped a pick & give demonstration.
+    assert np.allclose(slerp(q0, q1, 1.0 + 2e-16), q1) and np.allclose(slerp(q0, q1, -2e-16), q0)
