@@ -24,7 +24,7 @@ import numpy as np
 
 from robosubtask_cli.pipeline import add_variation_options
 from robosubtask_cli.progress import add_quiet_option
-from robosubtask_io import write_json
+from robosubtask_io import check_parent_folder, write_json
 
 TASKS = ("pick_place", "pick_pour", "pick_give", "cleaning")
 #: Per worker process: the loaded segmenter and skill library, keyed by checkpoint path.
@@ -182,8 +182,8 @@ def run_benchmark(args: argparse.Namespace) -> int:
     unknown = [t for t in tasks if t not in TASKS]
     if unknown:
         raise ValueError(f"unknown task(s) {unknown}; choose from {', '.join(TASKS)} or all")
-    if args.json is not None and not args.json.resolve().parent.is_dir():
-        raise FileNotFoundError(f"folder for --json does not exist: {args.json.resolve().parent}")
+    if args.json is not None:
+        check_parent_folder(args.json, "--json")
     checkpoint = str(args.checkpoint or default_checkpoint())
     load_checkpoint(checkpoint)  # a bad checkpoint fails here, before any episode
     from robosubtask_env.demonstrator import load_variation_profile

@@ -47,12 +47,12 @@ def run_train_encoder(args: argparse.Namespace) -> int:
     """Sample, train, save; prints one JSON line with the last epoch's scores."""
     import torch
 
+    from robosubtask_io import check_parent_folder
     from segmenter.data import read_mapping
     from segmenter.extract.encoder import save_encoder
     from segmenter.extract.encoder_train import EncoderConfig, sample_frames, train_encoder
 
-    if not args.out.resolve().parent.is_dir():
-        raise FileNotFoundError(f"folder for --out does not exist: {args.out.resolve().parent}")
+    check_parent_folder(args.out, "--out")
     config = EncoderConfig(
         per_video=args.per_video,
         epochs=args.epochs,

@@ -20,6 +20,8 @@ from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from robosubtask_io import check_parent_folder
+
 __all__ = ["PRESETS", "Recipe", "build_checkpoint", "register"]
 
 
@@ -153,8 +155,7 @@ def run_make_checkpoint(args: argparse.Namespace) -> int:
     recipe = replace(recipe, **overrides)
     if recipe.per_task < 1:
         raise ValueError(f"--per-task must be at least 1, got {recipe.per_task}")
-    if not args.out.resolve().parent.is_dir():
-        raise FileNotFoundError(f"folder for --out does not exist: {args.out.resolve().parent}")
+    check_parent_folder(args.out, "--out")
     build_checkpoint(
         recipe, args.work, args.out, workers=args.workers, threads=args.threads, progress=not args.quiet
     )
