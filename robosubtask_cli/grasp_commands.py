@@ -11,7 +11,7 @@ import os
 import platform
 from pathlib import Path
 
-from robosubtask_io import write_json
+from robosubtask_io import check_parent_folder, write_json
 
 #: The issue's goals: slip (mm) after the standard motion, creep (mm/s), fixed-box force band (%), finger
 #: motion (mm) on a fixed box.
@@ -54,8 +54,8 @@ def _bench_grasp(args: argparse.Namespace) -> int:
             raise ValueError(
                 f"unknown graspable object {kind!r}; expected one of {', '.join(gb.GRASP_OBJECTS)}"
             )
-    if args.json is not None and not args.json.parent.is_dir():
-        raise FileNotFoundError(f"folder for the JSON report does not exist: {args.json.parent}")
+    if args.json is not None:
+        check_parent_folder(args.json, "--json")
     slips = [gb.measure_slip(kind, seed).as_dict() for kind in kinds for seed in args.seeds]
     fixed = [gb.squeeze_fixed_box(width).as_dict() for width in gb.FIXED_WIDTHS]
     close_s = gb.close_time()

@@ -18,9 +18,10 @@ This is the one module that joins the segmenter (torch) and the world (MuJoCo).
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 from typing import Any
+
+from robosubtask_io import check_parent_folder
 
 
 def register(subparsers: Any) -> None:
@@ -197,9 +198,8 @@ def _inputs(args: argparse.Namespace) -> list[Path]:
 
 def run_imitate(args: argparse.Namespace) -> int:
     """Run every video, print one line each and a total; 0 if all succeeded, 1 if not, 2 on bad input."""
-    if args.json is not None and not Path(args.json).resolve().parent.is_dir():
-        print(f"error: folder for --json does not exist: {Path(args.json).resolve().parent}", file=sys.stderr)
-        return 2
+    if args.json is not None:
+        check_parent_folder(args.json, "--json")
     from robosubtask_cli.pipeline import Pipeline, dataset_truth
     from robosubtask_io import write_json
     from segmenter.inference import Segmenter

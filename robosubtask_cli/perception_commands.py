@@ -21,7 +21,7 @@ import time
 from collections import Counter
 from typing import Any
 
-from robosubtask_io import write_json
+from robosubtask_io import check_parent_folder, write_json
 
 TASKS = ("pick_place", "pick_pour", "pick_give", "cleaning")
 #: The detector runs this many times on each frame; its time is the fastest run (the machine is shared).
@@ -137,11 +137,8 @@ def run_bench_perception(args: argparse.Namespace) -> int:
     if args.layouts < 0 or args.frames < 0:
         print("error: --layouts and --frames must not be negative", file=sys.stderr)
         return 2
-    from pathlib import Path
-
-    if args.json and not Path(args.json).resolve().parent.is_dir():
-        print(f"error: folder for --json does not exist: {Path(args.json).resolve().parent}", file=sys.stderr)
-        return 2
+    if args.json:
+        check_parent_folder(args.json, "--json")
     report: dict[str, Any] = {
         "command": f"robosubtask bench-perception --layouts {args.layouts} --frames {args.frames} "
         f"--seed {args.seed}",

@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from robosubtask_cli.progress import add_quiet_option
-from robosubtask_io import write_json
+from robosubtask_io import check_parent_folder, write_json
 
 TASK_CHOICES = ("pick_place", "pick_pour", "pick_give", "cleaning", "all")
 PERCEPTION_CHOICES = ("camera", "oracle", "ground_truth")
@@ -197,12 +197,8 @@ def run_rollout(args: argparse.Namespace) -> int:
         print(f"error: --episodes must be at least 1, got {args.episodes}", file=sys.stderr)
         return 2
     for name in ("json", "video"):
-        value = getattr(args, name)
-        if value is not None and not Path(value).resolve().parent.is_dir():
-            print(
-                f"error: folder for --{name} does not exist: {Path(value).resolve().parent}", file=sys.stderr
-            )
-            return 2
+        if getattr(args, name) is not None:
+            check_parent_folder(getattr(args, name), f"--{name}")
     from robosubtask_cli.parallel import check_backend
 
     check_backend(args.backend, args.workers)  # ValueError: exit 2 before anything runs
@@ -246,10 +242,7 @@ def run_skill_library(args: argparse.Namespace) -> int:
     """Save :func:`skills.library.default_library` into ``args.folder``."""
     from skills.library import default_library
 
-    parent = Path(args.folder).resolve().parent
-    if not parent.is_dir():
-        print(f"error: parent folder does not exist: {parent}", file=sys.stderr)
-        return 2
+    check_parent_folder(args.folder, "the library")
     index = default_library().save(args.folder)
     print(index)
     return 0
@@ -268,6 +261,8 @@ def run_perception_error(args: argparse.Namespace) -> int:
     if args.episodes < 1:
         print(f"error: --episodes must be at least 1, got {args.episodes}", file=sys.stderr)
         return 2
+    if args.json:
+        check_parent_folder(args.json, "--json")
     import numpy as np
 
     from robosubtask_env.env import RoboSubtaskEnv

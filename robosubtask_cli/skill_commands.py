@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from robosubtask_cli.progress import add_quiet_option, progress_bar
+from robosubtask_io import check_parent_folder
 
 #: Exit status of ``execute`` for a plan that ran but did not achieve its task.
 EXIT_FAILED = 1
@@ -155,9 +156,8 @@ def read_plan_file(path: str | Path) -> Any:
 
 def _check_output_folders(args: argparse.Namespace) -> None:
     for name in ("video", "json"):
-        value = getattr(args, name)
-        if value is not None and not Path(value).resolve().parent.is_dir():
-            raise FileNotFoundError(f"folder for --{name} does not exist: {Path(value).resolve().parent}")
+        if getattr(args, name) is not None:
+            check_parent_folder(getattr(args, name), f"--{name}")
 
 
 def run_execute(args: argparse.Namespace) -> int:
