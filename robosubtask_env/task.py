@@ -61,7 +61,7 @@ class Layout:
 
 #: A task's success rule, called as ``evaluate(index, model, data)`` on the live state; ``index`` is the
 #: compiled scene's :class:`~robosubtask_env.scene.SceneIndex` (typed ``Any`` here: the scene is built from
-#: a spec, so this module cannot import it without a circle).
+#: a spec, so this module cannot import it without a circle; each task's ``evaluate`` names it).
 Evaluator = Callable[[Any, mujoco.MjModel, mujoco.MjData], dict[str, float | bool]]
 
 

@@ -6,7 +6,10 @@ the gripper, held by friction like any other grasp.
 
 from __future__ import annotations
 
+import mujoco
+
 from robosubtask_env import predicates as P
+from robosubtask_env.scene import SceneIndex
 from robosubtask_env.task import Binding, Region, TaskSpec
 from robosubtask_env.tasks.common import grasped, retracted
 
@@ -16,7 +19,7 @@ MIN_CLEARED = 0.9
 DIRT_PATCH_HALF = (0.07, 0.05)
 
 
-def evaluate(index, model, data) -> dict[str, float | bool]:
+def evaluate(index: SceneIndex, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, float | bool]:
     cleared = P.cleared_fraction(data, slice(0, index.spec.dirt_count))
     is_retracted = retracted(index, data)
     return {

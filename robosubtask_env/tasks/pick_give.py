@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import mujoco
+
 from robosubtask_env import predicates as P
+from robosubtask_env.scene import SceneIndex
 from robosubtask_env.task import Binding, Region, TaskSpec
 from robosubtask_env.tasks.common import grasped, retracted
 
 
-def evaluate(index, model, data) -> dict[str, float | bool]:
+def evaluate(index: SceneIndex, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, float | bool]:
     given = P.held_by_human(data, index.weld_eq, index.geoms["object"], index.robot_geoms)
     is_retracted = retracted(index, data)
     return {

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import mujoco
+
+from robosubtask_env.scene import SceneIndex
 from robosubtask_env.task import Binding, Region, TaskSpec
 from robosubtask_env.tasks.common import PLACE_RADIUS, grasped, placed, retracted
 
 
-def evaluate(index, model, data) -> dict[str, float | bool]:
+def evaluate(index: SceneIndex, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, float | bool]:
     is_placed = placed(index, model, data, "object", "place")
     is_retracted = retracted(index, data)
     return {

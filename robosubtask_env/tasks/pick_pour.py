@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import mujoco
+
 from robosubtask_env import predicates as P
 from robosubtask_env.catalog import BOTTLE_SHAPE, CUP_SHAPE
+from robosubtask_env.scene import SceneIndex
 from robosubtask_env.task import Binding, Region, TaskSpec
 from robosubtask_env.tasks.common import PLACE_RADIUS, grasped, placed, retracted
 
@@ -13,7 +16,7 @@ POUR_MIN_IN_TARGET = 0.70
 POUR_MAX_SPILLED = 0.15
 
 
-def evaluate(index, model, data) -> dict[str, float | bool]:
+def evaluate(index: SceneIndex, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, float | bool]:
     f_in, f_src, f_spill = P.particle_fractions(
         data,
         index.particles,
