@@ -63,8 +63,11 @@ def register(subparsers: Any) -> None:
     feat.add_argument(
         "--extractor",
         default="grid",
-        choices=("grid", "cnn", "i3d"),
-        help="grid: colour + flow grids (offline default); cnn: the shipped frame encoder's embedding + flow grid",
+        choices=("grid", "cnn", "i3d", "hand", "grid+hand"),
+        help=(
+            "grid: colour + flow grids (offline default); cnn: the shipped frame encoder's embedding + flow grid; "
+            "hand: 2 x 16 hand / motion / scene-change channels; grid+hand: both"
+        ),
     )
     feat.add_argument("--encoder", type=Path, default=None, help="cnn: frame encoder weights (train-encoder)")
     feat.add_argument("--stride", type=int, default=1, help="frames per feature (I3D's native stride is 8)")
@@ -188,7 +191,7 @@ def run_bench_features(args: argparse.Namespace) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "bench.mp4"
         write_video(path, frames)
-        names = ["grid", "cnn"] + (["i3d"] if args.with_i3d else [])
+        names = ["grid", "cnn", "hand", "grid+hand"] + (["i3d"] if args.with_i3d else [])
         for name in names:
             options = {"allow_random": True} if name == "i3d" else {}
             extractor = get_extractor(name, **options)

@@ -27,7 +27,7 @@ from segmenter.data import read_ground_truth
 from segmenter.extract.default import GridExtractor
 from segmenter.extract.video import read_video
 
-EXTRACTORS = ("grid", "cnn", "i3d")
+EXTRACTORS = ("grid", "cnn", "i3d", "hand", "grid+hand")
 #: What ``features`` and ``make-checkpoint`` use unless told otherwise (docs/segmenter.md says why).
 DEFAULT_EXTRACTOR = "grid"
 #: Written beside the features: which extractor (and stride) made them; training copies it into the checkpoint.
@@ -35,7 +35,8 @@ FEATURES_INFO = "features.json"
 
 
 def get_extractor(name: str, **options):
-    """Build the extractor ``name`` (``grid``, ``cnn`` = the shipped frame encoder + grid flow, ``i3d``).
+    """Build the extractor ``name`` (``grid``, ``cnn`` = the shipped frame encoder + grid flow, ``i3d``, ``hand`` =
+    hand- and scene-change features, ``grid+hand`` = both concatenated per stream).
 
     Raises:
         ValueError: for an unknown name.
@@ -46,6 +47,10 @@ def get_extractor(name: str, **options):
         from segmenter.extract.cnn import CnnExtractor  # torch only when asked for
 
         return CnnExtractor(**options)
+    if name in ("hand", "grid+hand"):
+        from segmenter.extract.hand import GridHandExtractor, HandExtractor
+
+        return HandExtractor(**options) if name == "hand" else GridHandExtractor(**options)
     if name == "i3d":
         from segmenter.extract.i3d import I3DExtractor
 
