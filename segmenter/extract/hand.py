@@ -19,7 +19,7 @@ centimetres, a different light or other skin, sleeve and table colours change th
 
 Two streams of ``STREAM_DIM`` channels, so RoboSubtaskNet's two-stream fusion applies: "where"
 (:data:`WHERE_CHANNELS`) and "motion" (:data:`MOTION_CHANNELS`). Everything is computed on frames
-reduced to ``WORK_WIDTH`` pixels, about a tenth of a millisecond a frame besides the video decode.
+reduced to ``FLOW_WIDTH`` / 2 pixels (the flow at ``FLOW_WIDTH``), about half a millisecond a frame.
 """
 
 from __future__ import annotations
@@ -30,9 +30,9 @@ import numpy as np
 from segmenter.extract.default import GridExtractor
 from segmenter.extract.flow import FlowEstimator
 
-#: Frames are reduced to this width (area averaging) before anything is computed (DIS is 7x slower at 80).
-WORK_WIDTH = 96
-#: Gaussian blur (pixels at WORK_WIDTH) of the grey frames the flow is computed on: suppresses sensor noise.
+#: The flow is computed at this width (DIS ultrafast is 7x slower at 80 than at 96), everything else at half.
+FLOW_WIDTH = 96
+#: Gaussian blur (pixels at FLOW_WIDTH) of the grey frames the flow is computed on: suppresses sensor noise.
 FLOW_BLUR = 1.0
 #: Motion is the colour change over this many frames (slow hands move well under a pixel a frame).
 LAG = 2
@@ -62,7 +62,7 @@ TABLE_MIN_SHARE = 0.1
 TABLE_MAX_SHARE = 0.8
 #: Flows and velocities are reported in hundredths of a table width per frame.
 VELOCITY_UNIT = 100.0
-#: Regularises the affine flow fit (pixels^2 at WORK_WIDTH) when the moving region is a line or a point.
+#: Regularises the affine flow fit (pixels^2 at half FLOW_WIDTH) when the moving region is a line or a point.
 FIT_EPS = 1.0
 
 WHERE_CHANNELS = (
@@ -145,9 +145,9 @@ class HandExtractor:
                 f"frames must be at least 4 x 4 pixels, got {frames.shape[2]} x {frames.shape[1]}"
             )
         self.flow.reset()  # a new clip: its flow must not depend on the clip before
-        small, flow = self._reduce(frames)
+        first, small, flow = self._reduce(frames)
         t, h, w = small.shape[:3]
-        x0, y0, x1, y1 = table_box(small[0])
+        x0, y0, x1, y1 = (v * w / first.shape[1] for v in table_box(first))
         sx, sy = x1 - x0, y1 - y0
         flow /= sx  # table widths per frame
 
@@ -214,25 +214,33 @@ class HandExtractor:
             np.ascontiguousarray(np.stack(motion_feats), dtype=np.float32),
         )
 
-    def _reduce(self, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Frames at WORK_WIDTH (T, h, w, 3) uint8 and their flow (T, h, w, 2) in pixels at WORK_WIDTH."""
+    def _reduce(self, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The first frame at FLOW_WIDTH, all frames at half that (T, h, w, 3) uint8, their flow (T, h, w, 2) in
+        pixels at that half size."""
         height, width = frames.shape[1:3]
-        size = (
-            (WORK_WIDTH, max(2, round(height * WORK_WIDTH / width)))
-            if width > WORK_WIDTH
+        big = (
+            (FLOW_WIDTH, max(4, round(height * FLOW_WIDTH / width)))
+            if width > FLOW_WIDTH
             else (width, height)
         )
-        small = np.stack([cv2.resize(f, size, interpolation=cv2.INTER_AREA) for f in frames])
-        flow = np.zeros((*small.shape[:3], 2), dtype=np.float32)
+        half = (max(2, big[0] // 2), max(2, big[1] // 2))
+        scale = half[0] / big[0]
+        first = cv2.resize(frames[0], big, interpolation=cv2.INTER_LINEAR)
+        small = np.empty((len(frames), half[1], half[0], 3), np.uint8)
+        flow = np.zeros((len(frames), half[1], half[0], 2), dtype=np.float32)
         prev = None
-        for k, frame in enumerate(small):
-            grey = cv2.GaussianBlur(cv2.cvtColor(frame, cv2.COLOR_RGB2GRAY), (0, 0), FLOW_BLUR)
+        for k, frame in enumerate(frames):
+            # linear to FLOW_WIDTH (4x cheaper than area averaging at a non-integer factor), the blur and the
+            # exact 2x area step below take out what it aliases
+            reduced = cv2.resize(frame, big, interpolation=cv2.INTER_LINEAR)
+            small[k] = cv2.resize(reduced, half, interpolation=cv2.INTER_AREA)
+            grey = cv2.GaussianBlur(cv2.cvtColor(reduced, cv2.COLOR_RGB2GRAY), (0, 0), FLOW_BLUR)
             if prev is not None:
-                flow[k] = self.flow.pair(prev, grey)
+                flow[k] = cv2.resize(self.flow.pair(prev, grey), half, interpolation=cv2.INTER_AREA) * scale
             prev = grey
-        if len(small) > 1:
+        if len(frames) > 1:
             flow[0] = flow[1]
-        return small, flow
+        return first, small, flow
 
     @staticmethod
     def _front(motion, basis, cx, cy, mass) -> tuple[np.ndarray, np.ndarray]:
