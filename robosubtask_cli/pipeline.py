@@ -36,9 +36,10 @@ STAGES = ("demonstration", "features", "segmentation", "plan", "execution")
 #: Stream tags that keep the demonstration's layout and the robot's layout independent for one seed.
 DEMO_STREAM, EXECUTION_STREAM = 0xD3A0, 0xE7EC
 #: Grammar decoding always yields some task's plan; when it has to override the segmenter's own frame
-#: labels on more than this share of frames, the video shows no known task (measured with the shipped
-#: checkpoint: 1.00 agreement on fresh demonstrations of every task, 0.38-0.40 on grey and noise videos).
-MIN_AGREEMENT = 0.8
+#: labels on more than this share of frames, the reading is too forced to act on. Below every right plan of
+#: the shipped checkpoint on the validation splits (lowest 0.71, val_shift; 1.00 on fresh demonstrations);
+#: it does not catch non-demonstrations (grey 0.82, noise 0.86): segmenter.typicality does.
+MIN_AGREEMENT = 0.6
 
 
 def _stream(seed: int, task: str, tag: int) -> int:
@@ -87,6 +88,9 @@ class EpisodeReport:
     #: of frames where the decoded label is the segmenter's own (median-filtered argmax) label.
     task_margin_per_frame: float | None = None
     agreement: float | None = None
+    #: How much the video's features look like a demonstration (segmenter.typicality; None: not checked).
+    typicality: float | None = None
+    activity: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -212,8 +216,13 @@ class Pipeline:
         if seg.decoding == "grammar":
             report.agreement = round(seg.agreement, 4)
             report.task_margin_per_frame = round(float(seg.margin_per_frame), 4)
+        checked = getattr(seg, "input_check", None)  # a stand-in segmenter may not check
+        if checked is not None:
+            report.typicality, report.activity = checked.typicality, checked.activity
 
         def plan_step():
+            if checked is not None and checked.problem is not None:
+                raise StageFailure("plan", f"the video shows no demonstration: {checked.problem}")
             if report.agreement is not None and report.agreement < MIN_AGREEMENT:
                 raise StageFailure(
                     "plan",

@@ -241,6 +241,9 @@ def cmd_segment(args: argparse.Namespace) -> int:
             )
             note = f", task {res.task}, margin {res.margin:.1f} ({res.margin_per_frame:.3f} per frame)"
             note += ", LOW CONFIDENCE: the runner-up task scores almost as well" if res.low_confidence else ""
+        check = res.input_check
+        out[name].update(typicality=check.typicality, activity=check.activity, input_problem=check.problem)
+        note += f", NO DEMONSTRATION: {check.problem}" if check.problem else ""
         print(f"{name}: {' -> '.join(res.sequence)} ({len(res.frame_labels)} frames{note})")
     if args.json:
         write_json(args.json, out)
@@ -261,10 +264,11 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     videos = load_split(args.data, args.split, classes, args.split_id)
     scores = SegmentationScores()
     plans_right = 0
+    checks = []
     for v in videos:
-        pred = [
-            classes[i] for i in seg.predict_indices(v.features, args.median_window, v.name, args.decoding)
-        ]
+        res = seg.segment(v.features, args.median_window, v.name, args.decoding)
+        pred = res.frame_labels
+        checks.append(res.input_check)
         truth = [classes[i] for i in v.labels]
         scores.add(pred, truth)
         plans_right += collapse_repetitions(pred) == collapse_repetitions(truth)
@@ -286,9 +290,28 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     print("| overall | " + " | ".join(f"{overall[k]:.2f}" for k in keys) + " |")
     for label, row in scores.per_class().items():
         print(f"| {label} | " + " | ".join(f"{row[k]:.2f}" if k in row else "-" for k in keys) + " |")
+    check = _input_check_summary(checks)
+    print(
+        f"input check: typicality {check['typicality'][0]:.2f}-{check['typicality'][1]:.2f}, activity "
+        f"{check['activity'][0]:.3f}-{check['activity'][1]:.3f}; refused as no demonstration: "
+        f"{check['refused']}/{len(videos)}"
+    )
     if args.json:
-        write_json(args.json, overall)
+        write_json(
+            args.json, {**overall, "plans_right": plans_right, "videos": len(videos), "input_check": check}
+        )
     return 0
+
+
+def _input_check_summary(checks: list) -> dict:
+    """Range of the videos' typicality and activity and how many the input check refuses."""
+    typ = [c.typicality for c in checks]
+    act = [c.activity for c in checks]
+    return {
+        "typicality": [min(typ), max(typ)],
+        "activity": [min(act), max(act)],
+        "refused": sum(c.problem is not None for c in checks),
+    }
 
 
 def add_training_options(p: argparse.ArgumentParser, epochs: int) -> None:

@@ -16,6 +16,7 @@ from .data import Video
 from .decode import DEFAULT_MIN_FRAMES, GrammarDecoding, decode_grammar
 from .models import MultiStageModel, build_model
 from .postprocess import collapse_repetitions, median_filter_labels
+from .typicality import InputCheck, check_input
 
 #: Decoding used when a segmenter knows the task sequences (else ``median``): chosen by measurement,
 #: docs/benchmarks.md ("Grammar-aware decoding").
@@ -34,7 +35,8 @@ class Segmentation:
     ``margin`` over the runner-up task (and per decoded frame, at the model's rate), every task's
     ``log_likelihoods`` and the ``agreement``: the share of frames where the grammar's label is the model's
     own (median-filtered argmax) label, low when the grammar had to force a task onto the video;
-    median-filtered, those are ``None``.
+    median-filtered, those are ``None``. ``input_check`` says how much the features look like a
+    demonstration at all (:mod:`segmenter.typicality`), for either decoding.
     """
 
     frame_labels: list[str]
@@ -45,6 +47,7 @@ class Segmentation:
     margin_per_frame: float | None = None
     log_likelihoods: dict[str, float] | None = None
     agreement: float | None = None
+    input_check: InputCheck | None = None
 
     @property
     def low_confidence(self) -> bool:
@@ -215,9 +218,10 @@ class Segmenter:
         decoding = self._resolve(decoding)
         lp = self.log_probs(features, name)
         own = self._median(lp, features.shape[1], median_window)
+        checked = check_input(features, self.mean, self.std)
         if decoding == "median":
             names = [self.classes[i] for i in own]
-            return Segmentation(names, [str(x) for x in collapse_repetitions(names)])
+            return Segmentation(names, [str(x) for x in collapse_repetitions(names)], input_check=checked)
         idx, found = self._grammar(lp, features.shape[1])  # the same forward pass as the model's own labels
         names = [self.classes[i] for i in idx]
         return Segmentation(
@@ -229,6 +233,7 @@ class Segmenter:
             margin_per_frame=found.margin_per_frame,
             log_likelihoods=found.log_likelihoods,
             agreement=float(np.mean(idx == own)),
+            input_check=checked,
         )
 
     def predict_videos(

@@ -61,6 +61,42 @@ def _grey_video(path: Path, frames: int = 60) -> Path:
     return path
 
 
+def _no_demonstration(kind: str, path: Path, frames: int = 450) -> Path:
+    """A video as long as a demonstration that shows none: grey, black, noise or one demo frame frozen."""
+    rng = np.random.default_rng(0)
+    if kind == "noise":
+        video = rng.integers(0, 256, (frames, 120, 160, 3), dtype=np.uint8)
+    elif kind == "frozen":
+        from robosubtask_env.demonstrator import record_demonstration
+
+        first = np.asarray(record_demonstration("pick_place", 4).frames[0])
+        video = np.repeat(first[None], frames, axis=0)
+    else:
+        video = np.full((frames, 120, 160, 3), {"grey": 128, "black": 0}[kind], dtype=np.uint8)
+    write_video(path, video)
+    return path
+
+
+@pytest.mark.parametrize(
+    "kind, why",
+    [
+        ("grey", "nothing moves"),
+        ("black", "nothing moves"),
+        ("frozen", "nothing moves"),
+        ("noise", "far outside the training videos"),
+    ],
+)
+def test_run_says_a_long_non_demonstration_shows_none(tmp_path, kind, why, capsys):
+    # Grammar decoding reads every one of these as some task (grey: pick & place, noise: pick & give with a
+    # large margin) and its agreement with the model stays high; the input check must refuse them.
+    video = _no_demonstration(kind, tmp_path / "in.mp4")
+    out = tmp_path / "out"
+    assert main(["run", "--video", str(video), "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "shows no demonstration" in err and why in err
+    assert not out.exists() or not any(out.iterdir())
+
+
 @pytest.mark.parametrize("kind", ["text", "empty", "missing", "no_task"])
 def test_run_refuses_a_bad_video_and_writes_nothing(tmp_path, kind, capsys):
     video = tmp_path / "in.mp4"

@@ -266,7 +266,9 @@ def test_cli_trains_with_the_grammar_and_segments_and_evaluates_both_ways(tmp_pa
         assert run_cli(argv) == 0
         printed = capsys.readouterr().out
         assert f"{decoding} decoding; plan = demonstrated sequence in " in printed
-        assert set(json.loads(report.read_text())) == {"F1@10", "F1@25", "F1@50", "Edit", "Acc"}
+        assert {"F1@10", "F1@25", "F1@50", "Edit", "Acc", "plans_right"} <= set(
+            json.loads(report.read_text())
+        )
     timing = tmp_path / "bench.json"
     assert (
         run_cli(["bench-decode", "--checkpoint", ck, "--frames", 40, "--repeats", 2, "--json", timing]) == 0

@@ -41,9 +41,18 @@ def test_evaluate_writes_json_and_reference_prediction_files(workdir, capsys):
     assert run(["evaluate", "--data", data, "--checkpoint", ck, "--json", out, "--predictions", pdir,
                 "--plot", plots]) == 0  # fmt: skip
     scores = json.loads(out.read_text())
-    assert set(scores) == {"F1@10", "F1@25", "F1@50", "Edit", "Acc"}
+    assert set(scores) == {"F1@10", "F1@25", "F1@50", "Edit", "Acc", "plans_right", "videos", "input_check"}
+    assert (
+        0
+        <= scores["plans_right"]
+        <= scores["videos"]
+        == len(read_bundle(data / "splits" / "test.split1.bundle"))
+    )
+    assert scores["input_check"]["refused"] == 0 and scores["input_check"]["activity"][0] > 0.2
     printed = capsys.readouterr().out
-    assert "| overall |" in printed and "| reach |" in printed
+    assert (
+        "| overall |" in printed and "| reach |" in printed and "refused as no demonstration: 0/" in printed
+    )
     stems = [video_stem(n) for n in read_bundle(data / "splits" / "test.split1.bundle")]
     preds, truths = [], []
     for stem in stems:
@@ -52,7 +61,7 @@ def test_evaluate_writes_json_and_reference_prediction_files(workdir, capsys):
         truths.append(read_ground_truth(data / "groundTruth" / f"{stem}.txt"))
         assert (plots / f"{stem}.png").read_bytes()[:4] == b"\x89PNG"
     rescored = evaluate(preds, truths)
-    assert rescored == pytest.approx(scores)
+    assert rescored == pytest.approx({k: scores[k] for k in rescored})
 
 
 def test_segment_pair_and_folder(workdir):
@@ -63,6 +72,7 @@ def test_segment_pair_and_folder(workdir):
     res = json.loads(out.read_text())[stem]
     assert len(res["frame_labels"]) == len(read_ground_truth(data / "groundTruth" / f"{stem}.txt"))
     assert all(a != b for a, b in zip(res["sequence"], res["sequence"][1:], strict=False))
+    assert res["input_problem"] is None and res["activity"] > 0.2  # a video of the training kind
     assert run(["segment", data, "--checkpoint", ck, "--json", out]) == 0
     assert len(json.loads(out.read_text())) == 12
     with pytest.raises((ValueError, FileNotFoundError), match="demo.mp4"):
