@@ -129,7 +129,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--preset", choices=sorted(PRESETS), default="default", help="named recipe")
     p.add_argument(
         "--extractor",
-        choices=("grid", "cnn"),
+        choices=("grid", "cnn", "hand", "grid+hand"),  # every extractor but i3d, which needs weight files
         default=None,
         help="override: feature extractor (default grid)",
     )
