@@ -68,6 +68,8 @@ class Segmenter:
         #: The feature extractor the model was trained on (checkpoints before this field: ``grid``).
         self.extractor: str = str(payload.get("extractor", "grid"))
         self.recipe: dict | None = payload.get("recipe")
+        #: The training videos' largest typicality and activity (None: trained before they were stored).
+        self.input_bounds: dict[str, float] | None = payload.get("input_bounds")
         self.device = torch.device(device)
         self.model: MultiStageModel = build_model(dict(payload["model_config"]))
         self.model.load_state_dict(payload["state_dict"])
@@ -218,7 +220,7 @@ class Segmenter:
         decoding = self._resolve(decoding)
         lp = self.log_probs(features, name)
         own = self._median(lp, features.shape[1], median_window)
-        checked = check_input(features, self.mean, self.std)
+        checked = check_input(features, self.mean, self.std, self.input_bounds)
         if decoding == "median":
             names = [self.classes[i] for i in own]
             return Segmentation(names, [str(x) for x in collapse_repetitions(names)], input_check=checked)

@@ -22,6 +22,7 @@ from .losses import LossConfig, segmentation_loss
 from .metrics import SegmentationScores
 from .models import ModelConfig, build_model
 from .postprocess import median_filter_labels
+from .typicality import input_bounds
 
 
 @dataclass
@@ -186,5 +187,6 @@ def train_segmenter(
         "train_config": config.to_dict(),
         "best_epoch": best_epoch,
         "val_scores": best_scores,
+        "input_bounds": input_bounds((v.features for v in train_videos), mean, std),
     }
     return TrainResult(payload, history, time.perf_counter() - started)

@@ -3,7 +3,14 @@
 import numpy as np
 import pytest
 
-from segmenter.typicality import MAX_TYPICALITY, MIN_ACTIVITY, check_input
+from segmenter.typicality import (
+    ACTIVITY_FACTOR,
+    FALLBACK_MAX_TYPICALITY,
+    MIN_ACTIVITY,
+    TYPICALITY_FACTOR,
+    check_input,
+    input_bounds,
+)
 
 RNG = np.random.default_rng(0)
 MEAN = RNG.normal(size=40).astype(np.float32)
@@ -27,9 +34,9 @@ def test_a_still_video_has_no_activity_whatever_its_features():
 
 
 def test_features_far_from_the_training_statistics_are_refused():
-    far = _like_training() + 3 * MAX_TYPICALITY * STD[:, None]
+    far = _like_training() + 3 * FALLBACK_MAX_TYPICALITY * STD[:, None]
     check = check_input(far, MEAN, STD)
-    assert check.typicality > MAX_TYPICALITY and "far outside" in check.problem
+    assert check.typicality > FALLBACK_MAX_TYPICALITY and "far outside" in check.problem
 
 
 def test_dead_channels_do_not_count():
@@ -44,3 +51,29 @@ def test_dead_channels_do_not_count():
 def test_bad_shapes_name_the_problem(shape):
     with pytest.raises(ValueError, match="do not fit|shape"):
         check_input(np.zeros(shape), MEAN, STD)
+
+
+def test_bounds_are_the_training_videos_largest_and_scale_the_limits():
+    videos = [_like_training() for _ in range(3)]
+    bounds = input_bounds(videos, MEAN, STD)
+    assert bounds["typicality"] == max(check_input(v, MEAN, STD).typicality for v in videos)
+    assert bounds["activity"] == max(check_input(v, MEAN, STD).activity for v in videos)
+    check = check_input(_like_training(), MEAN, STD, bounds)
+    assert check.max_typicality == pytest.approx(TYPICALITY_FACTOR * bounds["typicality"], abs=1e-3)
+    assert check.max_activity == pytest.approx(ACTIVITY_FACTOR * bounds["activity"], abs=1e-3)
+    assert check.problem is None
+
+
+def test_features_that_change_far_more_than_in_training_are_refused():
+    bounds = input_bounds([_like_training()], MEAN, STD)
+    flicker = _like_training()
+    flicker[:, ::20] += 40 * STD[:, None]  # one frame in 20 jumps far: typical median frame, huge changes
+    check = check_input(flicker, MEAN, STD, bounds)
+    assert check.typicality < check.max_typicality < check.activity
+    assert "change far more" in check.problem
+    assert check_input(flicker, MEAN, STD).problem is None  # no stored bounds: no activity limit
+
+
+def test_no_training_videos_is_an_error():
+    with pytest.raises(ValueError, match="at least one"):
+        input_bounds([], MEAN, STD)
