@@ -62,11 +62,11 @@ def register(subparsers: Any) -> None:
     feat.add_argument("--data", required=True, type=Path, help="dataset folder (with videos/, groundTruth/)")
     feat.add_argument(
         "--extractor",
-        default="grid",
+        default="hand",
         choices=("grid", "cnn", "i3d", "hand", "grid+hand"),
         help=(
-            "grid: colour + flow grids (offline default); cnn: the shipped frame encoder's embedding + flow grid; "
-            "hand: 2 x 16 hand / motion / scene-change channels; grid+hand: both"
+            "hand (default): 2 x 16 hand / motion / scene-change channels; grid: colour + flow grids; cnn: the "
+            "shipped frame encoder's embedding + flow grid; grid+hand: both"
         ),
     )
     feat.add_argument("--encoder", type=Path, default=None, help="cnn: frame encoder weights (train-encoder)")

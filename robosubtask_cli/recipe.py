@@ -1,7 +1,7 @@
 """``robosubtask make-checkpoint``: the recipe that produces the shipped segmenter checkpoint.
 
 Three steps, each the same code path as its own command: ``generate`` (simulated human demonstrations),
-``features`` (the recipe's extractor: ``grid``, or ``cnn`` into ``WORK/cnn``) and ``train`` (parsed by the real ``train`` parser, so the recipe
+``features`` (the recipe's extractor, ``hand``, into ``WORK/hand``; ``grid`` features go in WORK itself) and ``train`` (parsed by the real ``train`` parser, so the recipe
 cannot drift from the command). The checkpoint records the recipe (the equivalent commands, sizes, seeds and
 the seconds each step took), the project version and the feature extractor. Generation and features resume,
 so an interrupted recipe continues where it stopped.
@@ -31,7 +31,7 @@ class Recipe:
 
     per_task: int = 40
     data_seed: int = 0
-    extractor: str = "grid"
+    extractor: str = "hand"
     model: str = "robosubtasknet"
     loss: str = "ce"
     sample_rate: int = 2
@@ -120,7 +120,7 @@ def register(subparsers: Any) -> None:
         "make-checkpoint",
         help="produce a segmenter checkpoint with the shipped recipe (generate + features + train)",
         description=(
-            "Render the recipe's demonstrations into WORK (resumable), extract grid features and train the "
+            "Render the recipe's demonstrations into WORK (resumable), extract the recipe's features (hand) and train the "
             "recipe's model into OUT; the checkpoint records the recipe, the version and the extractor."
         ),
     )
@@ -131,7 +131,7 @@ def register(subparsers: Any) -> None:
         "--extractor",
         choices=("grid", "cnn", "hand", "grid+hand"),  # every extractor but i3d, which needs weight files
         default=None,
-        help="override: feature extractor (default grid)",
+        help="override: feature extractor (default hand)",
     )
     p.add_argument("--per-task", type=int, default=None, help="override: demonstrations per task")
     p.add_argument("--epochs", type=int, default=None, help="override: training epochs")

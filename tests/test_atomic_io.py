@@ -120,12 +120,12 @@ def test_features_refuses_a_second_run_into_a_locked_folder_and_clears_stale_par
         path.write_bytes(b"left by a killed run")
     with folder_lock(root):  # another run is writing this folder
         with pytest.raises(FolderInUseError, match=f"being written by .* pid {os.getpid()}"):
-            extract_dataset(root, progress=False)
+            extract_dataset(root, extractor="grid", progress=False)
         assert main(["features", "--data", str(root), "--quiet"]) == 2
         assert f"{root} is being written" in capsys.readouterr().err
         assert not (root / "features" / "v0.npy").exists()
         assert all(path.exists() for path in stale)  # the holder's files are not touched
-    report = extract_dataset(root, progress=False)
+    report = extract_dataset(root, extractor="grid", progress=False)
     assert report.written == ["v0"] and np.load(root / "features" / "v0.npy").shape[1] == 6
     assert not any(path.exists() for path in stale)
     assert (root / LOCK_NAME).read_text() == ""  # released

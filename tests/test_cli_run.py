@@ -83,7 +83,7 @@ def _no_demonstration(kind: str, path: Path, frames: int = 450) -> Path:
         ("grey", "nothing moves"),
         ("black", "nothing moves"),
         ("frozen", "nothing moves"),
-        ("noise", "far outside the training videos"),
+        ("noise", "training video"),
     ],
 )
 def test_run_says_a_long_non_demonstration_shows_none(tmp_path, kind, why, capsys):

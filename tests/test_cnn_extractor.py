@@ -149,7 +149,7 @@ def test_the_features_pipeline_knows_cnn_and_keeps_extractors_apart(random_encod
     assert "cnn" in EXTRACTORS and isinstance(get_extractor("cnn", weights=random_encoder), CnnExtractor)
     root = tmp_path / "data"
     _tiny_dataset(root)
-    extract_dataset(root, progress=False)  # grid features in the folder itself
+    extract_dataset(root, extractor="grid", progress=False)  # grid features in the folder itself
     out = tmp_path / "cnn"
     report = extract_dataset(root, extractor="cnn", out=out, progress=False, weights=random_encoder)
     assert sorted(report.written) == ["v0", "v1"] and dataset_extractor(out) == "cnn"

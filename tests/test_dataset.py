@@ -117,7 +117,7 @@ def test_resume_renders_only_what_is_missing_and_identically(dataset):
 
 
 def test_features_command_feeds_the_segmenter_loader(dataset):
-    assert main(["features", "--data", str(dataset), "--stride", "2", "--quiet"]) == 0
+    assert main(["features", "--data", str(dataset), "--extractor", "grid", "--stride", "2", "--quiet"]) == 0
     out = dataset / "stride2"
     classes = read_mapping(out / "mapping.txt")
     videos = load_split(out, "train", classes) + load_split(out, "test", classes)

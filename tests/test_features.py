@@ -137,7 +137,7 @@ def _tiny_dataset(root: Path, lengths=(20, 13)) -> None:
 def test_extract_dataset_layouts_strides_and_resume(tmp_path):
     root = tmp_path / "data"
     _tiny_dataset(root)
-    report = extract_dataset(root, progress=False)
+    report = extract_dataset(root, extractor="grid", progress=False)
     assert sorted(report.written) == ["v0", "v1"]
     rgb = np.load(root / "features_rgb" / "v0.npy")
     flow = np.load(root / "features_flow" / "v0.npy")
@@ -146,9 +146,9 @@ def test_extract_dataset_layouts_strides_and_resume(tmp_path):
     assert np.array_equal(both, np.concatenate([rgb, flow]))
     videos = load_split(root, "train", read_mapping(root / "mapping.txt"))
     assert [v.features.shape for v in videos] == [(1536, 20), (1536, 13)]
-    assert extract_dataset(root, progress=False).skipped == ["v0", "v1"]
+    assert extract_dataset(root, extractor="grid", progress=False).skipped == ["v0", "v1"]
 
-    strided = extract_dataset(root, stride=4, progress=False)
+    strided = extract_dataset(root, extractor="grid", stride=4, progress=False)
     out = root / "stride4"
     assert strided.out == out
     assert np.load(out / "features" / "v1.npy").shape == (1536, 4)
@@ -164,15 +164,15 @@ def test_extract_dataset_rejects_bad_input_without_partial_files(tmp_path):
     _tiny_dataset(root)
     (root / "groundTruth" / "v1.txt").write_text("reach\n" * 5)
     with pytest.raises(ValueError, match="v1.mp4: 13 frames but its ground truth has 5 labels"):
-        extract_dataset(root, progress=False, overwrite=True)
+        extract_dataset(root, extractor="grid", progress=False, overwrite=True)
     assert not list(root.rglob(".*partial*"))
     assert not (root / "features" / "v1.npy").exists()
     (root / "groundTruth" / "v1.txt").unlink()
     with pytest.raises(FileNotFoundError, match="v1.txt"):
-        extract_dataset(root, progress=False)
+        extract_dataset(root, extractor="grid", progress=False)
     (root / "videos" / "v0.mp4").write_bytes(b"")
     with pytest.raises(ValueError, match="v0.mp4"):
-        extract_dataset(root, progress=False, overwrite=True)
+        extract_dataset(root, extractor="grid", progress=False, overwrite=True)
     with pytest.raises(FileNotFoundError, match="videos"):
         extract_dataset(tmp_path / "nowhere", progress=False)
     with pytest.raises(ValueError, match="unknown feature extractor"):

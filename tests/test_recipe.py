@@ -37,7 +37,9 @@ def test_recipe_trains_a_tiny_checkpoint_that_records_itself(tmp_path, monkeypat
     assert [Path(p) for p in saves] == [out]  # written once, with the training time already in it
     payload = load_checkpoint(out)
     assert payload["recipe"]["seconds"]["train"] > 0
-    assert payload["extractor"] == "grid" and payload["version"]
+    assert payload["extractor"] == "hand" and payload["version"]  # the recipe's extractor
+    assert (tmp_path / "data" / "hand" / "features.json").is_file()
+    assert set(payload["input_bounds"]) == {"typicality", "activity"}
     assert payload["recipe"]["per_task"] == 2 and payload["recipe"]["loss"] == "ce"
     assert any(c.startswith("robosubtask train") for c in payload["recipe"]["commands"])
     assert set(payload["recipe"]["seconds"]) == {"generate", "features", "train"}
@@ -45,7 +47,7 @@ def test_recipe_trains_a_tiny_checkpoint_that_records_itself(tmp_path, monkeypat
     video = sorted((tmp_path / "data" / "videos").glob("*.mp4"))[0]
     feats = _features(seg, video)
     assert len(seg.segment(feats).frame_labels) == feats.shape[1]
-    with pytest.raises(ValueError, match="'grid' extractor, not 'i3d'"):
+    with pytest.raises(ValueError, match="'hand' extractor, not 'i3d'"):
         Segmenter.from_checkpoint(out, extractor="i3d")
     cnn = build_checkpoint(replace(recipe, extractor="cnn"), tmp_path / "data", tmp_path / "tiny_cnn.pt")
     payload = load_checkpoint(cnn)  # same demonstrations (generation resumes), features in data/cnn
@@ -58,7 +60,8 @@ def test_the_shipped_checkpoint_is_small_and_records_its_recipe():
     path = default_checkpoint()
     assert path == DEFAULT_CHECKPOINT and path.stat().st_size < 5_000_000
     payload = load_checkpoint(path)
-    assert payload["extractor"] == "grid" and payload["recipe"]["commands"]
+    assert payload["extractor"] == "hand" and payload["recipe"]["commands"]
+    assert payload["input_bounds"]["activity"] > 0  # what the input check scales its limits by
 
 
 @pytest.mark.parametrize("task", sorted(TASK_SEQUENCES))

@@ -28,8 +28,9 @@ from segmenter.extract.default import GridExtractor
 from segmenter.extract.video import read_video
 
 EXTRACTORS = ("grid", "cnn", "i3d", "hand", "grid+hand")
-#: What ``features`` and ``make-checkpoint`` use unless told otherwise (docs/segmenter.md says why).
-DEFAULT_EXTRACTOR = "grid"
+#: What ``features`` and ``make-checkpoint`` use unless told otherwise: measured best on the validation splits
+#: (docs/segmenter.md, "Hand features"; ``grid`` was the default before).
+DEFAULT_EXTRACTOR = "hand"
 #: Written beside the features: which extractor (and stride) made them; training copies it into the checkpoint.
 FEATURES_INFO = "features.json"
 
