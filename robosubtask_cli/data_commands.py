@@ -17,6 +17,18 @@ BACKEND_HELP = (
 )
 
 
+def add_speed_copy_argument(parser: argparse.ArgumentParser, lead: str = "") -> None:
+    """``--speed-copy LO HI`` (generate, make-checkpoint): the range of each training video's ``_speed`` copy."""
+    parser.add_argument(
+        "--speed-copy",
+        type=float,
+        nargs=2,
+        default=None,
+        metavar=("LO", "HI"),
+        help=lead + "a copy of each training video played LO-HI times as fast (log-uniform; labels follow)",
+    )
+
+
 def register(subparsers: Any) -> None:
     """Add ``generate`` and ``features`` to the ``robosubtask`` parser."""
     gen = subparsers.add_parser(
@@ -39,6 +51,7 @@ def register(subparsers: Any) -> None:
     gen.add_argument("--test-fraction", type=float, default=0.2)
     gen.add_argument("--val-fraction", type=float, default=0.1)
     gen.add_argument("--no-augment", action="store_true", help="no flipped / brightened training copies")
+    add_speed_copy_argument(gen, "also ")
     gen.add_argument(
         "--variation",
         default="default",
@@ -112,6 +125,7 @@ def run_generate(args: argparse.Namespace) -> int:
         test_fraction=args.test_fraction,
         val_fraction=args.val_fraction,
         augment=not args.no_augment,
+        speed_copy=None if args.speed_copy is None else (args.speed_copy[0], args.speed_copy[1]),
         workers=args.workers,
         variation=args.variation,
     )

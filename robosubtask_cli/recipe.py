@@ -40,6 +40,8 @@ class Recipe:
     stages: int | None = None
     layers: int | None = None
     channels: int | None = None
+    #: Playing-speed range of each training video's ``_speed`` copy (``None``: no such copy).
+    speed_copy: tuple[float, float] | None = None
 
     def features_dir(self, work: Path) -> Path:
         """The dataset folder training reads: WORK for grid features, else its own WORK/<extractor> folder."""
@@ -84,7 +86,13 @@ def build_checkpoint(
     seconds: dict[str, float] = {}
     t0 = time.perf_counter()
     generate_dataset(
-        DatasetConfig(out=work, per_task=recipe.per_task, seed=recipe.data_seed, workers=workers),
+        DatasetConfig(
+            out=work,
+            per_task=recipe.per_task,
+            seed=recipe.data_seed,
+            speed_copy=recipe.speed_copy,
+            workers=workers,
+        ),
         progress=progress,
         map_jobs=run_jobs,
     )
@@ -97,7 +105,8 @@ def build_checkpoint(
     args = build_parser().parse_args(argv)
     commands = [
         f"robosubtask generate --out {work} --per-task {recipe.per_task} --seed {recipe.data_seed} "
-        f"--workers {workers}",
+        f"--workers {workers}"
+        + ("" if recipe.speed_copy is None else " --speed-copy {} {}".format(*recipe.speed_copy)),
         recipe.features_command(work),
         "robosubtask " + " ".join(argv),
     ]
@@ -116,6 +125,8 @@ def build_checkpoint(
 
 def register(subparsers: Any) -> None:
     """Add ``make-checkpoint`` to the ``robosubtask`` parser."""
+    from robosubtask_cli.data_commands import add_speed_copy_argument
+
     p = subparsers.add_parser(
         "make-checkpoint",
         help="produce a segmenter checkpoint with the shipped recipe (generate + features + train)",
@@ -134,6 +145,7 @@ def register(subparsers: Any) -> None:
         help="override: feature extractor (default hand)",
     )
     p.add_argument("--per-task", type=int, default=None, help="override: demonstrations per task")
+    add_speed_copy_argument(p, "override: ")
     p.add_argument("--epochs", type=int, default=None, help="override: training epochs")
     p.add_argument("--stages", type=int, default=None, help="override: model stages")
     p.add_argument("--layers", type=int, default=None, help="override: layers per stage")
@@ -152,6 +164,8 @@ def run_make_checkpoint(args: argparse.Namespace) -> int:
         for k in ("per_task", "extractor", "epochs", "stages", "layers", "channels")
         if getattr(args, k)
     }
+    if args.speed_copy is not None:
+        overrides["speed_copy"] = (args.speed_copy[0], args.speed_copy[1])
     recipe = replace(recipe, **overrides)
     if recipe.per_task < 1:
         raise ValueError(f"--per-task must be at least 1, got {recipe.per_task}")

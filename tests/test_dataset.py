@@ -125,3 +125,46 @@ def test_features_command_feeds_the_segmenter_loader(dataset):
     for v in videos:
         assert v.features.shape[0] == 1536 and v.features.shape[1] == len(v.labels)
         assert np.isfinite(v.features).all()
+
+
+def test_speed_copy_is_the_training_video_replayed_with_its_labels(dataset, tmp_path):
+    out = tmp_path / "speed"
+    assert main(["generate", "--out", str(out), "--speed-copy", "0.6", "1.7", *ARGS]) == 0
+    train = [n[:-4] for n in read_bundle(out / "splits" / "train.split1.bundle")]
+    base = next(s for s in train if not s.endswith(AUGMENTED_SUFFIXES))
+    assert set(train) == {base, *(f"{base}{suffix}" for suffix in AUGMENTED_SUFFIXES)}
+    factor = json.loads((out / "meta" / f"{base}.json").read_text())["speed_copy_factor"]
+    assert 0.6 <= factor <= 1.7 and abs(factor - 1.0) > 1e-3
+    labels = (out / "groundTruth" / f"{base}.txt").read_text().split()
+    fast = (out / "groundTruth" / f"{base}_speed.txt").read_text().split()
+    assert len(read_video(out / "videos" / f"{base}_speed.mp4")) == len(fast) == round(len(labels) / factor)
+    for name in set(labels):  # every sub-task is still there, each about factor times shorter
+        assert abs(fast.count(name) - labels.count(name) / factor) <= 2 + 0.02 * labels.count(name)
+    # the other copies and the held-out splits are those of the same dataset without speed copies
+    for name in (base, f"{base}_view", f"{base}_bright"):
+        assert (out / "groundTruth" / f"{name}.txt").read_text() == (
+            dataset / "groundTruth" / f"{name}.txt"
+        ).read_text()
+        assert np.array_equal(
+            read_video(out / "videos" / f"{name}.mp4"), read_video(dataset / "videos" / f"{name}.mp4")
+        )
+    assert read_bundle(out / "splits" / "test.split1.bundle") == read_bundle(
+        dataset / "splits" / "test.split1.bundle"
+    )
+    with pytest.raises(
+        ValueError, match="other settings"
+    ):  # a folder made without speed copies is not reused
+        generate_dataset(
+            DatasetConfig(
+                out=dataset,
+                per_task=3,
+                seed=2,
+                tasks=("cleaning",),
+                width=32,
+                height=24,
+                speed_copy=(0.6, 1.7),
+            ),
+            progress=False,
+        )
+    with pytest.raises(ValueError, match="speed_copy"):
+        DatasetConfig(out="x", per_task=1, speed_copy=(1.5, 0.8))

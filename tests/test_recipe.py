@@ -32,7 +32,7 @@ def test_recipe_trains_a_tiny_checkpoint_that_records_itself(tmp_path, monkeypat
     monkeypatch.setattr(
         segmenter.checkpoint, "save_checkpoint", lambda *a: saves.append(a[0]) or real_save(*a)
     )
-    recipe = Recipe(per_task=2, epochs=2, stages=1, layers=2, channels=8)
+    recipe = Recipe(per_task=2, epochs=2, stages=1, layers=2, channels=8, speed_copy=(0.7, 1.4))
     out = build_checkpoint(recipe, tmp_path / "data", tmp_path / "tiny.pt")
     assert [Path(p) for p in saves] == [out]  # written once, with the training time already in it
     payload = load_checkpoint(out)
@@ -42,6 +42,9 @@ def test_recipe_trains_a_tiny_checkpoint_that_records_itself(tmp_path, monkeypat
     assert set(payload["input_bounds"]) == {"typicality", "activity"}
     assert payload["recipe"]["per_task"] == 2 and payload["recipe"]["loss"] == "ce"
     assert any(c.startswith("robosubtask train") for c in payload["recipe"]["commands"])
+    assert payload["recipe"]["commands"][0].endswith("--speed-copy 0.7 1.4")
+    train = (tmp_path / "data" / "splits" / "train.split1.bundle").read_text().split()
+    assert any(n.endswith("_speed.txt") for n in train)  # the speed copies are in the training split
     assert set(payload["recipe"]["seconds"]) == {"generate", "features", "train"}
     seg = Segmenter.from_checkpoint(out)
     video = sorted((tmp_path / "data" / "videos").glob("*.mp4"))[0]

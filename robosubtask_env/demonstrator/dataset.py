@@ -14,7 +14,9 @@ set never feeds training or feature statistics and may share a folder with a tra
 task, a seeded shuffle holds out ``test_fraction`` of the videos as the test split and
 ``val_fraction`` as the validation split, neither augmented; each training video also gets a horizontally
 flipped copy (``<id>_flip``) and a brightness-scaled copy (``<id>_bright``), as in the paper, and a copy
-seen from a changed camera view (``<id>_view``, :func:`~robosubtask_env.demonstrator.augment.view_change`). Every file is
+seen from a changed camera view (``<id>_view``, :func:`~robosubtask_env.demonstrator.augment.view_change`); with
+``speed_copy`` also a copy played faster or slower (``<id>_speed``, :func:`~robosubtask_env.demonstrator.augment.time_warp`,
+labels resampled with the frames). Every file is
 written under a unique temporary name and renamed; a video counts as done once its ground-truth file(s) exist, so
 an interrupted run resumes where it stopped. One run at a time writes a folder (``DIR/.lock``), and it removes the
 temporary files a killed run left (:mod:`robosubtask_io.output_folder`). The demonstrations are
@@ -62,6 +64,9 @@ class DatasetConfig:
         test_fraction, val_fraction: held-out fractions per task.
         augment: add flipped, brightness-scaled and view-changed copies of training videos.
         brightness: range of the brightness factor of the ``_bright`` copy.
+        speed_copy: range of the playing-speed factor of a ``_speed`` copy (log-uniform), or ``None`` for no
+            such copy. Real demonstrations last 3-25 s for the same tasks (reference), wider than one simulated
+            demonstrator's speed range.
         workers: processes rendering in parallel.
         variation: variation profile, a name (``default``, ``heldout``) or a JSON file (see
             :mod:`~robosubtask_env.demonstrator.profiles`); other than ``default``: a held-out set.
@@ -77,6 +82,7 @@ class DatasetConfig:
     val_fraction: float = 0.1
     augment: bool = True
     brightness: tuple[float, float] = (0.6, 1.4)
+    speed_copy: tuple[float, float] | None = None
     workers: int = 1
     variation: str = "default"
 
@@ -95,6 +101,8 @@ class DatasetConfig:
             raise ValueError(f"workers must be >= 1, got {self.workers}")
         if not 0 < self.brightness[0] <= self.brightness[1]:
             raise ValueError(f"brightness range must be positive and ordered, got {self.brightness}")
+        if self.speed_copy is not None and not 0 < self.speed_copy[0] <= self.speed_copy[1]:
+            raise ValueError(f"speed_copy range must be positive and ordered, got {self.speed_copy}")
 
     @cached_property
     def profile(self) -> VariationProfile:
@@ -111,7 +119,15 @@ class DatasetConfig:
         out = {k: (list(d[k]) if isinstance(d[k], tuple) else d[k]) for k in CONTENT_KEYS}
         if self.held_out:  # only then, so folders written before profiles existed still resume
             out["variation"] = json.loads(json.dumps(asdict(self.profile)))
+        if self.speed_copy is not None:  # likewise: folders without speed copies keep their settings
+            out["speed_copy"] = list(self.speed_copy)
         return out
+
+    def copies(self) -> tuple[str, ...]:
+        """Name endings of the augmented copies each training video gets."""
+        if not self.augment:
+            return ()
+        return COPY_SUFFIXES + ((SPEED_SUFFIX,) if self.speed_copy is not None else ())
 
     def split_names(self) -> tuple[str, ...]:
         """The splits this configuration writes."""
@@ -156,17 +172,16 @@ def video_seed(seed: int, task: str, k: int, held_out: str | None = None) -> int
     return int(np.random.SeedSequence([seed, sum(map(ord, task)), k, *salt]).generate_state(1)[0])
 
 
-#: Name endings of the augmented copies of a training video.
-AUGMENTED_SUFFIXES = ("_flip", "_bright", "_view")
+#: Name endings of the copies every augmented training video gets, and of the optional speed copy.
+COPY_SUFFIXES = ("_flip", "_bright", "_view")
+SPEED_SUFFIX = "_speed"
+#: Every name ending of an augmented copy.
+AUGMENTED_SUFFIXES = (*COPY_SUFFIXES, SPEED_SUFFIX)
 
 
-def output_ids(vid: str, split: str, augment: bool) -> list[str]:
-    """Ids written for one demonstration: the original, plus its augmented copies when it is for training."""
-    return (
-        [vid, *(f"{vid}{suffix}" for suffix in AUGMENTED_SUFFIXES)]
-        if (augment and split == "train")
-        else [vid]
-    )
+def output_ids(vid: str, split: str, copies: tuple[str, ...]) -> list[str]:
+    """Ids written for one demonstration: the original, plus its ``copies`` when it is for training."""
+    return [vid, *(f"{vid}{suffix}" for suffix in copies)] if split == "train" else [vid]
 
 
 def _is_done(out: Path, ids: list[str]) -> bool:
@@ -178,7 +193,7 @@ def _is_done(out: Path, ids: list[str]) -> bool:
 def _render_job(job: tuple) -> tuple[str, float, dict]:
     """Worker: render, augment and write one demonstration (videos first, ground truth last)."""
     out, task, k, seed, split, cfg = job
-    from robosubtask_env.demonstrator.augment import view_change
+    from robosubtask_env.demonstrator.augment import time_warp, view_change
     from robosubtask_env.demonstrator.demonstrate import record_demonstration
     from robosubtask_env.demonstrator.video_writer import write_video
 
@@ -188,20 +203,28 @@ def _render_job(job: tuple) -> tuple[str, float, dict]:
     demo = record_demonstration(
         task, video_seed(seed, task, k, held_out), cfg["width"], cfg["height"], profile=profile
     )
-    copies = {vid: demo.frames}
+    copies = {vid: (demo.frames, demo.labels)}
+    extra: dict[str, float] = {}
     if cfg["augment"] and split == "train":
         rng = np.random.default_rng(video_seed(seed, task, k) + 1)
         factor = float(rng.uniform(*cfg["brightness"]))
-        copies[f"{vid}_flip"] = np.ascontiguousarray(demo.frames[:, :, ::-1])
-        copies[f"{vid}_bright"] = np.clip(demo.frames.astype(np.float32) * factor, 0, 255).astype(np.uint8)
-        copies[f"{vid}_view"] = view_change(demo.frames, rng)
-    for name, frames in copies.items():
+        bright = np.clip(demo.frames.astype(np.float32) * factor, 0, 255).astype(np.uint8)
+        copies[f"{vid}_flip"] = (np.ascontiguousarray(demo.frames[:, :, ::-1]), demo.labels)
+        copies[f"{vid}_bright"] = (bright, demo.labels)
+        copies[f"{vid}_view"] = (view_change(demo.frames, rng), demo.labels)
+    if cfg["augment"] and split == "train" and cfg["speed_copy"] is not None:
+        # its own stream, so the other copies stay those of a dataset without speed copies
+        low, high = np.log(cfg["speed_copy"])
+        factor = float(np.exp(np.random.default_rng([video_seed(seed, task, k), 2]).uniform(low, high)))
+        extra["speed_copy_factor"] = factor
+        copies[f"{vid}{SPEED_SUFFIX}"] = time_warp(demo.frames, demo.labels, factor)
+    for name, (frames, _) in copies.items():
         write_video(out / "videos" / f"{name}.mp4", frames)
     meta = {"id": vid, "task": task, "split": split, "seed": demo.seed, "outcome": demo.outcome, **demo.info}
+    meta.update(extra)
     write_text(out / "meta" / f"{vid}.json", json.dumps(meta, indent=1, default=float))
-    text = "\n".join(demo.labels) + "\n"
     for name in list(copies)[1:] + [vid]:  # the original's labels last: they mark the video as done
-        write_text(out / "groundTruth" / f"{name}.txt", text)
+        write_text(out / "groundTruth" / f"{name}.txt", "\n".join(copies[name][1]) + "\n")
     return vid, time.perf_counter() - start, demo.outcome
 
 
@@ -266,13 +289,14 @@ def _generate(config: DatasetConfig, progress: bool, map_jobs: MapJobs | None) -
         "height": config.height,
         "augment": config.augment,
         "brightness": config.brightness,
+        "speed_copy": config.speed_copy,
         "profile": config.profile,
         "held_out": config.held_out,
     }
     for task in config.tasks:
         for k in range(config.per_task):
             vid = video_id(task, k, config.held_out)
-            if _is_done(out, output_ids(vid, splits[vid], config.augment)):
+            if _is_done(out, output_ids(vid, splits[vid], config.copies())):
                 report.skipped.append(vid)
             else:
                 jobs.append((root, task, k, config.seed, splits[vid], cfg))
@@ -309,6 +333,6 @@ def _write_index(out: Path, config: DatasetConfig, splits: dict[str, str]) -> No
             f"{i}.txt"
             for vid in sorted(splits)
             if splits[vid] == split
-            for i in output_ids(vid, split, config.augment)
+            for i in output_ids(vid, split, config.copies())
         ]
         write_text(out / "splits" / f"{split}.split1.bundle", "".join(f"{n}\n" for n in names))
