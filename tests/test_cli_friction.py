@@ -71,7 +71,14 @@ def test_ctrl_c_as_a_real_signal_in_a_subprocess(tmp_path) -> None:
     data = tmp_path / "data"
     cmd = [sys.executable, "-m", "robosubtask_cli.main", "generate", "--out", str(data), "--per-task", "5"]
     proc = subprocess.Popen(
-        cmd, cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        cmd,
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        # a shell's background job inherits SIGINT ignored, and Python then never raises KeyboardInterrupt
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
         deadline = time.monotonic() + 120
