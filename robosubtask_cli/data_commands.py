@@ -17,13 +17,21 @@ BACKEND_HELP = (
 )
 
 
-def add_speed_copy_argument(parser: argparse.ArgumentParser, lead: str = "") -> None:
+class _StoreRange(argparse.Action):
+    """Store ``nargs=2`` values as a ``(low, high)`` tuple, the type the settings take."""
+
+    def __call__(self, parser: Any, namespace: argparse.Namespace, values: Any, option: Any = None) -> None:
+        setattr(namespace, self.dest, tuple(values))
+
+
+def add_speed_copy_argument(parser: Any, lead: str = "") -> None:
     """``--speed-copy LO HI`` (generate, make-checkpoint): the range of each training video's ``_speed`` copy."""
     parser.add_argument(
         "--speed-copy",
         type=float,
         nargs=2,
         default=None,
+        action=_StoreRange,
         metavar=("LO", "HI"),
         help=lead + "a copy of each training video played LO-HI times as fast (log-uniform; labels follow)",
     )
@@ -125,7 +133,7 @@ def run_generate(args: argparse.Namespace) -> int:
         test_fraction=args.test_fraction,
         val_fraction=args.val_fraction,
         augment=not args.no_augment,
-        speed_copy=None if args.speed_copy is None else (args.speed_copy[0], args.speed_copy[1]),
+        speed_copy=args.speed_copy,
         workers=args.workers,
         variation=args.variation,
     )

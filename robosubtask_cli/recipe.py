@@ -1,15 +1,16 @@
 """``robosubtask make-checkpoint``: the recipe that produces the shipped segmenter checkpoint.
 
 Three steps, each the same code path as its own command: ``generate`` (simulated human demonstrations),
-``features`` (the recipe's extractor, ``hand``, into ``WORK/hand``; ``grid`` features go in WORK itself) and ``train`` (parsed by the real ``train`` parser, so the recipe
-cannot drift from the command). The checkpoint records the recipe (the equivalent commands, sizes, seeds and
+``features`` (the recipe's extractor, ``hand``, into ``WORK/hand``; ``grid`` features go in WORK itself) and
+``train`` (parsed by the real ``train`` parser, so the recipe cannot drift from the command). The checkpoint records the recipe (the equivalent commands, sizes, seeds and
 the seconds each step took), the project version and the feature extractor. Generation and features resume,
 so an interrupted recipe continues where it stopped.
 
 The shipped configuration: RoboSubtaskNet (attention fusion on 64-channel projections, Fibonacci dilations)
 trained with the class-weighted cross-entropy only. Chosen by measurement (docs/benchmarks.md: on the
 shifted held-out splits it was the best of every variant, 4-5 points of F1@50 above the T-MSE-trained ones);
-``--preset paper`` trains the paper's composite loss instead.
+``--preset paper`` trains the paper's composite loss instead. Each training video also gets a copy played
+0.67-1.5 times as fast (``--speed-copy``; ``--no-speed-copy`` for the recipe before them).
 """
 
 from __future__ import annotations
@@ -23,6 +24,10 @@ from typing import Any
 from robosubtask_io import check_parent_folder
 
 __all__ = ["PRESETS", "Recipe", "build_checkpoint", "register"]
+
+
+#: The recipe's playing-speed range of the ``_speed`` copies (docs/benchmarks.md, "Speed copies in training").
+SPEED_COPY = (0.67, 1.5)
 
 
 @dataclass(frozen=True)
@@ -40,8 +45,9 @@ class Recipe:
     stages: int | None = None
     layers: int | None = None
     channels: int | None = None
-    #: Playing-speed range of each training video's ``_speed`` copy (``None``: no such copy).
-    speed_copy: tuple[float, float] | None = None
+    #: Playing-speed range of each training video's ``_speed`` copy (``None``: no such copy). Real demonstrators
+    #: vary more in speed than the simulated one (0.85-1.2); every held-out misread was one outside it.
+    speed_copy: tuple[float, float] | None = SPEED_COPY
 
     def features_dir(self, work: Path) -> Path:
         """The dataset folder training reads: WORK for grid features, else its own WORK/<extractor> folder."""
@@ -145,8 +151,13 @@ def register(subparsers: Any) -> None:
         help="override: feature extractor (default hand)",
     )
     p.add_argument("--per-task", type=int, default=None, help="override: demonstrations per task")
-    add_speed_copy_argument(p, "override: ")
+    speed = p.add_mutually_exclusive_group()
+    add_speed_copy_argument(speed, "override (default {} {}): ".format(*SPEED_COPY))
+    speed.add_argument(
+        "--no-speed-copy", action="store_true", help="override: no speed copies (the recipe before them)"
+    )
     p.add_argument("--epochs", type=int, default=None, help="override: training epochs")
+    p.add_argument("--train-seed", type=int, default=None, help="override: training seed (default 0)")
     p.add_argument("--stages", type=int, default=None, help="override: model stages")
     p.add_argument("--layers", type=int, default=None, help="override: layers per stage")
     p.add_argument("--channels", type=int, default=None, help="override: channels per layer")
@@ -161,11 +172,20 @@ def run_make_checkpoint(args: argparse.Namespace) -> int:
     recipe = PRESETS[args.preset]
     overrides = {
         k: getattr(args, k)
-        for k in ("per_task", "extractor", "epochs", "stages", "layers", "channels")
-        if getattr(args, k)
+        for k in (
+            "per_task",
+            "extractor",
+            "epochs",
+            "stages",
+            "layers",
+            "channels",
+            "train_seed",
+            "speed_copy",
+        )
+        if getattr(args, k) is not None
     }
-    if args.speed_copy is not None:
-        overrides["speed_copy"] = (args.speed_copy[0], args.speed_copy[1])
+    if args.no_speed_copy:
+        overrides["speed_copy"] = None
     recipe = replace(recipe, **overrides)
     if recipe.per_task < 1:
         raise ValueError(f"--per-task must be at least 1, got {recipe.per_task}")

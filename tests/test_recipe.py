@@ -78,3 +78,21 @@ def test_shipped_checkpoint_reads_a_fresh_demonstration(task, tmp_path):
     assert list(make_plan(labels, task=task).steps) == list(TASK_SEQUENCES[task])
     agree = np.mean([a == b for a, b in zip(labels, demo.labels, strict=True)])
     assert agree > 0.85, f"frame accuracy {agree:.2f}"
+
+
+def test_make_checkpoint_overrides_reach_the_recipe(tmp_path, monkeypatch):
+    import robosubtask_cli.recipe as recipe_module
+    from robosubtask_cli.main import main
+
+    seen = []
+    monkeypatch.setattr(recipe_module, "build_checkpoint", lambda recipe, *a, **k: seen.append(recipe))
+    argv = ["make-checkpoint", "--work", str(tmp_path / "w"), "--out", str(tmp_path / "c.pt")]
+    assert main(argv + ["--train-seed", "0", "--speed-copy", "0.5", "2"]) == 0
+    assert main(argv + ["--train-seed", "3", "--preset", "paper"]) == 0
+    assert seen[0].train_seed == 0 and seen[0].speed_copy == (0.5, 2.0)  # a tuple, as the settings store it
+    assert seen[1].train_seed == 3 and seen[1].loss == "full"
+    assert main(argv) == 0 and seen[2] == Recipe() and seen[2].speed_copy == (0.67, 1.5)
+    assert main(argv + ["--no-speed-copy"]) == 0 and seen[3].speed_copy is None
+    assert main(argv + ["--per-task", "0"]) == 2 and len(seen) == 4  # bad size: an error, nothing built
+    with pytest.raises(SystemExit):  # argparse: the two speed options exclude each other
+        main(argv + ["--no-speed-copy", "--speed-copy", "0.5", "2"])

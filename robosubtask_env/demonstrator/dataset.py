@@ -212,12 +212,12 @@ def _render_job(job: tuple) -> tuple[str, float, dict]:
         copies[f"{vid}_flip"] = (np.ascontiguousarray(demo.frames[:, :, ::-1]), demo.labels)
         copies[f"{vid}_bright"] = (bright, demo.labels)
         copies[f"{vid}_view"] = (view_change(demo.frames, rng), demo.labels)
-    if cfg["augment"] and split == "train" and cfg["speed_copy"] is not None:
-        # its own stream, so the other copies stay those of a dataset without speed copies
-        low, high = np.log(cfg["speed_copy"])
-        factor = float(np.exp(np.random.default_rng([video_seed(seed, task, k), 2]).uniform(low, high)))
-        extra["speed_copy_factor"] = factor
-        copies[f"{vid}{SPEED_SUFFIX}"] = time_warp(demo.frames, demo.labels, factor)
+        if cfg["speed_copy"] is not None:
+            # its own stream, so the other copies stay those of a dataset without speed copies
+            low, high = np.log(cfg["speed_copy"])
+            speed = float(np.exp(np.random.default_rng([video_seed(seed, task, k), 2]).uniform(low, high)))
+            extra["speed_copy_factor"] = speed
+            copies[f"{vid}{SPEED_SUFFIX}"] = time_warp(demo.frames, demo.labels, speed)
     for name, (frames, _) in copies.items():
         write_video(out / "videos" / f"{name}.mp4", frames)
     meta = {"id": vid, "task": task, "split": split, "seed": demo.seed, "outcome": demo.outcome, **demo.info}
