@@ -17,8 +17,8 @@ BACKEND_HELP = (
 )
 
 
-class _StoreRange(argparse.Action):
-    """Store ``nargs=2`` values as a ``(low, high)`` tuple, the type the settings take."""
+class StorePair(argparse.Action):
+    """Store an ``nargs=2`` option as a tuple (a ``(low, high)`` range), the type the settings dataclasses take."""
 
     def __call__(self, parser: Any, namespace: argparse.Namespace, values: Any, option: Any = None) -> None:
         setattr(namespace, self.dest, tuple(values))
@@ -31,7 +31,7 @@ def add_speed_copy_argument(parser: Any, lead: str = "") -> None:
         type=float,
         nargs=2,
         default=None,
-        action=_StoreRange,
+        action=StorePair,
         metavar=("LO", "HI"),
         help=lead + "a copy of each training video played LO-HI times as fast (log-uniform; labels follow)",
     )

@@ -2,9 +2,9 @@
 
 Three steps, each the same code path as its own command: ``generate`` (simulated human demonstrations),
 ``features`` (the recipe's extractor, ``hand``, into ``WORK/hand``; ``grid`` features go in WORK itself) and
-``train`` (parsed by the real ``train`` parser, so the recipe cannot drift from the command). The checkpoint records the recipe (the equivalent commands, sizes, seeds and
-the seconds each step took), the project version and the feature extractor. Generation and features resume,
-so an interrupted recipe continues where it stopped.
+``train`` (parsed by the real ``train`` parser, so the recipe cannot drift from the command). The checkpoint
+records the recipe (the equivalent commands, sizes, seeds and the seconds each step took), the project version
+and the feature extractor. Generation and features resume, so an interrupted recipe continues where it stopped.
 
 The shipped configuration: RoboSubtaskNet (attention fusion on 64-channel projections, Fibonacci dilations)
 trained with the class-weighted cross-entropy only. Chosen by measurement (docs/benchmarks.md: on the

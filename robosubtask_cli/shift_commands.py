@@ -16,6 +16,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+from robosubtask_cli.data_commands import StorePair
+
 
 @dataclass(frozen=True)
 class ShiftConfig:
@@ -89,11 +91,11 @@ def write_shifted_split(
 def run_shift_split(args: argparse.Namespace) -> int:
     """Write the shifted split and print a JSON summary; 0 on success."""
     config = ShiftConfig(
-        zoom=(args.zoom[0], args.zoom[1]),
+        zoom=args.zoom,
         roll_deg=args.roll,
         shift_px=args.shift,
         noise=args.noise,
-        speed=(args.speed[0], args.speed[1]),
+        speed=args.speed,
         occluder=args.occluder,
     )
     ids = write_shifted_split(args.data, args.split, args.name, args.seed, config, args.split_id)
@@ -118,10 +120,10 @@ def register(subparsers: Any) -> None:
     p.add_argument("--name", default="test_shift", help="name of the new split")
     p.add_argument("--split-id", type=int, default=1)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--zoom", type=float, nargs=2, default=d.zoom, metavar=("LO", "HI"))
+    p.add_argument("--zoom", type=float, nargs=2, default=d.zoom, action=StorePair, metavar=("LO", "HI"))
     p.add_argument("--roll", type=float, default=d.roll_deg, help="roll range +- degrees")
     p.add_argument("--shift", type=float, default=d.shift_px, help="shift range +- pixels")
     p.add_argument("--noise", type=float, default=d.noise, help="pixel noise std (of 255)")
-    p.add_argument("--speed", type=float, nargs=2, default=d.speed, metavar=("LO", "HI"))
+    p.add_argument("--speed", type=float, nargs=2, default=d.speed, action=StorePair, metavar=("LO", "HI"))
     p.add_argument("--occluder", type=float, default=d.occluder, help="occluder area, fraction of the image")
     p.set_defaults(func=run_shift_split)
