@@ -71,6 +71,12 @@ class RoboSubtaskEnv(gym.Env):
             objects; see :mod:`robosubtask_env.scene_variation`), for testing perception. A reset's
             ``options={"variation": bool}`` overrides it for that episode. The layout and the physics are the
             same with and without it.
+        task_options: default reset options of a scene whose episodes differ (the chain scene:
+            ``{"chain_length": 2}``); a reset's ``options`` override them.
+
+    ``spec_task`` is the running episode's spec: the task's own, or, for a scene with a ``start_episode`` hook
+    (the chain scene), the spec that hook made at the last reset (the chain's sequence, bindings and judge);
+    ``scene_spec`` is the one the scene was built from.
     """
 
     metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 20}
@@ -87,6 +93,7 @@ class RoboSubtaskEnv(gym.Env):
         render_camera: str = "overview",
         render_size: tuple[int, int] = (480, 360),
         variation: bool = False,
+        task_options: dict[str, Any] | None = None,
     ) -> None:
         self._init_kwargs = dict(
             task=task,
@@ -99,8 +106,11 @@ class RoboSubtaskEnv(gym.Env):
             render_camera=render_camera,
             render_size=render_size,
             variation=variation,
+            task_options=task_options,
         )
         self.spec_task = get_task(task) if isinstance(task, str) else task
+        self.scene_spec = self.spec_task
+        self.task_options = dict(task_options or {})
         if action_mode not in ACTION_MODES:
             raise ValueError(f"unknown action_mode {action_mode!r}; expected one of {ACTION_MODES}")
         if obs_mode not in OBS_MODES:
@@ -141,7 +151,12 @@ class RoboSubtaskEnv(gym.Env):
         self._receiver = self._make_receiver()
         self._dirt = self._make_dirt_tracker()
         self._dirt_discs = np.array(
-            [self.model.geom(f"dirt{i}_disc").id for i in range(self.spec_task.dirt_count)], dtype=int
+            [
+                self.model.geom(f"{p.prefix}{i}_disc").id
+                for p in self.spec_task.dirt_sets()
+                for i in range(p.count)
+            ],
+            dtype=int,
         )
         self._rig = CameraRig(self.model) if obs_mode != "state" or render_mode is not None else None
 
@@ -160,16 +175,17 @@ class RoboSubtaskEnv(gym.Env):
         if self.spec_task.hand_region is None:
             return None
         direction = np.array([0.0, -1.0, 0.3])
+        welds = self.index.hand_welds
         return HumanReceiver(
             hand_mocap=self.index.hand_mocap,
             grasp_site=self.index.hand_grasp_site,
-            object_body=self.index.bodies["object"],
-            weld_eq=self.index.weld_eq,
+            object_bodies=tuple(self.index.bodies[role] for role in welds),
+            weld_eqs=tuple(welds.values()),
             withdraw_dir=direction / np.linalg.norm(direction),
         )
 
     def _make_dirt_tracker(self) -> DirtTracker | None:
-        if not self.spec_task.dirt_count:
+        if not self.spec_task.dirt_total:
             return None
         head = self.model.geom(f"{self.spec_task.start_holding or 'mop'}_head").id
         return DirtTracker(head_geom=head, table_geom=self.index.table_geom, dirt_mocap=self.index.dirt_mocap)
@@ -221,6 +237,7 @@ class RoboSubtaskEnv(gym.Env):
     # ------------------------------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
+        self.spec_task = self.scene_spec
         self.model.eq_data[:] = self._eq_data0
         mujoco.mj_resetData(self.model, self.data)
         gen3.apply_keyframe(self.model, self.data, "ready")
@@ -243,7 +260,16 @@ class RoboSubtaskEnv(gym.Env):
         self._target_pos, self._target_quat = self._ee_world()
         if self._receiver is not None:
             self._hand_start = self.data.mocap_pos[self.index.hand_mocap].copy()
+        self._start_episode(options)
         return self._observation(), self._info(check_health(self.model, self.data))
+
+    def _start_episode(self, options: dict[str, Any] | None) -> None:
+        """A scene with a ``start_episode`` hook makes this episode's spec (drawn last: the layout and the
+        settled state do not depend on it)."""
+        hook = self.scene_spec.start_episode
+        if hook is not None:
+            merged = {**self.task_options, **(options or {})}
+            self.spec_task = hook(self.scene_spec, self.index, self.model, self.data, self.np_random, merged)
 
     def _apply_variation(self, options: dict[str, Any] | None) -> None:
         """Draw (after the layout, so the layout does not depend on it) and apply this episode's variation."""
@@ -372,6 +398,7 @@ class RoboSubtaskEnv(gym.Env):
             "refs": {name: getattr(self, name) for name in _REFERENCE_ATTRS},
             "layout": self._layout,
             "scene_variation": self.scene_variation,
+            "episode_spec": None if self.spec_task is self.scene_spec else self.spec_task,
         }
 
     def __setstate__(self, state: dict[str, Any]) -> None:
@@ -388,6 +415,8 @@ class RoboSubtaskEnv(gym.Env):
         for name, value in state["refs"].items():
             setattr(self, name, value)
         self._layout = state["layout"]
+        if state.get("episode_spec") is not None:
+            self.spec_task = state["episode_spec"]
         self.ik.reset(self._q_ref)
 
 

@@ -55,12 +55,14 @@ def add_human_hand(world: mujoco.MjsBody, name: str = "human_hand") -> mujoco.Mj
 
 @dataclass(frozen=True)
 class HumanReceiver:
-    """Ids the receiver needs, resolved once per compiled model."""
+    """Ids the receiver needs, resolved once per compiled model: the objects it may take, each with its weld
+    (``object_bodies[i]`` by ``weld_eqs[i]``). The hand holds one object at a time: while one weld is on, it
+    takes no other."""
 
     hand_mocap: int
     grasp_site: int
-    object_body: int
-    weld_eq: int
+    object_bodies: tuple[int, ...]
+    weld_eqs: tuple[int, ...]
     withdraw_dir: np.ndarray
 
     def pre_step(
@@ -72,19 +74,24 @@ class HumanReceiver:
             gripper_command: the robot's gripper command for this step (0 = open, 1 = closed).
             start_pos: where the hand waited at reset (the withdraw reference).
         """
-        if data.eq_active[self.weld_eq]:
+        if any(data.eq_active[eq] for eq in self.weld_eqs):
             moved = float(np.dot(data.mocap_pos[self.hand_mocap] - start_pos, self.withdraw_dir))
             if moved < WITHDRAW_DISTANCE:
                 data.mocap_pos[self.hand_mocap] += WITHDRAW_STEP * self.withdraw_dir
             return
-        near = np.linalg.norm(data.xpos[self.object_body] - data.site_xpos[self.grasp_site]) <= TAKE_RADIUS
-        if near and gripper_command < 0.5:
-            self._weld_at_current_pose(model, data)
+        if gripper_command >= 0.5:
+            return
+        grasp = data.site_xpos[self.grasp_site]
+        distances = [float(np.linalg.norm(data.xpos[body] - grasp)) for body in self.object_bodies]
+        nearest = int(np.argmin(distances))
+        if distances[nearest] <= TAKE_RADIUS:
+            self._weld_at_current_pose(model, data, self.object_bodies[nearest], self.weld_eqs[nearest])
 
-    def _weld_at_current_pose(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        hand_body = model.eq_obj1id[self.weld_eq]
+    @staticmethod
+    def _weld_at_current_pose(model: mujoco.MjModel, data: mujoco.MjData, body: int, weld_eq: int) -> None:
+        hand_body = model.eq_obj1id[weld_eq]
         pos1, quat1 = data.xpos[hand_body], data.xquat[hand_body]
-        pos2, quat2 = data.xpos[self.object_body], data.xquat[self.object_body]
+        pos2, quat2 = data.xpos[body], data.xquat[body]
         inv1 = np.empty(4)
         mujoco.mju_negQuat(inv1, quat1)
         rel_pos = np.empty(3)
@@ -92,8 +99,8 @@ class HumanReceiver:
         rel_quat = np.empty(4)
         mujoco.mju_mulQuat(rel_quat, inv1, quat2)
         # Weld data: anchor (3), relative pose of body2 in body1 (pos 3, quat 4), torque scale (1).
-        model.eq_data[self.weld_eq, 0:3] = 0.0
-        model.eq_data[self.weld_eq, 3:6] = rel_pos
-        model.eq_data[self.weld_eq, 6:10] = rel_quat
-        model.eq_data[self.weld_eq, 10] = 1.0
-        data.eq_active[self.weld_eq] = 1
+        model.eq_data[weld_eq, 0:3] = 0.0
+        model.eq_data[weld_eq, 3:6] = rel_pos
+        model.eq_data[weld_eq, 6:10] = rel_quat
+        model.eq_data[weld_eq, 10] = 1.0
+        data.eq_active[weld_eq] = 1

@@ -31,8 +31,8 @@ def _vec(n: int) -> spaces.Box:
 
 
 def pose_roles(spec: TaskSpec) -> list[str]:
-    """Roles reported under ``objects``: free objects, then markers other than the dirt patch."""
-    return [*spec.objects, *(m for m in spec.markers if m != "dirt")]
+    """Roles reported under ``objects``: free objects, then markers with a body (not the single-task dirt patch)."""
+    return [*spec.objects, *spec.observed_markers]
 
 
 def observation_space(

@@ -73,20 +73,22 @@ def apply_layout(
             set_free_pose(data, index.free_qpos[role], np.array([x, y, DROP_HEIGHT]), yaw_quat(yaw))
         elif role in index.markers:
             data.mocap_pos[index.markers[role]] = [x, y, 0.0]
-    if spec.particles:
-        shape = get_kind(spec.objects["source"]).container
+    offset = 0
+    for liquid in spec.particle_sets():
+        shape = get_kind(spec.objects[liquid.role]).container
         assert shape is not None
-        x, y, yaw = layout.poses["source"]
-        local = particle_positions(spec.particles, shape.radius, shape.floor, rng)
+        x, y, yaw = layout.poses[liquid.role]
+        local = particle_positions(liquid.count, shape.radius, shape.floor, rng)
         rot = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1.0]])
         world = local @ rot.T + np.array([x, y, DROP_HEIGHT])
-        for adr, pos in zip(index.particle_qpos, world):
+        for adr, pos in zip(index.particle_qpos[offset : offset + liquid.count], world):
             set_free_pose(data, int(adr), pos, np.array([1.0, 0, 0, 0]))
-    if spec.dirt_count:
-        xy = dirt_positions(layout.poses["dirt"], spec.dirt_count, rng)
-        data.mocap_pos[index.dirt_mocap, :2] = xy
-        data.mocap_pos[index.dirt_mocap, 2] = 0.0
-        data.userdata[: spec.dirt_count] = 0.0
+        offset += liquid.count
+    for patch in spec.dirt_sets():
+        spots = index.dirt_mocap[patch.start : patch.start + patch.count]
+        data.mocap_pos[spots, :2] = dirt_positions(layout.poses[patch.role], patch.count, rng)
+        data.mocap_pos[spots, 2] = 0.0
+        data.userdata[patch.start : patch.start + patch.count] = 0.0
     if layout.hand is not None:
         data.mocap_pos[index.hand_mocap] = layout.hand
         data.mocap_quat[index.hand_mocap] = [0.0, 0.0, 0.0, 1.0]  # palm turned towards the workspace (+y)

@@ -18,7 +18,7 @@ from robosubtask_env.catalog import get_kind
 from robosubtask_env.human import add_human_hand
 from robosubtask_env.parts import add_flat_marker, add_particles, add_table
 from robosubtask_env.scene_variation import add_clutter_slots
-from robosubtask_env.task import TaskSpec
+from robosubtask_env.task import HUMAN_GRASP_WELD, TaskSpec
 
 TABLE_HALF = (0.55, 0.7)
 TABLE_CENTRE = (0.45, 0.0)
@@ -37,8 +37,9 @@ OVERVIEW_CAMERA_POS = (2.3, 1.4, 1.5)
 OVERVIEW_CAMERA_TARGET = (0.42, 0.0, 0.05)
 PLACE_RGBA = (0.95, 0.95, 0.95, 0.8)  # white: no object shares its colour
 DIRT_RGBA = (0.35, 0.22, 0.1, 1.0)
-#: The (initially off) weld by which the simulated human takes an object the robot hands over.
-HUMAN_GRASP_WELD = "human_grasp"
+# The (initially off) welds by which the simulated human takes an object the robot hands over: one per givable
+# object (``TaskSpec.hand_welds``; the single-task one is HUMAN_GRASP_WELD, to ``object``).
+__all__ = ["HUMAN_GRASP_WELD", "SceneIndex", "TaskIds", "compile_scene", "compose_scene"]
 
 
 def _look_at_quat(pos: np.ndarray, target: np.ndarray) -> list[float]:
@@ -96,28 +97,34 @@ def compose_scene(spec: TaskSpec, with_robot: bool = True, clutter_slots: int = 
 
     for role, kind in spec.objects.items():
         get_kind(kind).build(world, role)
+    patches = {p.role for p in spec.dirt_sets()}
     for role, radius in spec.markers.items():
-        if role == "dirt":
+        if role not in spec.observed_markers:
             continue
-        add_flat_marker(world, role, radius, PLACE_RGBA)
-    for i in range(spec.dirt_count):
-        add_flat_marker(world, f"dirt{i}", DIRT_RADIUS, DIRT_RGBA)
-    if spec.particles:
-        add_particles(world, "particle", spec.particles, PARTICLE_RADIUS, PARTICLE_MASS)
+        if role in patches:  # a patch's centre: a bare mocap body, observed like any marker
+            world.add_body(name=role, mocap=True, pos=[0, 0, 0])
+            continue
+        add_flat_marker(world, role, radius, spec.marker_rgba.get(role, PLACE_RGBA))
+    for patch in spec.dirt_sets():
+        for i in range(patch.count):
+            add_flat_marker(world, f"{patch.prefix}{i}", DIRT_RADIUS, DIRT_RGBA)
+    for liquid in spec.particle_sets():
+        add_particles(world, liquid.prefix, liquid.count, PARTICLE_RADIUS, PARTICLE_MASS)
     if spec.hand_region is not None:
         add_human_hand(world)
-        scene.add_equality(
-            name=HUMAN_GRASP_WELD,
-            type=mujoco.mjtEq.mjEQ_WELD,
-            name1="human_hand",
-            name2="object",
-            objtype=mujoco.mjtObj.mjOBJ_BODY,
-            active=False,
-            solref=[0.02, 1.0],
-        )
+        for role, weld in spec.hand_welds().items():
+            scene.add_equality(
+                name=weld,
+                type=mujoco.mjtEq.mjEQ_WELD,
+                name1="human_hand",
+                name2=role,
+                objtype=mujoco.mjtObj.mjOBJ_BODY,
+                active=False,
+                solref=[0.02, 1.0],
+            )
     if clutter_slots:
         add_clutter_slots(world, clutter_slots)
-    scene.nuserdata = max(spec.dirt_count, 1)
+    scene.nuserdata = max(spec.dirt_total, 1)
     return scene
 
 
@@ -161,6 +168,9 @@ class TaskIds:
     hand_mocap: int = -1
     hand_grasp_site: int = -1
     weld_eq: int = -1
+    #: Per instance: container role -> its particle bodies; givable role -> its hand-over weld.
+    particle_sets: dict[str, np.ndarray] = field(default_factory=dict)
+    hand_welds: dict[str, int] = field(default_factory=dict)
 
     @staticmethod
     def resolve(model: mujoco.MjModel, spec: TaskSpec) -> dict[str, object]:
@@ -174,20 +184,23 @@ class TaskIds:
                 model.body_geomadr[bid], model.body_geomadr[bid] + model.body_geomnum[bid]
             )
             ids.free_qpos[role] = int(model.jnt_qposadr[model.body_jntadr[bid]])
-        for role in spec.markers:
-            if role != "dirt":
-                ids.markers[role] = int(model.body_mocapid[model.body(role).id])
-        if spec.particles:
-            ids.particles = np.asarray([model.body(f"particle{i}").id for i in range(spec.particles)])
-            ids.particle_qpos = model.jnt_qposadr[model.body_jntadr[ids.particles]].copy()
-        if spec.dirt_count:
-            ids.dirt_mocap = np.asarray(
-                [model.body_mocapid[model.body(f"dirt{i}").id] for i in range(spec.dirt_count)]
+        for role in spec.observed_markers:
+            ids.markers[role] = int(model.body_mocapid[model.body(role).id])
+        for liquid in spec.particle_sets():
+            ids.particle_sets[liquid.role] = np.asarray(
+                [model.body(f"{liquid.prefix}{i}").id for i in range(liquid.count)], dtype=int
             )
+        if ids.particle_sets:
+            ids.particles = np.concatenate(list(ids.particle_sets.values()))
+            ids.particle_qpos = model.jnt_qposadr[model.body_jntadr[ids.particles]].copy()
+        spots = [f"{p.prefix}{i}" for p in spec.dirt_sets() for i in range(p.count)]
+        if spots:
+            ids.dirt_mocap = np.asarray([model.body_mocapid[model.body(name).id] for name in spots])
         if spec.hand_region is not None:
             ids.hand_mocap = int(model.body_mocapid[model.body("human_hand").id])
             ids.hand_grasp_site = model.site("human_hand_grasp").id
-            ids.weld_eq = model.equality(HUMAN_GRASP_WELD).id
+            ids.hand_welds = {role: model.equality(w).id for role, w in spec.hand_welds().items()}
+            ids.weld_eq = next(iter(ids.hand_welds.values()))
         return {name: getattr(ids, name) for name in TaskIds.__dataclass_fields__}
 
 

@@ -2,14 +2,17 @@
 layout regions and success rule.
 
 The env is generic: it composes the scene from a :class:`TaskSpec`, samples a layout with
-:func:`sample_layout`, and judges success by calling the spec's ``evaluate`` on the live MuJoCo state.
+:func:`sample_layout`, and judges success by calling the spec's ``evaluate`` on the live MuJoCo state. A scene
+that holds several tasks (the chain scene, :mod:`robosubtask_env.tasks.chain_scene`) is a spec too: its
+liquids, dirt patches and hand-over welds are per instance, and its ``start_episode`` hook turns it into the
+episode's spec (the chain's sequence, bindings and judge) at every reset.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import mujoco
 import numpy as np
@@ -59,10 +62,41 @@ class Layout:
     hand: tuple[float, float, float] | None = None
 
 
+#: Names of the single-task scenes' parts, kept so that their models stay as they were: the one particle set
+#: (``particle{i}``, poured from ``source``), the one dirt patch (role ``dirt``, spots ``dirt{i}``, no body of its
+#: own) and the one hand-over weld (to ``object``).
+SINGLE_PARTICLE_PREFIX = "particle"
+SINGLE_DIRT_ROLE = "dirt"
+HUMAN_GRASP_WELD = "human_grasp"
+
+
+class ParticleSet(NamedTuple):
+    """Liquid particles that start in the container ``role``: bodies ``{prefix}{i}`` for i < ``count``."""
+
+    role: str
+    prefix: str
+    count: int
+
+
+class DirtPatch(NamedTuple):
+    """Dirt spots of the patch ``role`` (a marker role): mocap bodies ``{prefix}{i}``; their cleared flags are
+    ``data.userdata[start : start + count]``."""
+
+    role: str
+    prefix: str
+    count: int
+    start: int
+
+
 #: A task's success rule, called as ``evaluate(index, model, data)`` on the live state; ``index`` is the
 #: compiled scene's :class:`~robosubtask_env.scene.SceneIndex` (typed ``Any`` here: the scene is built from
 #: a spec, so this module cannot import it without a circle; each task's ``evaluate`` names it).
-Evaluator = Callable[[Any, mujoco.MjModel, mujoco.MjData], dict[str, float | bool]]
+Evaluator = Callable[[Any, mujoco.MjModel, mujoco.MjData], dict[str, Any]]
+#: Extra reachability test of a candidate pose in :func:`sample_layout`: ``(spec, role, (x, y, yaw)) -> ok``.
+ReachPredicate = Callable[["TaskSpec", str, tuple[float, float, float]], bool]
+#: A scene's per-episode hook, called by the env at reset once the layout has settled, as
+#: ``start_episode(spec, index, model, data, rng, options)``; it returns the episode's spec (e.g. a chain's).
+EpisodeStart = Callable[..., "TaskSpec"]
 
 
 @dataclass(frozen=True)
@@ -83,6 +117,14 @@ class TaskSpec:
         start_holding: role held in the gripper at reset (the mop for cleaning), grasped by friction.
         max_episode_steps: the TimeLimit at the 20 Hz control rate.
         clearance: minimum free gap between object footprints (m).
+        sequence: the sub-task sequence when it is not :data:`TASK_SEQUENCES` of ``name`` (a chain's); empty
+            with ``start_episode`` set: chosen per episode.
+        liquids: container role -> particle count, one particle set per container (instead of ``particles``).
+        dirt_patches: marker role -> dirt spot count, one patch per marker (instead of ``dirt_count``).
+        givable: object roles the human may take, one weld each (default with a hand: ``object``).
+        reach_check: an extra reachability test of every sampled pose (see :func:`sample_layout`).
+        start_episode: per-episode hook (see :data:`EpisodeStart`), ``None`` for a fixed task.
+        marker_rgba: marker role -> disc colour (default: the white place disc).
     """
 
     name: str
@@ -97,14 +139,66 @@ class TaskSpec:
     start_holding: str | None = None
     max_episode_steps: int = 600
     clearance: float = 0.03
+    sequence: tuple[str, ...] = ()
+    liquids: dict[str, int] = field(default_factory=dict)
+    dirt_patches: dict[str, int] = field(default_factory=dict)
+    givable: tuple[str, ...] = ()
+    reach_check: ReachPredicate | None = None
+    start_episode: EpisodeStart | None = None
+    marker_rgba: dict[str, tuple[float, float, float, float]] = field(default_factory=dict)
 
     @property
     def subtasks(self) -> tuple[str, ...]:
-        return TASK_SEQUENCES[self.name]
+        return self.sequence or TASK_SEQUENCES.get(self.name, ())
+
+    def particle_sets(self) -> tuple[ParticleSet, ...]:
+        """Every liquid particle set of the scene, in build order."""
+        if self.particles:
+            return (ParticleSet("source", SINGLE_PARTICLE_PREFIX, self.particles),)
+        return tuple(ParticleSet(role, f"{role}_particle", n) for role, n in self.liquids.items())
+
+    def dirt_sets(self) -> tuple[DirtPatch, ...]:
+        """Every dirt patch of the scene, in build order, with its slice of ``data.userdata``."""
+        if self.dirt_count:
+            return (DirtPatch(SINGLE_DIRT_ROLE, "dirt", self.dirt_count, 0),)
+        out, start = [], 0
+        for role, n in self.dirt_patches.items():
+            out.append(DirtPatch(role, f"{role}_spot", n, start))
+            start += n
+        return tuple(out)
+
+    @property
+    def dirt_total(self) -> int:
+        return sum(p.count for p in self.dirt_sets())
+
+    def hand_welds(self) -> dict[str, str]:
+        """Givable object role -> name of the weld by which the human takes it (empty without a hand)."""
+        if self.hand_region is None:
+            return {}
+        if not self.givable:
+            return {"object": HUMAN_GRASP_WELD}
+        return {role: f"{HUMAN_GRASP_WELD}_{role}" for role in self.givable}
+
+    @property
+    def observed_markers(self) -> list[str]:
+        """Marker roles with a body of their own (all but the single-task dirt patch, which has none)."""
+        return [m for m in self.markers if not (m == SINGLE_DIRT_ROLE and self.dirt_count)]
 
     def __post_init__(self) -> None:
-        if self.name not in TASK_SEQUENCES:
+        if not self.subtasks and self.start_episode is None:
             raise ValueError(f"task name {self.name!r} has no sub-task sequence in TASK_SEQUENCES")
+        if self.particles and self.liquids:
+            raise ValueError(f"task {self.name}: give either particles (one set) or liquids, not both")
+        if self.dirt_count and self.dirt_patches:
+            raise ValueError(
+                f"task {self.name}: give either dirt_count (one patch) or dirt_patches, not both"
+            )
+        for role in (*self.liquids, *self.givable):
+            if role not in self.objects:
+                raise ValueError(f"task {self.name}: {role!r} (liquid or givable) is not an object role")
+        for role in self.dirt_patches:
+            if role not in self.markers:
+                raise ValueError(f"task {self.name}: dirt patch {role!r} is not a marker role")
         for role, kind in self.objects.items():
             get_kind(kind)
             if role not in self.regions and role != self.start_holding:
@@ -138,7 +232,8 @@ def sample_layout(
     Roles are placed in declaration order; each draw is rejected if its footprint comes closer than
     ``spec.clearance`` to an earlier one or if it leaves :data:`REACH_BAND`. If a role finds no place after
     ``max_tries`` draws, the whole layout is drawn again (up to ``restarts`` times). Markers are spaced like
-    objects, so a placed object never starts on its own target.
+    objects, so a placed object never starts on its own target. A spec with a ``reach_check`` also rejects a
+    draw that check refuses (tested last: it is the dearest).
     """
     for _ in range(restarts):
         poses = _try_layout(spec, rng, max_tries)
@@ -166,7 +261,7 @@ def _try_layout(
             if all(
                 np.hypot(x - px, y - py) >= radius + spec.footprint(other) + spec.clearance
                 for other, (px, py, _) in poses.items()
-            ):
+            ) and (spec.reach_check is None or spec.reach_check(spec, role, (x, y, yaw))):
                 poses[role] = (x, y, yaw)
                 break
         else:

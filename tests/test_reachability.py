@@ -1,4 +1,4 @@
-"""Plan-stage reachability (skills.reachability): Pinocchio's Gen3 against MuJoCo, reachable and unreachable goals."""
+"""Plan-stage reachability (robosubtask_env.reachability, used by the skills through skills.reachability): Pinocchio's Gen3 against MuJoCo, reachable and unreachable goals."""
 
 from __future__ import annotations
 
@@ -7,16 +7,16 @@ import numpy as np
 import pytest
 
 from robosubtask_env import gen3
-from robosubtask_env.scene import compile_scene
-from robosubtask_env.task import REACH_BAND
-from robosubtask_env.tasks import PICK_PLACE
-from skills.reachability import (
+from robosubtask_env.reachability import (
     ORIENTATION_TOLERANCE,
     POSITION_TOLERANCE,
     Pose,
     ReachabilityChecker,
     reachable,
 )
+from robosubtask_env.scene import compile_scene
+from robosubtask_env.task import REACH_BAND
+from robosubtask_env.tasks import PICK_PLACE
 
 #: Tool pointing straight down (the grasp orientation of the skills) and pointing along +x.
 DOWN = np.array([0.0, 1.0, 0.0, 0.0])
