@@ -6,7 +6,7 @@ Sizes follow everyday objects that fit the 85 mm stroke of the 2F-85-like grippe
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import mujoco
 
@@ -38,6 +38,7 @@ class ObjectKind:
         grasp: how the gripper takes it: ``"top"`` (tool pointing down, closing across the object) or
             ``"side"`` (tool horizontal, pointing at the object: the bottle, whose mouth must stay free for a
             pour, which is then a roll of the wrist about the tool axis). ``""`` for objects no task grasps.
+        family: the kind it is a colour variant of (``"bottle"`` for ``"teal_bottle"``); ``""``: itself.
     """
 
     kind: str
@@ -49,6 +50,12 @@ class ObjectKind:
     rgba: tuple[float, float, float, float]
     container: ContainerShape | None = None
     grasp: str = "top"
+    family: str = ""
+
+    @property
+    def base_kind(self) -> str:
+        """What the object is, whatever its colour (``bottle`` for both bottles)."""
+        return self.family or self.kind
 
 
 CUP_SHAPE = ContainerShape(radius=0.042, height=0.085, mass=0.12, n_walls=12)
@@ -61,6 +68,9 @@ BOTTLE_RGBA = (0.2, 0.75, 0.3, 0.55)
 BOWL_RGBA = (0.95, 0.85, 0.3, 1.0)
 BOX_RGBA = (0.55, 0.3, 0.75, 1.0)
 SYRUP_RGBA = (0.95, 0.5, 0.1, 1.0)
+#: The chain scene's second bottle: teal (OpenCV hue 88), the free hue between the green bottle (62) and the
+#: blue mop (107).
+TEAL_BOTTLE_RGBA = (0.1, 0.75, 0.7, 0.55)
 
 
 def _container(shape: ContainerShape, rgba: tuple[float, float, float, float]) -> Builder:
@@ -132,6 +142,15 @@ CATALOG: dict[str, ObjectKind] = {
         rgba=(0.15, 0.45, 0.85, 1.0),
     ),
 }
+
+
+CATALOG["teal_bottle"] = replace(
+    CATALOG["bottle"],
+    kind="teal_bottle",
+    build=_container(BOTTLE_SHAPE, TEAL_BOTTLE_RGBA),
+    rgba=TEAL_BOTTLE_RGBA,
+    family="bottle",
+)
 
 
 def get_kind(kind: str) -> ObjectKind:
