@@ -267,6 +267,10 @@ class RoboSubtaskEnv(gym.Env):
         """A scene with a ``start_episode`` hook makes this episode's spec (drawn last: the layout and the
         settled state do not depend on it)."""
         hook = self.scene_spec.start_episode
+        if hook is None and options and "chain" in options:
+            raise ValueError(
+                f"reset option 'chain' needs the chain env; task {self.scene_spec.name} is one task"
+            )
         if hook is not None:
             merged = {**self.task_options, **(options or {})}
             self.spec_task = hook(self.scene_spec, self.index, self.model, self.data, self.np_random, merged)
