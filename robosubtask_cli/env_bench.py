@@ -18,6 +18,8 @@ class EnvSpeed:
     steps_per_s_camera: float
     camera: str
     physics_ms: float
+    #: Control steps per second of CPU time (process time, one thread): fair on a shared machine.
+    steps_per_cpu_s: float = 0.0
 
     def as_dict(self) -> dict[str, object]:
         return asdict(self)
@@ -42,13 +44,18 @@ def _wiggle(step: int) -> np.ndarray:
 
 def steps_per_second(env: RoboSubtaskEnv, steps: int, seed: int = 0) -> float:
     """Control steps per second over ``steps`` steps after a reset (the reset is not timed)."""
+    return _rates(env, steps, seed)[0]
+
+
+def _rates(env: RoboSubtaskEnv, steps: int, seed: int) -> tuple[float, float]:
+    """(steps per wall second, steps per CPU second) over ``steps`` steps after a reset (not timed)."""
     env.reset(seed=seed)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     for i in range(steps):
         _, _, terminated, truncated, _ = env.step(_wiggle(i))
         if terminated or truncated:
             env.reset(seed=seed + i + 1)
-    return steps / (time.perf_counter() - start)
+    return steps / (time.perf_counter() - start), steps / (time.process_time() - cpu)
 
 
 def bench_task(
@@ -56,12 +63,12 @@ def bench_task(
 ) -> EnvSpeed:
     """Measure one task: without camera, and with one RGB wrist camera at ``camera_size``."""
     plain = RoboSubtaskEnv(task)
-    rate = steps_per_second(plain, steps, seed)
+    rate, cpu_rate = _rates(plain, steps, seed)
     physics = _physics_ms(plain, steps)
     with_cam = RoboSubtaskEnv(task, obs_mode="rgb", cameras=("wrist",), camera_size=camera_size)
     rate_cam = steps_per_second(with_cam, max(steps // 3, 20), seed)
     with_cam.close()
-    return EnvSpeed(task, rate, rate_cam, f"wrist rgb {camera_size[0]}x{camera_size[1]}", physics)
+    return EnvSpeed(task, rate, rate_cam, f"wrist rgb {camera_size[0]}x{camera_size[1]}", physics, cpu_rate)
 
 
 def _physics_ms(env: RoboSubtaskEnv, steps: int) -> float:

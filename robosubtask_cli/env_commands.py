@@ -17,7 +17,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     bench = sub.add_parser(
         "bench-env", help="control steps/s per task with and without a camera, IK time per step"
     )
-    bench.add_argument("--tasks", nargs="*", default=None, help="task names (default: all four)")
+    bench.add_argument(
+        "--tasks", nargs="*", default=None, help="task names (default: all four and the chain scene)"
+    )
     bench.add_argument("--steps", type=int, default=300, help="control steps timed per task")
     bench.add_argument("--camera-size", type=int, nargs=2, default=(128, 128), metavar=("W", "H"))
     bench.add_argument("--json", type=Path, default=None, help="write the results here")
@@ -34,11 +36,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     render.set_defaults(func=_render)
 
 
-def _tasks(names: list[str] | None) -> list[str]:
-    from robosubtask_env.tasks import TASKS, get_task
+def _tasks(names: list[str] | None, scenes: bool = False) -> list[str]:
+    """The named tasks, or all four (and the chain scene with ``scenes``)."""
+    from robosubtask_env.tasks import SCENES, TASKS, get_task
 
     if not names or names == ["all"]:
-        return list(TASKS)
+        return [*TASKS, *(SCENES if scenes else ())]
     return [get_task(n).name for n in names]
 
 
@@ -47,12 +50,15 @@ def _bench_env(args: argparse.Namespace) -> int:
 
     if args.steps < 10:
         raise ValueError(f"--steps must be at least 10, got {args.steps}")
-    rows = [bench_task(t, args.steps, tuple(args.camera_size)).as_dict() for t in _tasks(args.tasks)]
+    rows = [
+        bench_task(t, args.steps, tuple(args.camera_size)).as_dict() for t in _tasks(args.tasks, scenes=True)
+    ]
     ik = bench_ik()
-    print(f"{'task':<12} {'steps/s':>9} {'steps/s+cam':>12} {'physics ms/step':>16}")
+    print(f"{'task':<12} {'steps/s':>9} {'steps/cpu s':>12} {'steps/s+cam':>12} {'physics ms/step':>16}")
     for r in rows:
         print(
-            f"{r['task']:<12} {r['steps_per_s']:>9.0f} {r['steps_per_s_camera']:>12.0f} {r['physics_ms']:>16.2f}"
+            f"{r['task']:<12} {r['steps_per_s']:>9.0f} {r['steps_per_cpu_s']:>12.0f} "
+            f"{r['steps_per_s_camera']:>12.0f} {r['physics_ms']:>16.2f}"
         )
     print(f"IK step: median {ik['ik_median_ms']:.3f} ms, p95 {ik['ik_p95_ms']:.3f} ms (mink + daqp)")
     if args.json is not None:

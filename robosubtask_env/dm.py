@@ -140,7 +140,9 @@ def load(
     """The task ``task`` as a ``dm_env.Environment``.
 
     Args:
-        task: a task name (``pick_place``, ``pick_pour``, ``pick_give``, ``cleaning``) or a :class:`TaskSpec`.
+        task: a task name (``pick_place``, ``pick_pour``, ``pick_give``, ``cleaning``), ``chain`` (the chain
+            scene: observations ``objects/<instance>``; ``task_options`` / the chain as in the Gymnasium env) or a
+            :class:`TaskSpec`.
         seed: seed of the first episode; later episodes follow from it.
         max_episode_steps: the time limit in control steps (default: the task's, as in the Gymnasium ids).
         **env_kwargs: passed to :class:`RoboSubtaskEnv` (``action_mode``, ``obs_mode``, ``camera_size``, ...).

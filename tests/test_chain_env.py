@@ -52,7 +52,24 @@ def test_every_instance_is_named_in_observations_and_info(env: RoboSubtaskEnv) -
     }
     assert set(obs["objects"]) == expected
     assert info["chain"] and len(info["tasks"]) == 3 and info["side_effects"] == [] and not info["success"]
+    assert set(info["instances"]) == expected and info["instances"]["teal_bottle"] == "teal_bottle"
+    assert info["instances"]["pink_coaster"] == "coaster" and info["instances"]["dirt_left"] == "dirt_patch"
     assert env.observation_space.contains(obs)
+
+
+def test_the_scene_builds_without_the_robot() -> None:
+    from robosubtask_env.scene import compile_scene
+
+    model = compile_scene(CHAIN_SCENE, with_robot=False)
+    for name in (
+        *CHAIN_SCENE.objects,
+        "white_coaster",
+        "dirt_right",
+        "dirt_left_spot7",
+        "teal_bottle_particle19",
+    ):
+        assert model.body(name).id > 0
+    assert model.neq == len(CHAIN_SCENE.givable) and model.nu == 0
 
 
 def test_layouts_are_apart_on_their_sides_and_reachable(env: RoboSubtaskEnv) -> None:
@@ -274,3 +291,42 @@ def test_dm_env_load_of_the_chain_env() -> None:
     step = dm.step(np.zeros(dm.action_spec().shape, dtype=np.float32))
     assert step.mid() and dm.info["chain"] and "side_effects" in dm.info
     dm.close()
+
+
+def test_the_standing_mop_is_picked_up_by_friction() -> None:
+    env = RoboSubtaskEnv("chain", action_mode="ee_abs")
+    env.reset(seed=0)
+    mop = env.index.bodies["mop"]
+    start = env.data.xpos[mop].copy()
+    top = start + [0.0, 0.0, get_kind("mop").grasp_height]
+    here, quat = env.target_pose
+
+    def go(position: np.ndarray, grip: float) -> None:
+        env.step(np.concatenate([position, quat, [grip]]).astype(np.float32))
+
+    for k in range(1, 41):  # above the handle, tool down, open
+        go(here + (top + [0, 0, 0.1] - here) * k / 40, 0.0)
+    for k in range(1, 21):
+        go(top + [0, 0, 0.1 * (1 - k / 20)], 0.0)
+    for _ in range(10):
+        go(top, 0.0)
+    for _ in range(15):
+        go(top, 1.0)
+    for k in range(1, 31):
+        go(top + [0, 0, 0.1 * min(k / 20, 1.0)], 1.0)
+    assert P.is_grasped(env.data, env.index.geoms["mop"], env.index.left_pad, env.index.right_pad)
+    assert env.data.xpos[mop][2] - start[2] == pytest.approx(0.1, abs=0.01) and P.is_upright(env.data, mop)
+    env.close()
+
+
+def test_the_human_takes_whichever_givable_object_is_presented(env: RoboSubtaskEnv) -> None:
+    env.reset(seed=6, options={"chain": "pick_give(syrup)"})
+    open_hand = np.zeros(env.action_space.shape, dtype=np.float32)
+    assert not env.data.eq_active[list(env.index.hand_welds.values())].any()
+    _move(env, "syrup", env.data.site_xpos[env.index.hand_grasp_site][:2])  # oracle: presented in the palm
+    adr = env.index.free_qpos["syrup"]
+    env.data.qpos[adr + 2] = env.data.site_xpos[env.index.hand_grasp_site][2]
+    mujoco.mj_forward(env.model, env.data)
+    _, _, terminated, _, info = env.step(open_hand)
+    active = {role for role, eq in env.index.hand_welds.items() if env.data.eq_active[eq]}
+    assert active == {"syrup"} and info["tasks"][0]["held_by_human"] and info["success"] and terminated

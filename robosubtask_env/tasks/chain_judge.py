@@ -68,17 +68,26 @@ class ChainJudge:
         chain: the episode's chain.
         start: free object -> its world position once the scene had settled at reset.
         mop: the scene's mop (the tool of cleaning), ``None`` if it has none.
+        instances: every instance of the scene -> what it is (its catalogue kind, ``coaster`` or ``dirt_patch``),
+            reported in ``info["instances"]``.
     """
 
     chain: Chain
     start: dict[str, np.ndarray] = field(default_factory=dict)
     mop: str | None = None
+    instances: dict[str, str] = field(default_factory=dict)
 
     @staticmethod
     def start_of(chain: Chain, index: SceneIndex, data: mujoco.MjData) -> ChainJudge:
         """The judge of ``chain`` from the state ``data`` (the settled start of the episode)."""
         start = {role: data.xpos[body].copy() for role, body in index.bodies.items()}
-        return ChainJudge(chain, start, SceneInstances.of(index.spec).mop)
+        scene = SceneInstances.of(index.spec)
+        instances = {
+            **index.spec.objects,
+            **dict.fromkeys(scene.coasters, "coaster"),
+            **dict.fromkeys(scene.patches, "dirt_patch"),
+        }
+        return ChainJudge(chain, start, scene.mop, instances)
 
     @property
     def carried(self) -> set[str]:
@@ -95,6 +104,7 @@ class ChainJudge:
         is_retracted = retracted(index, data)
         return {
             "chain": str(self.chain),
+            "instances": dict(self.instances),
             "tasks": tasks,
             "side_effects": side,
             "tasks_done": done,
