@@ -7,7 +7,8 @@ task's ``max_episode_steps``); there is no second copy of the task logic. The ma
   ``robot/ee_pos``, ``objects/<role>``, ``images/wrist_rgb``, ...). A Box with finite bounds becomes a
   ``specs.BoundedArray``, an unbounded one a ``specs.Array``; dtypes and shapes are the Gymnasium ones.
 - **Actions**: one ``specs.BoundedArray`` named ``action`` with the Box's shape, dtype and bounds.
-- **TimeSteps**: reward = the Gymnasium reward (1.0 on the step that succeeds); discount 1.0, except 0.0 on the
+- **TimeSteps**: reward = the Gymnasium reward of the env's ``reward_type`` (``sparse`` by default: 1.0 on the
+  step that succeeds; ``staged`` / ``dense``: :mod:`robosubtask_env.rewards`); discount 1.0, except 0.0 on the
   ``LAST`` step of a termination (success). A time limit or a physics blow-up (Gymnasium ``truncated``) ends
   the episode with a ``LAST`` step of discount 1.0. The step after ``LAST`` resets and returns ``FIRST``, as
   does the first ``step`` of a fresh env (the action is then ignored).
@@ -143,7 +144,8 @@ def load(
         task: a task name (``pick_place``, ``pick_pour``, ``pick_give``, ``cleaning``) or a :class:`TaskSpec`.
         seed: seed of the first episode; later episodes follow from it.
         max_episode_steps: the time limit in control steps (default: the task's, as in the Gymnasium ids).
-        **env_kwargs: passed to :class:`RoboSubtaskEnv` (``action_mode``, ``obs_mode``, ``camera_size``, ...).
+        **env_kwargs: passed to :class:`RoboSubtaskEnv` (``action_mode``, ``obs_mode``, ``reward_type``,
+            ``camera_size``, ...).
 
     Raises:
         ValueError: unknown task, a non-positive ``max_episode_steps``, or a bad env argument.

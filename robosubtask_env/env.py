@@ -25,6 +25,7 @@ from robosubtask_env.ik import ArmIK
 from robosubtask_env.observations import OBS_MODES, build_observation, observation_space
 from robosubtask_env.physics import PhysicsHealth, check_health
 from robosubtask_env.placement import apply_layout, place_in_gripper
+from robosubtask_env.rewards import make_tracker
 from robosubtask_env.scene import SceneIndex, compile_scene
 from robosubtask_env.scene_variation import (
     CLUTTER_SLOTS,
@@ -71,6 +72,9 @@ class RoboSubtaskEnv(gym.Env):
             objects; see :mod:`robosubtask_env.scene_variation`), for testing perception. A reset's
             ``options={"variation": bool}`` overrides it for that episode. The layout and the physics are the
             same with and without it.
+        reward_type: ``sparse`` (default: 1.0 on the step of success), ``staged`` (each sub-task pays once, in
+            order, 1 in all) or ``dense`` (staged plus shaping); see :mod:`robosubtask_env.rewards`. Then
+            ``info["stages_done"]`` counts the stages paid so far.
     """
 
     metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 20}
@@ -87,6 +91,7 @@ class RoboSubtaskEnv(gym.Env):
         render_camera: str = "overview",
         render_size: tuple[int, int] = (480, 360),
         variation: bool = False,
+        reward_type: str = "sparse",
     ) -> None:
         self._init_kwargs = dict(
             task=task,
@@ -99,8 +104,12 @@ class RoboSubtaskEnv(gym.Env):
             render_camera=render_camera,
             render_size=render_size,
             variation=variation,
+            reward_type=reward_type,
         )
         self.spec_task = get_task(task) if isinstance(task, str) else task
+        self.reward_type = reward_type
+        #: The staged/dense reward's progress (``None`` for ``sparse``, whose reward is the success flag).
+        self._reward = make_tracker(self.spec_task.rewards, reward_type, self.spec_task.name)
         if action_mode not in ACTION_MODES:
             raise ValueError(f"unknown action_mode {action_mode!r}; expected one of {ACTION_MODES}")
         if obs_mode not in OBS_MODES:
@@ -243,7 +252,11 @@ class RoboSubtaskEnv(gym.Env):
         self._target_pos, self._target_quat = self._ee_world()
         if self._receiver is not None:
             self._hand_start = self.data.mocap_pos[self.index.hand_mocap].copy()
-        return self._observation(), self._info(check_health(self.model, self.data))
+        info = self._info(check_health(self.model, self.data))
+        if self._reward is not None:
+            self._reward.reset(self._measures(info))
+            info["stages_done"] = self._reward.paid
+        return self._observation(), info
 
     def _apply_variation(self, options: dict[str, Any] | None) -> None:
         """Draw (after the layout, so the layout does not depend on it) and apply this episode's variation."""
@@ -287,7 +300,12 @@ class RoboSubtaskEnv(gym.Env):
             gen3.apply_keyframe(self.model, self.data, "ready")
         info = self._info(health)
         terminated = bool(info["success"]) and health.ok
-        return self._observation(), float(info["success"]), terminated, not health.ok, info
+        reward = float(info["success"])
+        if self._reward is not None:
+            # After a blow-up the state was reset to the keyframe: nothing in it is the robot's doing.
+            reward = self._reward.step(self._measures(info), info["success"]) if health.ok else 0.0
+            info["stages_done"] = self._reward.paid
+        return self._observation(), reward, terminated, not health.ok, info
 
     def render(self):
         if self.render_mode is None or self._rig is None:
@@ -350,6 +368,10 @@ class RoboSubtaskEnv(gym.Env):
             info["physics_error"] = health.message
         return info
 
+    def _measures(self, info: dict[str, Any]) -> dict[str, Any]:
+        """What the reward stages read: the task's predicates plus its stage measures."""
+        return {**info, **self.spec_task.rewards.measure(self.index, self.model, self.data)}
+
     @property
     def target_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """The current pinch-site target (world position, quaternion w, x, y, z)."""
@@ -370,6 +392,7 @@ class RoboSubtaskEnv(gym.Env):
             "eq_data": self.model.eq_data.copy(),
             "rng": self._np_random.bit_generator.state if self._np_random is not None else None,
             "refs": {name: getattr(self, name) for name in _REFERENCE_ATTRS},
+            "reward": self._reward,
             "layout": self._layout,
             "scene_variation": self.scene_variation,
         }
@@ -388,6 +411,7 @@ class RoboSubtaskEnv(gym.Env):
         for name, value in state["refs"].items():
             setattr(self, name, value)
         self._layout = state["layout"]
+        self._reward = state.get("reward")
         self.ik.reset(self._q_ref)
 
 

@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 
 from robosubtask_env.catalog import get_kind
+from robosubtask_env.rewards import RewardSpec
 from robosubtask_env.subtasks import TASK_SEQUENCES
 
 #: Horizontal distance band from the arm's base axis in which objects are placed (m): comfortably inside the
@@ -83,6 +84,8 @@ class TaskSpec:
         start_holding: role held in the gripper at reset (the mop for cleaning), grasped by friction.
         max_episode_steps: the TimeLimit at the 20 Hz control rate.
         clearance: minimum free gap between object footprints (m).
+        rewards: the reward stages of its sub-tasks and the measures they read (``reward_type`` ``staged``
+            and ``dense``; :mod:`robosubtask_env.rewards`); ``None``: only the ``sparse`` reward.
     """
 
     name: str
@@ -97,6 +100,7 @@ class TaskSpec:
     start_holding: str | None = None
     max_episode_steps: int = 600
     clearance: float = 0.03
+    rewards: RewardSpec | None = None
 
     @property
     def subtasks(self) -> tuple[str, ...]:
@@ -123,6 +127,11 @@ class TaskSpec:
             ]
             if unknown:
                 raise ValueError(f"task {self.name}: step {step!r} is bound to unknown roles {unknown}")
+        if self.rewards is not None and tuple(s.label for s in self.rewards.stages) != self.subtasks:
+            raise ValueError(
+                f"task {self.name}: reward stages {[s.label for s in self.rewards.stages]} do not follow its "
+                f"sub-tasks {list(self.subtasks)}"
+            )
 
     def footprint(self, role: str) -> float:
         if role in self.objects:

@@ -1,9 +1,10 @@
 """The dispatcher's execution half: run a validated :class:`~skills.plan.Plan` in an env, skill by skill.
 
 Each step's skill comes from the library by its canonical label and acts on the roles bound to it for the
-task (``TaskSpec.bindings``, the task's data). Execution stops at the first failed step. Success is the env's own predicate
-(``info["success"]``) after the last step; the result also carries every final predicate, each step's
-outcome and duration, and a failure cause.
+task (``TaskSpec.bindings``, the task's data). Execution stops at the first failed step, and as soon as the env
+ends the episode (``terminated`` on success, or ``truncated``): nothing steps it past that. Success is the env's
+own predicate (``info["success"]``) after the last step; the result also carries every final predicate, each
+step's outcome and duration, the skill behind every control step, and a failure cause.
 """
 
 from __future__ import annotations
@@ -50,6 +51,8 @@ class ExecutionResult:
     failed_step: str | None = None
     control_steps: int = 0
     wall_s: float = 0.0
+    #: The skill that issued each control step (a retry's replayed reach is labelled ``reach``).
+    step_labels: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -126,7 +129,7 @@ def execute_plan(
         for i, (step, binding) in enumerate(zip(plan.steps, bindings, strict=True)):
             outcome = _monitored(library, step, ctx, binding)
             retried = 0
-            if not outcome.ok and retry and ctx.steps < ctx.max_steps:
+            if not outcome.ok and retry and ctx.steps < ctx.max_steps and not ctx.episode_over:
                 retried = 1
                 outcome = _retry(library, plan.steps[:i], bindings[:i], step, ctx, binding, outcome)
             result.outcomes.append(outcome)
@@ -134,6 +137,8 @@ def execute_plan(
             if not outcome.ok:
                 result.failed_step = f"{i}:{step}"
                 result.failure = f"step {i} ({step}) failed: {outcome.reason}"
+                break
+            if ctx.episode_over:  # the env ended the episode with success: nothing may step it again
                 break
     finally:
         if isinstance(goals, CameraGoals):
@@ -146,6 +151,7 @@ def execute_plan(
         unmet = [k for k, v in result.predicates.items() if v is False]
         result.failure = f"all steps ran but the task predicates are not met: {', '.join(unmet) or 'success'}"
     result.control_steps = ctx.steps
+    result.step_labels = list(ctx.labels)
     result.wall_s = time.perf_counter() - t0
     return result
 
@@ -153,7 +159,7 @@ def execute_plan(
 def _monitored(library: SkillLibrary, step: str, ctx: ExecutionContext, binding: Binding) -> SkillOutcome:
     """Run one step and check its post-condition; a failed check turns the outcome into a failure."""
     outcome = library.get(step).execute(ctx, binding)
-    if outcome.ok:
+    if outcome.ok and not ctx.episode_over:  # a success that ended the episode needs no further check
         problem = check_postcondition(step, ctx, binding)
         if problem is not None:
             outcome = dataclasses.replace(outcome, ok=False, reason=f"post-condition: {problem}")

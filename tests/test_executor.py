@@ -90,3 +90,24 @@ def test_failure_cause_names_the_step(library):
     assert "step budget" in result.failure
     assert result.control_steps == 60
     env.close()
+
+
+def test_nothing_steps_the_env_past_its_success_and_every_step_is_labelled(library):
+    ends: list[bool] = []
+
+    class EndsEnv(RoboSubtaskEnv):
+        def step(self, action):
+            out = super().step(action)
+            ends.append(out[2] or out[3])
+            return out
+
+    env = EndsEnv("pick_place", action_mode="ee_abs")
+    plan = TASK_SEQUENCES["pick_place"]
+    result = execute_plan(env, plan, seed=11, library=library, perception="ground_truth")
+    assert result.success and ends[-1] and not any(ends[:-1])
+    assert result.outcomes[-1].ok and result.outcomes[-1].reason == "the env judged the task done"
+    labels = result.step_labels
+    assert len(labels) == result.control_steps == len(ends)
+    assert [s for i, s in enumerate(labels) if i == 0 or s != labels[i - 1]] == list(plan)
+    assert [labels.count(s) for s in dict.fromkeys(plan)] == [o.steps for o in result.outcomes]
+    env.close()

@@ -3,10 +3,21 @@
 from __future__ import annotations
 
 import mujoco
+import numpy as np
 
+from robosubtask_env.rewards import RewardSpec, Shaping, Stage
 from robosubtask_env.scene import SceneIndex
 from robosubtask_env.task import Binding, Region, TaskSpec
-from robosubtask_env.tasks.common import PLACE_RADIUS, grasped, placed, retracted
+from robosubtask_env.tasks.common import (
+    PICK_STAGES,
+    PLACE_RADIUS,
+    RETRACT_STAGE,
+    approach_measures,
+    carried_over,
+    grasped,
+    placed,
+    retracted,
+)
 
 
 def evaluate(index: SceneIndex, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, float | bool]:
@@ -19,6 +30,28 @@ def evaluate(index: SceneIndex, model: mujoco.MjModel, data: mujoco.MjData) -> d
         "success": is_placed and is_retracted,
     }
 
+
+def measure(index: SceneIndex, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, float | bool]:
+    """The reward stages' measures: the reach, the bottle carried over its place, distances to go."""
+    place = data.mocap_pos[index.markers["place"]]
+    over, _ = carried_over(index, data, "object", place, PLACE_RADIUS)
+    return {
+        **approach_measures(index, data, "object"),
+        "over_place": over,
+        "object_to_place": float(np.linalg.norm(data.xpos[index.bodies["object"]] - place)),
+    }
+
+
+#: Reward stages (reach, pick, move, place, retract) with their dense shaping terms.
+REWARDS = RewardSpec(
+    stages=(
+        *PICK_STAGES,
+        Stage("move", "over_place", Shaping("object_to_place", 0.1)),
+        Stage("place", "placed", Shaping("object_to_place", 0.05)),
+        RETRACT_STAGE,
+    ),
+    measure=measure,
+)
 
 PICK_PLACE = TaskSpec(
     name="pick_place",
@@ -38,4 +71,5 @@ PICK_PLACE = TaskSpec(
         Binding(),
     ),
     max_episode_steps=500,
+    rewards=REWARDS,
 )

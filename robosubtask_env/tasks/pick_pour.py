@@ -3,17 +3,31 @@
 from __future__ import annotations
 
 import mujoco
+import numpy as np
 
 from robosubtask_env import predicates as P
 from robosubtask_env.catalog import BOTTLE_SHAPE, CUP_SHAPE
+from robosubtask_env.rewards import RewardSpec, Shaping, Stage
 from robosubtask_env.scene import SceneIndex
 from robosubtask_env.task import Binding, Region, TaskSpec
-from robosubtask_env.tasks.common import PLACE_RADIUS, grasped, placed, retracted
+from robosubtask_env.tasks.common import (
+    PICK_STAGES,
+    PLACE_RADIUS,
+    RETRACT_STAGE,
+    approach_measures,
+    carried_over,
+    grasped,
+    placed,
+    retracted,
+)
 
 #: A pour succeeds when at least this fraction of the particles ends in the cup ...
 POUR_MIN_IN_TARGET = 0.70
 #: ... and no more than this fraction is spilled outside both containers.
 POUR_MAX_SPILLED = 0.15
+#: The bottle counts as moved to the cup when its base is within this horizontal distance (m) of the cup's:
+#: a pour starts with the bottle beside the cup (outer radii 3.1 + 4.6 cm), its mouth over the rim.
+POUR_NEAR = 0.12
 
 
 def evaluate(index: SceneIndex, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, float | bool]:
@@ -42,6 +56,34 @@ def evaluate(index: SceneIndex, model: mujoco.MjModel, data: mujoco.MjData) -> d
     }
 
 
+def measure(index: SceneIndex, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, float | bool]:
+    """The reward stages' measures: the reach, the bottle carried to the cup and over its place, distances."""
+    cup = data.xpos[index.bodies["target"]]
+    place = data.mocap_pos[index.markers["place"]]
+    at_cup, to_cup = carried_over(index, data, "source", cup, POUR_NEAR)
+    over_place, _ = carried_over(index, data, "source", place, PLACE_RADIUS)
+    return {
+        **approach_measures(index, data, "source"),
+        "at_cup": at_cup,
+        "source_to_cup": to_cup,
+        "over_place": over_place,
+        "source_to_place": float(np.linalg.norm(data.xpos[index.bodies["source"]] - place)),
+    }
+
+
+#: Reward stages (reach, pick, move, pour, move, place, retract) with their dense shaping terms.
+REWARDS = RewardSpec(
+    stages=(
+        *PICK_STAGES,
+        Stage("move", "at_cup", Shaping("source_to_cup", 0.1)),
+        Stage("pour", "poured", Shaping("fraction_in_target")),
+        Stage("move", "over_place", Shaping("source_to_place", 0.1)),
+        Stage("place", "placed", Shaping("source_to_place", 0.05)),
+        RETRACT_STAGE,
+    ),
+    measure=measure,
+)
+
 PICK_POUR = TaskSpec(
     name="pick_pour",
     objects={"source": "bottle", "target": "cup", "distractor": "bowl"},
@@ -64,4 +106,5 @@ PICK_POUR = TaskSpec(
     ),
     particles=20,
     max_episode_steps=800,
+    rewards=REWARDS,
 )

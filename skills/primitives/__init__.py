@@ -8,6 +8,7 @@ from skills.primitives.base import (
     SkillFailure,
     SkillOutcome,
     StepBudgetExceeded,
+    TaskDone,
 )
 from skills.primitives.goals import CameraGoals, GroundTruthGoals
 from skills.primitives.grasping import Pick, Place, Reach
@@ -37,6 +38,7 @@ __all__ = [
     "SkillMemory",
     "SkillOutcome",
     "StepBudgetExceeded",
+    "TaskDone",
     "Wipe",
     "fit_tilt_dmp",
     "fit_transport_dmp",

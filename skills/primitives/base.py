@@ -27,6 +27,7 @@ __all__ = [
     "SkillFailure",
     "SkillOutcome",
     "StepBudgetExceeded",
+    "TaskDone",
 ]
 
 
@@ -40,6 +41,11 @@ class SkillFailure(RuntimeError):
 
 class StepBudgetExceeded(SkillFailure):
     """The skill (or the episode) ran out of control steps."""
+
+
+class TaskDone(Exception):
+    """The env ended the episode with the task's success (``terminated``): the running skill stops there and
+    nothing steps the env again (the Gymnasium contract)."""
 
 
 @dataclass
@@ -75,6 +81,8 @@ class ExecutionContext:
         max_steps: the episode's control-step budget.
         memory: the facts skills pass on (located roles, the grasp orientation, the pour start ...).
         on_step: optional callback after every env step (video recording).
+        skill: name of the skill running now; ``labels`` holds it for every control step so far.
+        episode_over: the env returned ``terminated`` or ``truncated``; :meth:`act` refuses to step again.
     """
 
     env: Any
@@ -87,6 +95,9 @@ class ExecutionContext:
     steps: int = 0
     skill_deadline: int | None = None
     gripper: float = 0.0
+    skill: str = ""
+    labels: list[str] = field(default_factory=list)
+    episode_over: bool = False
 
     def __post_init__(self) -> None:
         if self.env.action_mode != "ee_abs":
@@ -111,6 +122,8 @@ class ExecutionContext:
 
     def act(self, pos: NDArray, quat: NDArray | None = None, gripper: float | None = None) -> None:
         """One control step towards the pinch target ``pos``/``quat`` with the gripper command."""
+        if self.episode_over:
+            raise SkillFailure("the episode is over: the env was terminated or truncated")
         if self.steps >= self.max_steps:
             raise StepBudgetExceeded(f"episode step budget of {self.max_steps} exhausted")
         if self.skill_deadline is not None and self.steps >= self.skill_deadline:
@@ -120,12 +133,18 @@ class ExecutionContext:
         quat = self.target_quat if quat is None else np.asarray(quat, dtype=float)
         self.target_pos, self.target_quat = np.asarray(pos, dtype=float).copy(), quat / np.linalg.norm(quat)
         action = np.concatenate([self.target_pos, self.target_quat, [self.gripper]])
-        self.obs, _, _, truncated, self.info = self.env.step(action)
+        self.obs, _, terminated, truncated, self.info = self.env.step(action)
         self.steps += 1
+        self.labels.append(self.skill)
+        self.episode_over = bool(terminated or truncated)
         if self.on_step is not None:
             self.on_step(self.env)
-        if truncated or not self.info["physics"]["ok"]:
+        if not self.info["physics"]["ok"]:
             raise SkillFailure(f"physics became unstable: {self.info.get('physics_error', 'unknown')}")
+        if truncated:
+            raise SkillFailure("the env truncated the episode (its time limit)")
+        if terminated:
+            raise TaskDone()
 
     def wait(self, n_steps: int, gripper: float | None = None) -> None:
         """Hold the current target for ``n_steps`` control steps."""
@@ -186,11 +205,14 @@ class Skill:
         """Run the skill under its timeout; failures become an outcome with a reason, never an exception."""
         start_steps, t0 = ctx.steps, time.perf_counter()
         ctx.skill_deadline = ctx.steps + int(round(self.timeout_s / ctx.env.control_dt))
+        ctx.skill = self.name
         ok, reason = True, ""
         try:
             self.run(ctx, binding)
         except SkillFailure as exc:
             ok, reason = False, exc.reason
+        except TaskDone:
+            reason = "the env judged the task done"
         finally:
             ctx.skill_deadline = None
         steps = ctx.steps - start_steps
