@@ -56,7 +56,10 @@ def register(subparsers: Any) -> None:
     p.add_argument("--library", default=None, metavar="DIR", help="skill library folder (default: built-in)")
     p.add_argument("--json", default=None, metavar="PATH", help="write the per-video report here")
     p.add_argument(
-        "--video", default=None, metavar="DIR", help="record each execution as DIR/<video name>.mp4"
+        "--video",
+        default=None,
+        metavar="DIR",
+        help="record each execution as DIR/<video name>.mp4 (and with its video: <video name>.side_by_side.mp4)",
     )
     p.set_defaults(func=run_imitate)
 
@@ -142,6 +145,9 @@ def imitate_video(
         if record and recording.is_file():
             row["recording"] = str(Path(args.video) / f"{video.stem}.mp4")
             shutil.move(recording, row["recording"])
+        if record and report.side_by_side is not None:
+            row["side_by_side"] = str(Path(args.video) / f"{video.stem}.side_by_side.mp4")
+            shutil.move(Path(tmp) / report.side_by_side, row["side_by_side"])
     failure = report.failure
     error = None
     if failure is not None:

@@ -40,6 +40,8 @@ DEMO_STREAM, EXECUTION_STREAM = 0xD3A0, 0xE7EC
 #: the shipped checkpoint on the validation splits (lowest 0.71, val_shift; 1.00 on fresh demonstrations);
 #: it does not catch non-demonstrations (grey 0.82, noise 0.86): segmenter.typicality does.
 MIN_AGREEMENT = 0.6
+#: File name of the labelled demonstration-and-execution video in a recorded episode's folder.
+SIDE_BY_SIDE = "side_by_side.mp4"
 
 
 def _stream(seed: int, task: str, tag: int) -> int:
@@ -91,6 +93,9 @@ class EpisodeReport:
     #: How much the video's features look like a demonstration (segmenter.typicality; None: not checked).
     typicality: float | None = None
     activity: float | None = None
+    #: The demonstration and the execution side by side, labelled (file name in the episode's folder; None
+    #: when not recorded): robosubtask_cli.side_by_side.
+    side_by_side: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -156,7 +161,8 @@ class Pipeline:
         record: bool = False,
         truth: tuple[str, list[str], list[str]] | None = None,
     ) -> EpisodeReport:
-        """Run one episode; files (``demo.mp4``, ``execution.mp4`` if ``record``) go into ``workdir``.
+        """Run one episode; files (``demo.mp4``; ``execution.mp4`` and ``side_by_side.mp4`` if ``record``)
+        go into ``workdir``.
 
         ``truth``: (task, steps, frame labels) of a given ``video``, when known (a dataset video).
         """
@@ -237,7 +243,7 @@ class Pipeline:
         plan = self._timed(report, "plan", plan_step)
         report.plan = {"task": plan.task, "steps": list(plan.steps)}
         report.task = plan.task
-        self._timed(report, "execution", lambda: self._execute(report, plan, seed, workdir, record))
+        self._timed(report, "execution", lambda: self._execute(report, plan, seed, workdir, record, video))
 
     def _features(self, video: Path) -> np.ndarray:
         from segmenter.extract.pipeline import video_features
@@ -249,7 +255,9 @@ class Pipeline:
         except (ValueError, FileNotFoundError) as exc:
             raise StageFailure("segmentation", str(exc)) from exc
 
-    def _execute(self, report: EpisodeReport, plan: Any, seed: int, workdir: Path, record: bool) -> None:
+    def _execute(
+        self, report: EpisodeReport, plan: Any, seed: int, workdir: Path, record: bool, video: Path
+    ) -> None:
         from robosubtask_env.env import RoboSubtaskEnv
         from skills.executor import execute_plan
 
@@ -289,9 +297,12 @@ class Pipeline:
         report.success = result.success
         report.control_steps = result.control_steps
         if frames:
+            from robosubtask_cli.side_by_side import write_side_by_side
             from robosubtask_env.demonstrator import write_video
 
-            write_video(workdir / "execution.mp4", np.stack(frames), fps)
+            write_video(workdir / "execution.mp4", frames, fps)
+            write_side_by_side(workdir / SIDE_BY_SIDE, video, report.labels, frames, fps, result.step_trace)
+            report.side_by_side = SIDE_BY_SIDE
         if not result.success:
             raise StageFailure("execution", result.failure or "the task's predicates are not met")
 

@@ -2,10 +2,11 @@
 
 Without ``--video`` the simulated human demonstrates each task (layout from ``--seed``); with ``--video`` a
 given video is imitated (its task inferred from the labels unless ``--task`` names one). Each task gets
-``OUT/<task>/`` with ``report.json``, ``demo.mp4``, ``execution.mp4`` and ``segmentation.png``, written in a
-hidden temporary folder that replaces the old one only when complete. Exit status: 0 when every episode
-succeeded, 1 when one failed, 2 on bad input (not a video, unreadable checkpoint, unknown task, a video
-whose labels make no task) with nothing written.
+``OUT/<task>/`` with ``report.json``, ``demo.mp4``, ``execution.mp4``, ``side_by_side.mp4`` (both, labelled:
+:mod:`robosubtask_cli.side_by_side`) and ``segmentation.png``, written in a hidden temporary folder that
+replaces the old one only when complete. Exit status: 0 when every episode succeeded, 1 when one failed, 2 on
+bad input (not a video, unreadable checkpoint, unknown task, a video whose labels make no task) with nothing
+written.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ def register(subparsers: Any) -> None:
             "For each task: the simulated human demonstrates it (or --video is imitated), the shipped "
             "segmenter labels every frame, the dispatcher makes a validated plan, the Gen3 executes it on a "
             "fresh layout with camera perception, and the env's predicates judge it. Writes "
-            "OUT/<task>/{report.json, demo.mp4, execution.mp4, segmentation.png}."
+            "OUT/<task>/{report.json, demo.mp4, execution.mp4, side_by_side.mp4, segmentation.png}."
         ),
     )
     p.add_argument("--task", default="all", help=f"one of {', '.join(TASK_CHOICES)}")

@@ -49,6 +49,9 @@ class ExecutionResult:
     failure: str | None = None
     failed_step: str | None = None
     control_steps: int = 0
+    #: The plan step executing at each control step (one per ``on_step`` call, so per recorded frame);
+    #: ``"<step> (retry)"`` while a failed step is re-perceived and run again. Not in :meth:`to_dict`.
+    step_trace: list[str] = field(default_factory=list)
     wall_s: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
@@ -124,10 +127,12 @@ def execute_plan(
     result = ExecutionResult(task=plan.task, plan=plan.steps, perception=perception)
     try:
         for i, (step, binding) in enumerate(zip(plan.steps, bindings, strict=True)):
+            ctx.plan_step = step
             outcome = _monitored(library, step, ctx, binding)
             retried = 0
             if not outcome.ok and retry and ctx.steps < ctx.max_steps:
                 retried = 1
+                ctx.plan_step = f"{step} (retry)"
                 outcome = _retry(library, plan.steps[:i], bindings[:i], step, ctx, binding, outcome)
             result.outcomes.append(outcome)
             result.retries.append(retried)
@@ -146,6 +151,7 @@ def execute_plan(
         unmet = [k for k, v in result.predicates.items() if v is False]
         result.failure = f"all steps ran but the task predicates are not met: {', '.join(unmet) or 'success'}"
     result.control_steps = ctx.steps
+    result.step_trace = ctx.step_trace
     result.wall_s = time.perf_counter() - t0
     return result
 

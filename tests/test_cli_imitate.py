@@ -15,6 +15,7 @@ import pytest
 
 from robosubtask_cli import imitate_commands
 from robosubtask_cli.main import main
+from robosubtask_cli.side_by_side import BAND_HEIGHT
 from robosubtask_env.demonstrator.video_writer import write_video
 from segmenter.extract.video import read_video
 from segmenter.inference import Segmentation
@@ -147,7 +148,12 @@ def test_an_unreadable_video_is_a_row_and_the_batch_goes_on(monkeypatch, video, 
     frames = read_video(good["recording"])
     assert Path(good["recording"]).name == "demo.mp4" and len(frames) == good["execution"]["control_steps"]
     assert frames.shape[1:] == (360, 480, 3) and frames[-1].std() > 5
-    assert "recording" not in bad and sorted(p.name for p in (tmp_path / "rec").iterdir()) == ["demo.mp4"]
+    recorded = sorted(p.name for p in (tmp_path / "rec").iterdir())
+    assert "recording" not in bad and recorded == ["demo.mp4", "demo.side_by_side.mp4"]
+    # the 24-frame 64x48 video scaled to the render's 360 rows beside it, as long as the execution
+    both = read_video(good["side_by_side"])
+    assert both.shape[1:] == (BAND_HEIGHT + 360, 480 + 480, 3)
+    assert len(both) == int(np.ceil(good["execution"]["control_steps"] * 30 / 20 - 1e-6))
     assert "1/2 videos executed successfully" in capsys.readouterr().out
 
 

@@ -47,13 +47,39 @@ def test_run_one_task_writes_a_judged_episode(tmp_path, capsys):
     assert report["success"] and report["imitated"] and report["failure"] is None
     assert [s["label"] for s in report["steps"]] == list(TASK_SEQUENCES["cleaning"])
     assert all({"label", "ok", "seconds", "retries"} <= set(s) for s in report["steps"])
-    for name in ("demo.mp4", "execution.mp4", "segmentation.png"):
+    for name in ("demo.mp4", "execution.mp4", "segmentation.png", "side_by_side.mp4"):
         assert (out / "cleaning" / name).stat().st_size > 1000, name
     from segmenter.extract.video import read_video
 
     assert len(read_video(out / "cleaning" / "demo.mp4")) == len(report["labels"])
+    _check_side_by_side(out / "cleaning", report)
     assert not [p for p in out.iterdir() if p.name.startswith(".")], "a temporary folder was left behind"
     assert "cleaning" in capsys.readouterr().out
+
+
+def _check_side_by_side(folder: Path, report: dict) -> None:
+    """side_by_side.mp4: both panels at 360 rows under the label band, as long as the longer timeline (30 fps
+    output, demonstration at 30 fps, robot at 20 Hz), and each half of the band changes exactly where its
+    label does (the demonstration's decoded label; the robot's executing step)."""
+    from robosubtask_cli.side_by_side import BAND_HEIGHT
+    from segmenter.extract.video import read_video
+
+    assert report["side_by_side"] == "side_by_side.mp4"
+    video = read_video(folder / "side_by_side.mp4").astype(np.int16)
+    labels, control_steps = report["labels"], report["control_steps"]
+    assert video.shape[1:] == (BAND_HEIGHT + 360, 480 + 480, 3)  # 160x120 demo scaled to the 480x360 render
+    assert len(video) == int(np.ceil(max(len(labels) / 30, control_steps / 20) * 30 - 1e-6))
+    assert all(s["retries"] == 0 for s in report["steps"]), (
+        "a retry adds a '(retry)' label: pick another seed"
+    )
+    # a new label moves ~5 grey levels on average over its half of the band; the same one < 0.3 (keyframes)
+    diff = np.abs(np.diff(video[:, :BAND_HEIGHT], axis=0))
+    demo_band, robot_band = diff[:, :, :480].mean(axis=(1, 2, 3)), diff[:, :, 480:].mean(axis=(1, 2, 3))
+    demo_changes = {k for k in range(1, len(labels)) if labels[k] != labels[k - 1]}
+    step_ends = np.cumsum([s["seconds"] for s in report["steps"]])[:-1]
+    robot_changes = {int(np.ceil(t * 30 - 1e-6)) for t in step_ends}
+    assert {int(k) + 1 for k in np.flatnonzero(demo_band > 1.0)} == demo_changes
+    assert {int(k) + 1 for k in np.flatnonzero(robot_band > 1.0)} == robot_changes
 
 
 def _grey_video(path: Path, frames: int = 60) -> Path:

@@ -7,8 +7,9 @@ import pytest
 from robosubtask_env.env import RoboSubtaskEnv
 from robosubtask_env.subtasks import TASK_SEQUENCES
 from skills.executor import execute_plan
-from skills.library import default_library
+from skills.library import SkillLibrary, default_library
 from skills.plan import PlanError, make_plan
+from skills.primitives import Skill, SkillFailure
 
 
 @pytest.fixture(scope="module")
@@ -42,6 +43,8 @@ def test_ground_truth_plan_succeeds_through_env_step(task, library):
     assert [o.skill for o in result.outcomes] == list(TASK_SEQUENCES[task])
     assert all(o.ok and o.steps > 0 for o in result.outcomes)
     assert result.control_steps == env.n_steps == sum(o.steps for o in result.outcomes)
+    # the executing step of every control step (the frame labels of a recording), in order
+    assert result.step_trace == [o.skill for o in result.outcomes for _ in range(o.steps)]
     assert result.control_steps <= env.spec_task.max_episode_steps
     assert result.predicates["retracted"] is True and "success" not in result.predicates
     as_dict = result.to_dict()
@@ -90,3 +93,40 @@ def test_failure_cause_names_the_step(library):
     assert "step budget" in result.failure
     assert result.control_steps == 60
     env.close()
+
+
+class _FailsOnce(Skill):
+    """A skill that holds still for a few steps and fails its first run, then runs ``inner``."""
+
+    def __init__(self, inner: Skill) -> None:
+        super().__init__(name=inner.name)
+        self.inner, self.runs = inner, 0
+
+    def run(self, ctx, binding):
+        self.runs += 1
+        ctx.wait(3)
+        if self.runs == 1:
+            raise SkillFailure("first attempt fails")
+        self.inner.run(ctx, binding)
+
+
+def test_the_step_trace_marks_a_retry(library):
+    mine = SkillLibrary({name: library.get(name) for name in library.names})
+    mine.add(_FailsOnce(library.get("retract")), replace=True)
+    env = RoboSubtaskEnv("cleaning", action_mode="ee_abs")
+    frames = []
+    result = execute_plan(
+        env,
+        TASK_SEQUENCES["cleaning"],
+        seed=11,
+        library=mine,
+        perception="ground_truth",
+        on_step=frames.append,
+    )
+    env.close()
+    assert result.success and result.retries == [0, 0, 1], result.failure
+    first = [o.steps for o in result.outcomes[:2]]
+    assert len(result.step_trace) == len(frames) == result.control_steps
+    assert result.step_trace[: sum(first)] == ["reach"] * first[0] + ["wipe"] * first[1]
+    rest = result.step_trace[sum(first) :]
+    assert rest[:3] == ["retract"] * 3 and set(rest[3:]) == {"retract (retry)"} and len(rest) > 6

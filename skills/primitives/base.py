@@ -75,6 +75,8 @@ class ExecutionContext:
         max_steps: the episode's control-step budget.
         memory: the facts skills pass on (located roles, the grasp orientation, the pour start ...).
         on_step: optional callback after every env step (video recording).
+        plan_step: the label of the plan step being executed (set by the executor; shown in videos).
+        step_trace: ``plan_step`` at every control step, one entry per ``on_step`` call (frame labels).
     """
 
     env: Any
@@ -85,6 +87,8 @@ class ExecutionContext:
     memory: SkillMemory = field(default_factory=SkillMemory)
     on_step: Callable[[Any], None] | None = None
     steps: int = 0
+    plan_step: str = ""
+    step_trace: list[str] = field(default_factory=list)
     skill_deadline: int | None = None
     gripper: float = 0.0
 
@@ -122,6 +126,7 @@ class ExecutionContext:
         action = np.concatenate([self.target_pos, self.target_quat, [self.gripper]])
         self.obs, _, _, truncated, self.info = self.env.step(action)
         self.steps += 1
+        self.step_trace.append(self.plan_step)
         if self.on_step is not None:
             self.on_step(self.env)
         if truncated or not self.info["physics"]["ok"]:
