@@ -301,7 +301,9 @@ class Pipeline:
             from robosubtask_env.demonstrator import write_video
 
             write_video(workdir / "execution.mp4", frames, fps)
+            t0 = time.perf_counter()  # a part of the execution stage's time, reported on its own
             write_side_by_side(workdir / SIDE_BY_SIDE, video, report.labels, frames, fps, result.step_trace)
+            report.timings["side_by_side"] = time.perf_counter() - t0
             report.side_by_side = SIDE_BY_SIDE
         if not result.success:
             raise StageFailure("execution", result.failure or "the task's predicates are not met")

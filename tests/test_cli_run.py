@@ -64,7 +64,7 @@ def _check_side_by_side(folder: Path, report: dict) -> None:
     from robosubtask_cli.side_by_side import BAND_HEIGHT
     from segmenter.extract.video import read_video
 
-    assert report["side_by_side"] == "side_by_side.mp4"
+    assert report["side_by_side"] == "side_by_side.mp4" and report["timings"]["side_by_side"] > 0
     video = read_video(folder / "side_by_side.mp4").astype(np.int16)
     labels, control_steps = report["labels"], report["control_steps"]
     assert video.shape[1:] == (BAND_HEIGHT + 360, 480 + 480, 3)  # 160x120 demo scaled to the 480x360 render

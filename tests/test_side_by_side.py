@@ -70,6 +70,16 @@ def test_a_longer_demonstration_sets_the_length_and_rates_resample():
     assert len(fast) == 60 and (fast[10][0][BAND_HEIGHT:, :DEMO_W] == 20).all()  # every 2nd frame shown
 
 
+def test_a_portrait_video_gets_a_narrow_panel_and_a_label_that_fits():
+    portrait = [np.full((64, 36, 3), 200, dtype=np.uint8)] * 3  # a phone held upright
+    (frame, label, _), *_ = compose_side_by_side(
+        portrait, 30.0, ["retract"] * 3, 30.0, _frames(2, ROBOT_H, ROBOT_W), 20.0, ["retract"] * 2
+    )
+    assert frame.shape == (BAND_HEIGHT + ROBOT_H, 136 + ROBOT_W, 3)  # 36 * 240 / 64 = 135 -> 136 (even)
+    text = frame[:BAND_HEIGHT, :136] > 128
+    assert text.any() and not text[:, -4:].any()  # drawn smaller, not cut at the panel's edge
+
+
 def test_bad_input_is_named():
     with pytest.raises(ValueError, match="robot frame"):
         _compose(robot_n=0, robot_labels=[])
