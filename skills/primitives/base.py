@@ -83,6 +83,8 @@ class ExecutionContext:
         on_step: optional callback after every env step (video recording).
         skill: name of the skill running now; ``labels`` holds it for every control step so far.
         episode_over: the env returned ``terminated`` or ``truncated``; :meth:`act` refuses to step again.
+        plan_step: the label of the plan step being executed (set by the executor; shown in videos).
+        step_trace: ``plan_step`` at every control step, one entry per ``on_step`` call (frame labels).
     """
 
     env: Any
@@ -93,6 +95,8 @@ class ExecutionContext:
     memory: SkillMemory = field(default_factory=SkillMemory)
     on_step: Callable[[Any], None] | None = None
     steps: int = 0
+    plan_step: str = ""
+    step_trace: list[str] = field(default_factory=list)
     skill_deadline: int | None = None
     gripper: float = 0.0
     skill: str = ""
@@ -137,6 +141,7 @@ class ExecutionContext:
         self.steps += 1
         self.labels.append(self.skill)
         self.episode_over = bool(terminated or truncated)
+        self.step_trace.append(self.plan_step)
         if self.on_step is not None:
             self.on_step(self.env)
         if not self.info["physics"]["ok"]:
