@@ -25,6 +25,7 @@ from robosubtask_env.ik import ArmIK
 from robosubtask_env.observations import OBS_MODES, build_observation, observation_space
 from robosubtask_env.physics import PhysicsHealth, check_health
 from robosubtask_env.placement import apply_layout, place_in_gripper
+from robosubtask_env.rewards import make_tracker
 from robosubtask_env.scene import SceneIndex, compile_scene
 from robosubtask_env.scene_variation import (
     CLUTTER_SLOTS,
@@ -73,6 +74,9 @@ class RoboSubtaskEnv(gym.Env):
             same with and without it.
         task_options: default reset options of a scene whose episodes differ (the chain scene:
             ``{"chain_length": 2}``); a reset's ``options`` override them.
+        reward_type: ``sparse`` (default: 1.0 on the step of success), ``staged`` (each sub-task pays once, in
+            order, 1 in all) or ``dense`` (staged plus shaping); see :mod:`robosubtask_env.rewards`. Then
+            ``info["stages_done"]`` counts the stages paid so far.
 
     ``spec_task`` is the running episode's spec: the task's own, or, for a scene with a ``start_episode`` hook
     (the chain scene), the spec that hook made at the last reset (the chain's sequence, bindings and judge);
@@ -94,6 +98,7 @@ class RoboSubtaskEnv(gym.Env):
         render_size: tuple[int, int] = (480, 360),
         variation: bool = False,
         task_options: dict[str, Any] | None = None,
+        reward_type: str = "sparse",
     ) -> None:
         self._init_kwargs = dict(
             task=task,
@@ -107,10 +112,14 @@ class RoboSubtaskEnv(gym.Env):
             render_size=render_size,
             variation=variation,
             task_options=task_options,
+            reward_type=reward_type,
         )
         self.spec_task = get_task(task) if isinstance(task, str) else task
         self.scene_spec = self.spec_task
         self.task_options = dict(task_options or {})
+        self.reward_type = reward_type
+        #: The staged/dense reward's progress (``None`` for ``sparse``, whose reward is the success flag).
+        self._reward = make_tracker(self.spec_task.rewards, reward_type, self.spec_task.name)
         if action_mode not in ACTION_MODES:
             raise ValueError(f"unknown action_mode {action_mode!r}; expected one of {ACTION_MODES}")
         if obs_mode not in OBS_MODES:
@@ -261,7 +270,13 @@ class RoboSubtaskEnv(gym.Env):
         if self._receiver is not None:
             self._hand_start = self.data.mocap_pos[self.index.hand_mocap].copy()
         self._start_episode(options)
-        return self._observation(), self._info(check_health(self.model, self.data))
+        if self.spec_task is not self.scene_spec:  # this episode's own spec: its own reward stages
+            self._reward = make_tracker(self.spec_task.rewards, self.reward_type, self.spec_task.name)
+        info = self._info(check_health(self.model, self.data))
+        if self._reward is not None:
+            self._reward.reset(self._measures(info))
+            info["stages_done"] = self._reward.paid
+        return self._observation(), info
 
     def _start_episode(self, options: dict[str, Any] | None) -> None:
         """A scene with a ``start_episode`` hook makes this episode's spec (drawn last: the layout and the
@@ -317,7 +332,12 @@ class RoboSubtaskEnv(gym.Env):
             gen3.apply_keyframe(self.model, self.data, "ready")
         info = self._info(health)
         terminated = bool(info["success"]) and health.ok
-        return self._observation(), float(info["success"]), terminated, not health.ok, info
+        reward = float(info["success"])
+        if self._reward is not None:
+            # After a blow-up the state was reset to the keyframe: nothing in it is the robot's doing.
+            reward = self._reward.step(self._measures(info), info["success"]) if health.ok else 0.0
+            info["stages_done"] = self._reward.paid
+        return self._observation(), reward, terminated, not health.ok, info
 
     def render(self):
         if self.render_mode is None or self._rig is None:
@@ -380,6 +400,10 @@ class RoboSubtaskEnv(gym.Env):
             info["physics_error"] = health.message
         return info
 
+    def _measures(self, info: dict[str, Any]) -> dict[str, Any]:
+        """What the reward stages read: the task's predicates plus its stage measures."""
+        return {**info, **self.spec_task.rewards.measure(self.index, self.model, self.data)}
+
     @property
     def target_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """The current pinch-site target (world position, quaternion w, x, y, z)."""
@@ -400,6 +424,7 @@ class RoboSubtaskEnv(gym.Env):
             "eq_data": self.model.eq_data.copy(),
             "rng": self._np_random.bit_generator.state if self._np_random is not None else None,
             "refs": {name: getattr(self, name) for name in _REFERENCE_ATTRS},
+            "reward": self._reward,
             "layout": self._layout,
             "scene_variation": self.scene_variation,
             "episode_spec": None if self.spec_task is self.scene_spec else self.spec_task,
@@ -421,6 +446,7 @@ class RoboSubtaskEnv(gym.Env):
         self._layout = state["layout"]
         if state.get("episode_spec") is not None:
             self.spec_task = state["episode_spec"]
+        self._reward = state.get("reward")
         self.ik.reset(self._q_ref)
 
 

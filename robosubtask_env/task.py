@@ -18,6 +18,7 @@ import mujoco
 import numpy as np
 
 from robosubtask_env.catalog import get_kind
+from robosubtask_env.rewards import RewardSpec
 from robosubtask_env.subtasks import TASK_SEQUENCES
 
 #: Horizontal distance band from the arm's base axis in which objects are placed (m): comfortably inside the
@@ -125,6 +126,8 @@ class TaskSpec:
         reach_check: an extra reachability test of every sampled pose (see :func:`sample_layout`).
         start_episode: per-episode hook (see :data:`EpisodeStart`), ``None`` for a fixed task.
         marker_rgba: marker role -> disc colour (default: the white place disc).
+        rewards: the reward stages of its sub-tasks and the measures they read (``reward_type`` ``staged``
+            and ``dense``; :mod:`robosubtask_env.rewards`); ``None``: only the ``sparse`` reward.
     """
 
     name: str
@@ -146,6 +149,7 @@ class TaskSpec:
     reach_check: ReachPredicate | None = None
     start_episode: EpisodeStart | None = None
     marker_rgba: dict[str, tuple[float, float, float, float]] = field(default_factory=dict)
+    rewards: RewardSpec | None = None
 
     @property
     def subtasks(self) -> tuple[str, ...]:
@@ -217,6 +221,11 @@ class TaskSpec:
             ]
             if unknown:
                 raise ValueError(f"task {self.name}: step {step!r} is bound to unknown roles {unknown}")
+        if self.rewards is not None and tuple(s.label for s in self.rewards.stages) != self.subtasks:
+            raise ValueError(
+                f"task {self.name}: reward stages {[s.label for s in self.rewards.stages]} do not follow its "
+                f"sub-tasks {list(self.subtasks)}"
+            )
 
     def footprint(self, role: str) -> float:
         if role in self.objects:
