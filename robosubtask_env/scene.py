@@ -37,8 +37,6 @@ OVERVIEW_CAMERA_POS = (2.3, 1.4, 1.5)
 OVERVIEW_CAMERA_TARGET = (0.42, 0.0, 0.05)
 PLACE_RGBA = (0.95, 0.95, 0.95, 0.8)  # white: no object shares its colour
 DIRT_RGBA = (0.35, 0.22, 0.1, 1.0)
-# The (initially off) welds by which the simulated human takes an object the robot hands over: one per givable
-# object (``TaskSpec.hand_welds``; the single-task one is HUMAN_GRASP_WELD, to ``object``).
 __all__ = ["HUMAN_GRASP_WELD", "SceneIndex", "TaskIds", "compile_scene", "compose_scene"]
 
 
@@ -112,6 +110,8 @@ def compose_scene(spec: TaskSpec, with_robot: bool = True, clutter_slots: int = 
         add_particles(world, liquid.prefix, liquid.count, PARTICLE_RADIUS, PARTICLE_MASS)
     if spec.hand_region is not None:
         add_human_hand(world)
+        # The (initially off) welds by which the human takes an object the robot hands over, one per givable
+        # object; the receiver switches on the one of the object it takes.
         for role, weld in spec.hand_welds().items():
             scene.add_equality(
                 name=weld,

@@ -128,3 +128,39 @@ def test_a_chain_object_is_plain_data() -> None:
     chain = parse_chain("pick_give(teal_bottle)", CHAIN_SCENE)
     assert isinstance(chain, Chain) and chain.tasks[0].moved == "teal_bottle"
     assert chain.as_data() == [{"task": "pick_give", "object": "teal_bottle"}]
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"particles": 5}, "either particles"),
+        ({"liquids": {"purple_jug": 5}}, "'purple_jug' .* is not an object role"),
+        ({"givable": ("red_carpet",)}, "'red_carpet' .* is not an object role"),
+        ({"dirt_patches": {"dirt_middle": 8}}, "dirt patch 'dirt_middle' is not a marker role"),
+        ({"start_episode": None}, "no sub-task sequence"),
+    ],
+)
+def test_a_scene_spec_with_inconsistent_instances_is_refused(change, message) -> None:
+    from dataclasses import replace
+
+    with pytest.raises(ValueError, match=message):
+        replace(CHAIN_SCENE, **change)
+
+
+def test_per_instance_parts_of_the_chain_scene() -> None:
+    sets = CHAIN_SCENE.particle_sets()
+    assert [(s.role, s.prefix, s.count) for s in sets] == [
+        ("green_bottle", "green_bottle_particle", 20),
+        ("teal_bottle", "teal_bottle_particle", 20),
+    ]
+    patches = CHAIN_SCENE.dirt_sets()
+    assert [(p.role, p.start, p.count) for p in patches] == [("dirt_left", 0, 8), ("dirt_right", 8, 8)]
+    assert CHAIN_SCENE.hand_welds()["syrup"] == "human_grasp_syrup" and len(CHAIN_SCENE.hand_welds()) == 4
+
+
+def test_single_task_scenes_keep_their_part_names() -> None:
+    from robosubtask_env.tasks import CLEANING, PICK_GIVE, PICK_POUR
+
+    assert PICK_POUR.particle_sets() == (("source", "particle", 20),)
+    assert CLEANING.dirt_sets() == (("dirt", "dirt", 8, 0),) and "dirt" not in CLEANING.observed_markers
+    assert PICK_GIVE.hand_welds() == {"object": "human_grasp"} and PICK_POUR.hand_welds() == {}
