@@ -18,7 +18,7 @@ Instances (stable names; ``objects`` of the observation and ``info`` use them):
 
 Everything else is placed anywhere on the table (random position and yaw) where it does not overlap, lies in
 the arm's reach band and passes :func:`chain_reach_check`: the Gen3 reaches its grasp and approach poses (the
-Pinocchio IK of :mod:`robosubtask_env.reachability`), and it stands clear of the hand-over zone.
+Pinocchio IK of :mod:`robosubtask_env.reachability`), and standing objects keep clear of the hand-over zone.
 """
 
 from __future__ import annotations
@@ -57,8 +57,9 @@ CHAIN_MAX_STEPS = 4 * PICK_POUR.max_episode_steps
 APPROACH = 0.10
 PLACE_HEIGHT = max(get_kind(k).grasp_height for k in ("bottle", "syrup", "box"))
 POUR_ABOVE_RIM = 0.08
-#: Objects keep this gap (m) from the hand-over zone's footprint, so nothing stands under a hand-over.
-HAND_CLEARANCE = 0.08
+#: Standing objects keep this gap (m) from the hand-over zone's footprint, so nothing stands under a hand-over
+#: (flat coasters and dirt patches may lie there: a carried object passes well above them).
+HAND_CLEARANCE = 0.05
 
 OBJECTS = {
     "yellow_bowl": "bowl",
@@ -122,14 +123,16 @@ def reach_goals(spec: TaskSpec, role: str, pose: tuple[float, float, float]) -> 
 
 def _clear_of_hand(spec: TaskSpec, role: str, x: float, y: float) -> bool:
     assert spec.hand_region is not None
+    if role in spec.markers:
+        return True
     (x0, x1), (y0, y1), _ = spec.hand_region
     gap = np.hypot(max(x0 - x, 0.0, x - x1), max(y0 - y, 0.0, y - y1))
     return bool(gap >= spec.footprint(role) + HAND_CLEARANCE)
 
 
 def chain_reach_check(spec: TaskSpec, role: str, pose: tuple[float, float, float]) -> bool:
-    """``sample_layout``'s extra test: clear of the hand-over zone and every goal of :func:`reach_goals`
-    reachable within the joint limits."""
+    """``sample_layout``'s extra test: a standing object clear of the hand-over zone, and every goal of
+    :func:`reach_goals` reachable within the joint limits."""
     if not _clear_of_hand(spec, role, pose[0], pose[1]):
         return False
     checker, down = _checker_and_down()
