@@ -243,6 +243,11 @@ class RoboSubtaskEnv(gym.Env):
         gen3.apply_keyframe(self.model, self.data, "ready")
         self._layout = sample_layout(self.spec_task, self.np_random)
         apply_layout(self.model, self.data, self.index, self._layout, self.np_random)
+        # A scene with episodes of its own (chains) draws them from a stream split off here, so that they do
+        # not depend on the visual variation either (single tasks draw nothing).
+        episode_rng = None
+        if self.scene_spec.start_episode is not None:
+            episode_rng = np.random.default_rng(int(self.np_random.integers(2**63)))
         self._apply_variation(options)
         hold = self.spec_task.start_holding
         self._gripper_cmd = 0.0
@@ -260,12 +265,12 @@ class RoboSubtaskEnv(gym.Env):
         self._target_pos, self._target_quat = self._ee_world()
         if self._receiver is not None:
             self._hand_start = self.data.mocap_pos[self.index.hand_mocap].copy()
-        self._start_episode(options)
+        self._start_episode(options, episode_rng)
         return self._observation(), self._info(check_health(self.model, self.data))
 
-    def _start_episode(self, options: dict[str, Any] | None) -> None:
-        """A scene with a ``start_episode`` hook makes this episode's spec (drawn last: the layout and the
-        settled state do not depend on it)."""
+    def _start_episode(self, options: dict[str, Any] | None, rng: np.random.Generator | None) -> None:
+        """A scene with a ``start_episode`` hook makes this episode's spec from ``rng`` once the scene has
+        settled (the layout and the settled state do not depend on it)."""
         hook = self.scene_spec.start_episode
         if hook is None and options and "chain" in options:
             raise ValueError(
@@ -273,7 +278,7 @@ class RoboSubtaskEnv(gym.Env):
             )
         if hook is not None:
             merged = {**self.task_options, **(options or {})}
-            self.spec_task = hook(self.scene_spec, self.index, self.model, self.data, self.np_random, merged)
+            self.spec_task = hook(self.scene_spec, self.index, self.model, self.data, rng, merged)
 
     def _apply_variation(self, options: dict[str, Any] | None) -> None:
         """Draw (after the layout, so the layout does not depend on it) and apply this episode's variation."""

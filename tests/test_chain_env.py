@@ -330,3 +330,12 @@ def test_the_human_takes_whichever_givable_object_is_presented(env: RoboSubtaskE
     _, _, terminated, _, info = env.step(open_hand)
     active = {role for role, eq in env.index.hand_welds.items() if env.data.eq_active[eq]}
     assert active == {"syrup"} and info["tasks"][0]["held_by_human"] and info["success"] and terminated
+
+
+def test_the_chain_does_not_depend_on_the_visual_variation(env: RoboSubtaskEnv) -> None:
+    varied = RoboSubtaskEnv("chain", variation=True)
+    for seed in range(3):
+        _, plain = env.reset(seed=seed)
+        _, other = varied.reset(seed=seed)
+        assert plain["chain"] == other["chain"] and env._layout == varied._layout
+    varied.close()
