@@ -26,7 +26,7 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, TypeVar
 
-__all__ = ["BACKENDS", "RAY_MAX_RETRIES", "check_backend", "run_jobs"]
+__all__ = ["BACKENDS", "RAY_MAX_RETRIES", "add_backend_options", "check_backend", "run_jobs"]
 
 J = TypeVar("J")
 R = TypeVar("R")
@@ -65,6 +65,17 @@ def _die_with_parent(parent_pid: int) -> None:
         os._exit(1)
 
     threading.Thread(target=watch, name="parent-watchdog", daemon=True).start()
+
+
+def add_backend_options(parser: Any, what: str = "episode") -> None:
+    """The batch commands' ``--workers`` and ``--backend`` options (``what``: the unit of a job)."""
+    parser.add_argument("--workers", type=int, default=1, help=f"parallel {what} processes")
+    parser.add_argument(
+        "--backend",
+        choices=BACKENDS,
+        default="local",
+        help="job backend (ray: RAY_ADDRESS or a local Ray)",
+    )
 
 
 def check_backend(backend: str, workers: int = 1) -> None:

@@ -20,6 +20,7 @@ from collections import Counter
 from pathlib import Path
 from typing import Any
 
+from robosubtask_cli.parallel import add_backend_options
 from robosubtask_cli.progress import add_quiet_option
 from robosubtask_io import check_parent_folder, write_json
 
@@ -58,13 +59,7 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument("--json", default=None, metavar="PATH", help="write the report as JSON here")
     parser.add_argument("--video", default=None, metavar="PATH", help="record the first episode (mp4)")
-    parser.add_argument("--workers", type=int, default=1, help="parallel episode processes")
-    parser.add_argument(
-        "--backend",
-        choices=("local", "ray"),
-        default="local",
-        help="job backend (ray: RAY_ADDRESS or a local Ray)",
-    )
+    add_backend_options(parser)
     add_quiet_option(parser)
     parser.set_defaults(func=run_rollout)
 

@@ -15,6 +15,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import gymnasium as gym
+
 from skills.library import SkillLibrary, default_library
 from skills.monitor import check_postcondition
 from skills.plan import Plan, make_plan
@@ -27,7 +29,7 @@ from skills.primitives import (
     SkillOutcome,
 )
 
-__all__ = ["PERCEPTION_MODES", "ExecutionResult", "execute_plan"]
+__all__ = ["PERCEPTION_MODES", "ExecutionResult", "ThroughWrappers", "execute_plan"]
 
 #: Steps whose retry starts by replaying the plan's reach (their start pose and their goal come from it).
 RETRY_AFTER_REACH = ("pick", "wipe")
@@ -73,6 +75,23 @@ class ExecutionResult:
         }
 
 
+class ThroughWrappers:
+    """A wrapped env as the skills see it: the attributes of the env inside (its model, data, task, ...), while
+    :meth:`reset` and :meth:`step` go through the wrappers, so that they see (and may record) every step."""
+
+    def __init__(self, wrapper: gym.Wrapper) -> None:
+        self.wrapper = wrapper
+
+    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
+        return self.wrapper.reset(**kwargs)
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        return self.wrapper.step(action)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.wrapper.unwrapped, name)
+
+
 def execute_plan(
     env: Any,
     plan: Plan | Sequence[str],
@@ -83,11 +102,14 @@ def execute_plan(
     on_step: Callable[[Any], None] | None = None,
     max_steps: int | None = None,
     retry: bool = True,
+    before_step: Callable[[str], None] | None = None,
 ) -> ExecutionResult:
     """Reset ``env`` with ``seed`` and execute ``plan`` in it.
 
     Args:
-        env: a ``RoboSubtaskEnv`` with ``action_mode="ee_abs"`` whose task matches the plan.
+        env: a ``RoboSubtaskEnv`` with ``action_mode="ee_abs"`` whose task matches the plan, or a Gymnasium
+            wrapper around one (a ``TimeLimit``, a recorder such as ``minari.DataCollector``): the skills then
+            read the env inside and every reset and step goes through the wrappers.
         plan: a validated plan, or labels (frame- or step-level) to validate first with :func:`make_plan`.
         library: the skills (default: :func:`~skills.library.default_library`).
         perception: ``"camera"`` (wrist RGB-D detection from pixels and servoing), ``"oracle"`` (the same chain
@@ -96,11 +118,15 @@ def execute_plan(
         max_steps: episode budget in control steps (default: the task's ``max_episode_steps``).
         retry: when a step's skill fails or its post-condition (:mod:`skills.monitor`) does not hold,
             re-perceive its roles and run it once more from the current state before giving up.
+        before_step: called with the running skill's name just before every control step (e.g. to label
+            the step in a recording).
 
     Raises:
         PlanError: if ``plan`` is labels that do not validate; nothing is executed then.
         ValueError: a plan for another task than the env's, a bad perception mode or a missing skill.
     """
+    if isinstance(env, gym.Wrapper):
+        env = ThroughWrappers(env)
     if not isinstance(plan, Plan):
         plan = make_plan(list(plan), task=env.spec_task.name, from_frames=False)
     if plan.task != env.spec_task.name:
@@ -122,6 +148,7 @@ def execute_plan(
         info=info,
         max_steps=max_steps or env.spec_task.max_episode_steps,
         on_step=on_step,
+        before_step=before_step,
     )
     ctx.memory.survey_dmp = library.get("reach").dmps["transport"]
     result = ExecutionResult(task=plan.task, plan=plan.steps, perception=perception)

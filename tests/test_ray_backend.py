@@ -127,3 +127,25 @@ def test_benchmark_on_ray_matches_the_local_backend(tmp_path, capsys):
         )
     assert len(tables["local"][1]) == 4
     assert tables["ray"] == tables["local"]
+
+
+def test_collect_on_ray_records_what_one_process_records(tmp_path):
+    """A 2-episode Minari dataset recorded by Ray workers equals the one recorded in this process."""
+    minari = pytest.importorskip("minari")
+    from robosubtask_cli.minari_dataset import datasets_root
+
+    argv = ["collect", "--task", "pick_give", "--episodes", "2", "--perception", "ground_truth", "--quiet"]
+    episodes = {}
+    for backend, workers in (("local", "1"), ("ray", "2")):
+        root = tmp_path / backend
+        assert main([*argv, "--root", str(root), "--backend", backend, "--workers", workers]) == 0
+        with datasets_root(root):
+            dataset = minari.load_dataset("robosubtask/pick_give/expert-v0")
+        episodes[backend] = [
+            (e.observations["robot"]["qpos"], e.actions, e.rewards, e.infos["subtask"])
+            for e in dataset.iterate_episodes()
+        ]
+    assert len(episodes["ray"]) == 2
+    for mine, theirs in zip(episodes["ray"], episodes["local"], strict=True):
+        for a, b in zip(mine, theirs, strict=True):
+            np.testing.assert_array_equal(a, b)

@@ -81,6 +81,7 @@ class ExecutionContext:
         max_steps: the episode's control-step budget.
         memory: the facts skills pass on (located roles, the grasp orientation, the pour start ...).
         on_step: optional callback after every env step (video recording).
+        before_step: optional callback with :attr:`skill` just before every env step (labelling a recording).
         skill: name of the skill running now; ``labels`` holds it for every control step so far.
         episode_over: the env returned ``terminated`` or ``truncated``; :meth:`act` refuses to step again.
     """
@@ -92,6 +93,7 @@ class ExecutionContext:
     max_steps: int
     memory: SkillMemory = field(default_factory=SkillMemory)
     on_step: Callable[[Any], None] | None = None
+    before_step: Callable[[str], None] | None = None
     steps: int = 0
     skill_deadline: int | None = None
     gripper: float = 0.0
@@ -133,6 +135,8 @@ class ExecutionContext:
         quat = self.target_quat if quat is None else np.asarray(quat, dtype=float)
         self.target_pos, self.target_quat = np.asarray(pos, dtype=float).copy(), quat / np.linalg.norm(quat)
         action = np.concatenate([self.target_pos, self.target_quat, [self.gripper]])
+        if self.before_step is not None:
+            self.before_step(self.skill)
         self.obs, _, terminated, truncated, self.info = self.env.step(action)
         self.steps += 1
         self.labels.append(self.skill)
