@@ -27,6 +27,7 @@ from skills.primitives import (
     GroundTruthGoals,
     SkillFailure,
     SkillOutcome,
+    TaskDone,
 )
 
 __all__ = ["PERCEPTION_MODES", "ExecutionResult", "ThroughWrappers", "execute_plan"]
@@ -212,16 +213,23 @@ def _retry(
     if step in RETRY_AFTER_REACH and "reach" in done:
         reach_binding = done_bindings[max(i for i, s in enumerate(done) if s == "reach")]
         prep = library.get("reach").execute(ctx, dataclasses.replace(reach_binding, scan=()))
-        second = _monitored(library, step, ctx, binding) if prep.ok else prep
+        second = _monitored(library, step, ctx, binding) if prep.ok and not ctx.episode_over else prep
     else:
         for role in (binding.object, binding.target):
-            if role in estimates and role != ctx.memory.held:
+            if role in estimates and role != ctx.memory.held and not ctx.episode_over:
                 try:
-                    estimates[role] = ctx.goals.locate(ctx, role)
+                    estimates[role] = ctx.goals.locate(ctx, role)  # may move the arm (survey poses)
                 except SkillFailure:
                     pass  # keep the earlier estimate; the retry shows whether it still serves
+                except TaskDone:
+                    pass  # the task succeeded meanwhile: the episode is over
         prep = None
-        second = _monitored(library, step, ctx, binding)
+        if ctx.episode_over:  # ended during the re-perception: a success (terminated) or a truncation
+            done = bool(ctx.info.get("success"))
+            reason = "the env judged the task done" if done else "the env truncated the episode"
+            second = SkillOutcome(step, done, 0, 0.0, 0.0, reason)
+        else:
+            second = _monitored(library, step, ctx, binding)
     extra = [o for o in (prep, second) if o is not None]
     return SkillOutcome(
         skill=step,

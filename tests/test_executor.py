@@ -111,3 +111,26 @@ def test_nothing_steps_the_env_past_its_success_and_every_step_is_labelled(libra
     assert [s for i, s in enumerate(labels) if i == 0 or s != labels[i - 1]] == list(plan)
     assert [labels.count(s) for s in dict.fromkeys(plan)] == [o.steps for o in result.outcomes]
     env.close()
+
+
+def test_a_wrapped_env_is_stepped_through_its_wrappers_and_never_past_truncation(library):
+    import gymnasium as gym
+
+    import robosubtask_env  # noqa: F401  (registers the ids)
+
+    steps: list[bool] = []
+
+    class Ends(gym.Wrapper):
+        def step(self, action):
+            out = self.env.step(action)
+            steps.append(out[3])
+            return out
+
+    env = Ends(gym.make("RoboSubtask/PickPlace-v0", action_mode="ee_abs", max_episode_steps=40))
+    result = execute_plan(
+        env, TASK_SEQUENCES["pick_place"], seed=11, library=library, perception="ground_truth"
+    )
+    assert len(steps) == 40 == result.control_steps and steps[-1] and not any(steps[:-1])
+    assert not result.success and "truncated the episode" in result.failure
+    assert result.retries == [0] * len(result.outcomes)  # no retry after the episode ended
+    env.close()
