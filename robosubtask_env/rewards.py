@@ -106,6 +106,11 @@ def concat_stages(
     return tuple(stages), tuple(weights)
 
 
+def prefix_measures(measures: Mapping[str, float | bool], prefix: str) -> dict[str, float | bool]:
+    """``measures`` under the keys :func:`concat_stages` gives a task of a chain: ``"<prefix>/<key>"``."""
+    return {f"{prefix}/{key}": value for key, value in measures.items()}
+
+
 @dataclass
 class StagedReward:
     """Tracks which stages an episode has paid and turns measures into the step's reward.
@@ -205,4 +210,5 @@ __all__ = [
     "StagedReward",
     "concat_stages",
     "make_tracker",
+    "prefix_measures",
 ]

@@ -22,6 +22,7 @@ from robosubtask_env.rewards import (
     StagedReward,
     concat_stages,
     make_tracker,
+    prefix_measures,
 )
 from robosubtask_env.subtasks import TASK_SEQUENCES
 from robosubtask_env.tasks import PICK_PLACE, TASKS
@@ -203,7 +204,11 @@ def test_a_chain_pays_per_task() -> None:
     assert len(stages) == len(pick) + len(give) and stages[-1].done == "1/success"
     assert sum(weights[: len(pick)]) == pytest.approx(0.5) and sum(weights) == pytest.approx(1.0)
     tracker = StagedReward(stages, "staged", weights)
-    measures = {s.done: False for s in stages}
+    measures = {
+        **prefix_measures({s.done: False for s in pick}, "0"),
+        **prefix_measures({s.done: False for s in give}, "1"),
+    }
+    assert set(measures) == {s.done for s in stages}
     tracker.reset(measures)
     # the first task's success pays its remaining stages (half the chain), not the second task's
     assert tracker.step({**measures, "0/success": True}, False) == pytest.approx(0.5)
