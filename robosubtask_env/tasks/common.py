@@ -43,12 +43,13 @@ def grasped(index: SceneIndex, data: mujoco.MjData, role: str) -> bool:
 # The measures below read the same state as the predicates above (body and site poses, finger contacts): the
 # reward stages of :mod:`robosubtask_env.rewards` name them, and each task's ``measure`` puts them together.
 
-#: A reach is done when the pinch site is within this horizontal distance (m) of the object's centre of
-#: mass ...
+#: A reach is done when the pinch site is within this horizontal distance (m) of the object's axis (its body
+#: origin, the centre of its base, which :func:`placed` reads too) ...
 REACH_RADIUS = 0.02
-#: ... and above it by no more than this (m), with the arm's joints slower than :data:`REACH_REST_SPEED`
-#: (rad/s): the gripper waits over the object, ready to descend (a tool sweeping past does not count).
-REACH_HEIGHT = 0.2
+#: ... and above its base by no more than this (m; the skills' pre-grasp poses are 17-23 cm up), with the
+#: arm's joints slower than :data:`REACH_REST_SPEED` (rad/s): the gripper waits over the object, ready to
+#: descend (a tool sweeping past does not count).
+REACH_HEIGHT = 0.3
 REACH_REST_SPEED = 0.5
 
 #: The reward stages every pick task starts with (the measures of :func:`approach_measures`) ...
@@ -73,7 +74,7 @@ def pinch_to_ready(index: SceneIndex, data: mujoco.MjData) -> float:
 def approach_measures(index: SceneIndex, data: mujoco.MjData, role: str) -> dict[str, float | bool]:
     """``reached`` (the pinch site waits over ``role``), ``pinch_to_object`` and ``pinch_to_ready`` (m)."""
     pinch = data.site_xpos[index.pinch_site]
-    offset = pinch - data.xipos[index.bodies[role]]
+    offset = pinch - data.xpos[index.bodies[role]]
     return {
         "reached": bool(np.hypot(offset[0], offset[1]) <= REACH_RADIUS and 0.0 <= offset[2] <= REACH_HEIGHT)
         and arm_still(index, data),
