@@ -151,3 +151,26 @@ def test_the_step_trace_marks_a_retry(library):
     assert result.step_trace[: sum(first)] == ["reach"] * first[0] + ["wipe"] * first[1]
     rest = result.step_trace[sum(first) :]
     assert rest[:3] == ["retract"] * 3 and set(rest[3:]) == {"retract (retry)"} and len(rest) > 6
+
+
+def test_a_wrapped_env_is_stepped_through_its_wrappers_and_never_past_truncation(library):
+    import gymnasium as gym
+
+    import robosubtask_env  # noqa: F401  (registers the ids)
+
+    steps: list[bool] = []
+
+    class Ends(gym.Wrapper):
+        def step(self, action):
+            out = self.env.step(action)
+            steps.append(out[3])
+            return out
+
+    env = Ends(gym.make("RoboSubtask/PickPlace-v0", action_mode="ee_abs", max_episode_steps=40))
+    result = execute_plan(
+        env, TASK_SEQUENCES["pick_place"], seed=11, library=library, perception="ground_truth"
+    )
+    assert len(steps) == 40 == result.control_steps and steps[-1] and not any(steps[:-1])
+    assert not result.success and "truncated the episode" in result.failure
+    assert result.retries == [0] * len(result.outcomes)  # no retry after the episode ended
+    env.close()
