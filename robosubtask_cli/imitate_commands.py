@@ -21,6 +21,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from robosubtask_cli.pipeline import add_video_options
 from robosubtask_io import check_parent_folder
 
 
@@ -58,6 +59,7 @@ def register(subparsers: Any) -> None:
     p.add_argument(
         "--video", default=None, metavar="DIR", help="record each execution as DIR/<video name>.mp4"
     )
+    add_video_options(p)
     p.set_defaults(func=run_imitate)
 
 
@@ -150,6 +152,7 @@ def imitate_video(
         )
         error = f"{cause}: {failure['reason']}"
     row.update(
+        source=report.source,
         task=report.plan["task"] if report.plan else None,
         sequence=report.plan["steps"] if report.plan else [s.label for s in collapse(report.labels)],
         success=report.success,
@@ -200,16 +203,19 @@ def run_imitate(args: argparse.Namespace) -> int:
     """Run every video, print one line each and a total; 0 if all succeeded, 1 if not, 2 on bad input."""
     if args.json is not None:
         check_parent_folder(args.json, "--json")
-    from robosubtask_cli.pipeline import Pipeline, dataset_truth
+    from robosubtask_cli.pipeline import Pipeline, dataset_truth, video_limits
     from robosubtask_io import write_json
     from segmenter.inference import Segmenter
     from skills.library import SkillLibrary, default_library
 
+    limits = video_limits(args)  # a bad limit fails before any video
     videos = _inputs(args)
     demos = [dataset_truth(v) for v in videos]  # bad ground truth fails here, before any execution
     segmenter = Segmenter.from_checkpoint(checkpoint_path(args), extractor=args.extractor)
     library = SkillLibrary.load(args.library) if args.library else default_library()
-    pipeline = Pipeline(segmenter, library, perception=args.perception, median_window=args.median_window)
+    pipeline = Pipeline(
+        segmenter, library, perception=args.perception, median_window=args.median_window, video_options=limits
+    )
     if args.video is not None:
         Path(args.video).mkdir(parents=True, exist_ok=True)
     rows: list[dict[str, Any]] = []

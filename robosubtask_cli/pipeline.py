@@ -91,6 +91,9 @@ class EpisodeReport:
     #: How much the video's features look like a demonstration (segmenter.typicality; None: not checked).
     typicality: float | None = None
     activity: float | None = None
+    #: The given video as read (segmenter.extract.video.VideoInfo: source frame rate, duration, rotation,
+    #: frames decoded, ``partial`` when a cut-off video was read with --allow-partial); None for a simulated demo.
+    source: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -111,6 +114,39 @@ def add_variation_options(parser: Any) -> None:
     )
 
 
+def add_video_options(parser: Any) -> None:
+    """``--max-minutes`` and ``--allow-partial`` for the commands that read a user's video."""
+    parser.add_argument(
+        "--max-minutes",
+        type=float,
+        default=None,
+        help="refuse a video longer than this, before any work (default: 10, "
+        "segmenter.extract.video.DEFAULT_MAX_SECONDS)",
+    )
+    parser.add_argument(
+        "--allow-partial",
+        action="store_true",
+        help="read a cut-off video (fewer frames than its container declares) up to where it stops; the "
+        "report says partial",
+    )
+
+
+def video_limits(args: Any) -> dict[str, Any]:
+    """The ``video_features`` keywords (``max_seconds``, ``allow_partial``) of :func:`add_video_options`'s
+    options; a limit not given is left to the reader's default.
+
+    Raises:
+        ValueError: for a limit that is not positive.
+    """
+    out: dict[str, Any] = {"allow_partial": bool(getattr(args, "allow_partial", False))}
+    minutes = getattr(args, "max_minutes", None)
+    if minutes is not None:
+        if not minutes > 0:
+            raise ValueError(f"--max-minutes must be > 0, got {minutes}")
+        out["max_seconds"] = 60.0 * minutes
+    return out
+
+
 class Pipeline:
     """Demonstration -> features -> segmentation -> plan -> execution -> verdict, for one episode at a time.
 
@@ -120,6 +156,8 @@ class Pipeline:
         perception: the executor's perception mode (``camera`` or ``ground_truth``).
         retry: execution monitoring's one retry per failed step.
         on_stage: called with ``(task, stage)`` when a stage starts (progress display).
+        video_options: ``max_seconds`` / ``allow_partial`` for reading a given video (:func:`video_limits`;
+            segmenter.extract.video.load_video's defaults otherwise).
     """
 
     def __init__(
@@ -132,6 +170,7 @@ class Pipeline:
         on_stage: Callable[[str, str], None] | None = None,
         demo_variation: str = "default",
         scene_variation: bool = False,
+        video_options: dict[str, Any] | None = None,
     ) -> None:
         from robosubtask_env.demonstrator import load_variation_profile
         from skills.library import default_library
@@ -146,6 +185,7 @@ class Pipeline:
         self.demo_profile = load_variation_profile(demo_variation)
         #: The robot scene's visual variation (light, table finish, clutter) at every execution reset.
         self.scene_variation = scene_variation
+        self.video_options = dict(video_options or {})
 
     def run(
         self,
@@ -193,6 +233,7 @@ class Pipeline:
         from robosubtask_env.demonstrator.demonstrate import FPS
         from skills.plan import PlanError, make_plan
 
+        given = video is not None
         if video is None:
             demo = self._timed(
                 report,
@@ -207,7 +248,7 @@ class Pipeline:
         if truth is not None:
             report.demonstrated_plan = {"task": truth[0], "steps": truth[1]}
             report.demonstrated_labels = list(truth[2])
-        feats = self._timed(report, "features", lambda: self._features(video))
+        feats = self._timed(report, "features", lambda: self._features(video, report, given))
         seg = self._timed(
             report, "segmentation", lambda: self.segmenter.segment(feats, self.median_window, str(video))
         )
@@ -239,15 +280,17 @@ class Pipeline:
         report.task = plan.task
         self._timed(report, "execution", lambda: self._execute(report, plan, seed, workdir, record))
 
-    def _features(self, video: Path) -> np.ndarray:
-        from segmenter.extract.pipeline import video_features
+    def _features(self, video: Path, report: EpisodeReport, given: bool) -> np.ndarray:
+        from segmenter.extract.pipeline import video_features_and_source
 
+        extractor = getattr(self.segmenter, "extractor", "grid")  # a stand-in may not say
         try:
-            return video_features(
-                video, getattr(self.segmenter, "extractor", "grid")
-            )  # a stand-in may not say
+            feats, source = video_features_and_source(video, extractor, **self.video_options)
         except (ValueError, FileNotFoundError) as exc:
             raise StageFailure("segmentation", str(exc)) from exc
+        if given:
+            report.source = source.to_dict()
+        return feats
 
     def _execute(self, report: EpisodeReport, plan: Any, seed: int, workdir: Path, record: bool) -> None:
         from robosubtask_env.env import RoboSubtaskEnv

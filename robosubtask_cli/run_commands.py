@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from robosubtask_cli.pipeline import add_variation_options
+from robosubtask_cli.pipeline import add_variation_options, add_video_options, video_limits
 from robosubtask_io import partial_name, write_json
 
 TASK_CHOICES = ("pick_place", "pick_pour", "pick_give", "cleaning", "all")
@@ -42,31 +42,28 @@ def register(subparsers: Any) -> None:
     p.add_argument("--out", type=Path, default=Path("out/run"), help="output folder")
     p.add_argument("--no-retry", action="store_true", help="no re-perception and retry of a failed step")
     add_variation_options(p)
+    add_video_options(p)
     p.add_argument("--quiet", action="store_true", help="no stage progress on stderr")
     p.set_defaults(func=run_run)
 
 
-def check_video(path: Path) -> None:
-    """Fail early, with the file named, on a path that is not a readable video.
+def check_video(path: Path, max_seconds: float | None = None) -> None:
+    """Fail early, with the file named, on a path that is not a readable video or is too long.
 
     Raises:
-        FileNotFoundError: a missing file. ValueError: not a video suffix, or nothing decodable in it.
+        FileNotFoundError: a missing file. ValueError: not a video suffix, nothing decodable in it, or longer
+            than ``max_seconds`` (None: the reader's default limit).
     """
-    import cv2
-
-    from segmenter.extract.video import VIDEO_SUFFIXES
+    from segmenter.extract.video import VIDEO_SUFFIXES, probe_video
 
     if not path.is_file():
         raise FileNotFoundError(f"video not found: {path}")
     if path.suffix.lower() not in VIDEO_SUFFIXES:
         raise ValueError(f"{path} is not a video ({', '.join(VIDEO_SUFFIXES)})")
-    cap = cv2.VideoCapture(str(path))
-    try:
-        ok = cap.isOpened() and cap.read()[0]
-    finally:
-        cap.release()
-    if not ok:
-        raise ValueError(f"{path}: no decodable frame (empty, corrupt or not a video)")
+    if max_seconds is None:
+        probe_video(path)
+    else:
+        probe_video(path, max_seconds)
 
 
 def stage_printer(quiet: bool):
@@ -134,8 +131,9 @@ def run_run(args: argparse.Namespace) -> int:
     if args.task not in TASK_CHOICES:
         raise ValueError(f"unknown task {args.task!r}; choose from {', '.join(TASK_CHOICES)}")
     truth = None
+    limits = video_limits(args)
     if args.video is not None:
-        check_video(args.video)
+        check_video(args.video, limits.get("max_seconds"))
         truth = dataset_truth(args.video)
     segmenter = Segmenter.from_checkpoint(args.checkpoint)
     pipeline = Pipeline(
@@ -145,6 +143,7 @@ def run_run(args: argparse.Namespace) -> int:
         on_stage=stage_printer(args.quiet),
         demo_variation=args.variation,
         scene_variation=args.scene_variation,
+        video_options=limits,
     )
     if args.video is not None:
         tasks: list[str | None] = [None if args.task == "all" else args.task]

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from robosubtask_cli.pipeline import add_video_options
 from robosubtask_io import write_json
 
 
@@ -186,9 +187,10 @@ def cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
-def _segment_inputs(inputs: list[str], extractor: str = "grid"):
+def _segment_inputs(inputs: list[str], extractor: str = "grid", sources: dict | None = None, **video_options):
     """(name, features) pairs from one .npy, an RGB + flow .npy pair, a folder of .npy files, or a video (its
-    features are extracted first with ``extractor``)."""
+    features are extracted first with ``extractor`` and ``video_options``; what the video was goes into
+    ``sources[name]``)."""
     from segmenter.data import feature_layout, load_feature_file, load_feature_pair, load_video_features
     from segmenter.extract.video import VIDEO_SUFFIXES
 
@@ -211,20 +213,31 @@ def _segment_inputs(inputs: list[str], extractor: str = "grid"):
             raise FileNotFoundError(f"no .npy feature files in {p}")
         return [(f.stem, load_feature_file(f)) for f in files]
     if p.suffix.lower() in VIDEO_SUFFIXES:
-        from segmenter.extract.pipeline import video_features
+        from segmenter.extract.pipeline import video_features_and_source
 
-        return [(p.stem, video_features(p, extractor))]
+        feats, source = video_features_and_source(p, extractor, **video_options)
+        if sources is not None:
+            sources[p.stem] = source.to_dict()
+        return [(p.stem, feats)]
     return [(p.stem, load_feature_file(p))]
 
 
 def cmd_segment(args: argparse.Namespace) -> int:
     import math
 
+    from robosubtask_cli.pipeline import video_limits
+    from segmenter.extract.video import VIDEO_SUFFIXES
     from segmenter.inference import Segmenter
 
+    limits = video_limits(args)
+    if len(args.input) == 1 and Path(args.input[0]).suffix.lower() in VIDEO_SUFFIXES:
+        from robosubtask_cli.run_commands import check_video
+
+        check_video(Path(args.input[0]), limits.get("max_seconds"))  # before the checkpoint is loaded
     seg = with_grammar(Segmenter.from_checkpoint(args.checkpoint, _device(args.device), args.extractor))
     out = {}
-    for name, feats in _segment_inputs(args.input, seg.extractor):
+    sources: dict[str, dict] = {}
+    for name, feats in _segment_inputs(args.input, seg.extractor, sources, **limits):
         res = seg.segment(feats, args.median_window, name, args.decoding)
         out[name] = {"frame_labels": res.frame_labels, "sequence": res.sequence, "decoding": res.decoding}
         note = ""
@@ -244,6 +257,11 @@ def cmd_segment(args: argparse.Namespace) -> int:
         check = res.input_check
         out[name].update(typicality=check.typicality, activity=check.activity, input_problem=check.problem)
         note += f", NO DEMONSTRATION: {check.problem}" if check.problem else ""
+        if name in sources:
+            out[name]["source"] = sources[name]
+            src = sources[name]
+            note += f", from {src['source_fps']} fps, {src['duration_s']} s" if src["source_fps"] else ""
+            note += f", PARTIAL: cut off at {src['stops_at_s']:.2f} s" if src["partial"] else ""
         print(f"{name}: {' -> '.join(res.sequence)} ({len(res.frame_labels)} frames{note})")
     if args.json:
         write_json(args.json, out)
@@ -391,6 +409,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--checkpoint", default=None, help="segmenter checkpoint (default: the shipped one)")
     p.add_argument("--json", default=None)
     _add_decoding_options(p)
+    add_video_options(p)
     p.add_argument("--device", default="cpu")
     p.set_defaults(func=cmd_segment)
 

@@ -45,7 +45,8 @@ class Demonstration:
     Attributes:
         task: task name.
         seed: the seed it was drawn from.
-        frames: (T, H, W, 3) uint8 video frames at :data:`FPS` (``None`` when recorded without rendering).
+        frames: (T, H, W, 3) uint8 video frames at :data:`FPS` unless recorded at another ``fps`` (``None`` when
+            recorded without rendering).
         labels: T sub-task labels, one per frame.
         outcome: task predicates measured on the final state (e.g. ``placed``, ``fraction_in_target``).
         info: description of the sampled variation (durations, speed, hand size, ...).
@@ -176,8 +177,12 @@ def record_demonstration(
     height: int = 120,
     render: bool = True,
     profile: VariationProfile = DEFAULT_PROFILE,
+    fps: float = FPS,
 ) -> Demonstration:
     """Simulate and render one demonstration of ``task`` drawn from ``seed``.
+
+    ``fps``: the recording's frame rate (default the training rate; another rate records the same motion, e.g.
+    to check that a video's frame rate does not change what the segmenter reads: ``robosubtask bench-video``).
 
     ``render=False`` runs the same simulation (same labels, same outcome) without images. ``profile`` gives
     the ranges of the hand, speed, light, camera and clutter variation (default: the training ranges; see
@@ -200,7 +205,7 @@ def record_demonstration(
     distractors = sample_distractors(variation.distractor_count, occupied, rng)
 
     # The rest pose is drawn inside build_trajectory; a provisional one positions the hand for settling.
-    model = build_demo_model(spec, variation, distractors, np.array([0.86, 0.1, 0.1]), FPS)
+    model = build_demo_model(spec, variation, distractors, np.array([0.86, 0.1, 0.1]), fps)
     world = DemoWorld.create(spec, model, variation)
     world.apply_layout(layout, extra, rng)
     facts = SceneFacts(
@@ -221,11 +226,11 @@ def record_demonstration(
         dirt = DirtTracker(head_geom=head, table_geom=model.geom("table_top").id, dirt_mocap=world.dirt_mocap)
     player = _Player(world, traj, dirt)
     rig = CameraRig(model) if render else None
-    n_frames = traj.frame_count(FPS)
+    n_frames = traj.frame_count(fps)
     frames = np.empty((n_frames, height, width, 3), dtype=np.uint8) if render else None
     try:
         for k in range(n_frames):
-            player.advance(k / FPS)
+            player.advance(k / fps)
             if rig is None:
                 continue
             player.pose_fingers()
@@ -237,7 +242,7 @@ def record_demonstration(
     finally:
         if rig is not None:
             rig.close()
-    labels = traj.frame_labels(FPS)
+    labels = traj.frame_labels(fps)
     info = {
         "duration_s": traj.duration,
         "frames": n_frames,

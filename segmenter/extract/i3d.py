@@ -226,6 +226,12 @@ class I3DExtractor:
     def dims(self) -> tuple[int, int]:
         return FEATURE_DIM, FEATURE_DIM
 
+    @property
+    def frame_width(self) -> int:
+        """Videos are decoded at most this wide for this extractor: a 16:9 frame keeps a short side of ``size``
+        (the default 160 would make I3D upsample)."""
+        return -(-self.size * 16 // 9)
+
     def _run(self, net: InceptionI3d, clip: np.ndarray, n_frames: int) -> np.ndarray:
         outs = []
         with torch.inference_mode():

@@ -25,7 +25,7 @@ import numpy as np
 from robosubtask_io import folder_lock, remove_partials, save_npy, write_bytes, write_text
 from segmenter.data import read_ground_truth
 from segmenter.extract.default import GridExtractor
-from segmenter.extract.video import read_video
+from segmenter.extract.video import DEFAULT_MAX_SECONDS, VIDEO_WIDTH, VideoInfo, load_video
 
 EXTRACTORS = ("grid", "cnn", "i3d", "hand", "grid+hand")
 #: What ``features`` and ``make-checkpoint`` use unless told otherwise: measured best on the validation splits
@@ -97,13 +97,36 @@ class FeatureReport:
     seconds: dict[str, float] = field(default_factory=dict)
 
 
-def extract_video(extractor, video: Path, labels: list[str] | None, stride: int):
+def frame_width(extractor) -> int:
+    """The width frames are downscaled to for ``extractor`` as they are decoded (its ``frame_width``, else the
+    training videos' :data:`~segmenter.extract.video.VIDEO_WIDTH`)."""
+    return int(getattr(extractor, "frame_width", VIDEO_WIDTH))
+
+
+def extract_video(
+    extractor,
+    video: Path,
+    labels: list[str] | None,
+    stride: int,
+    max_seconds: float | None = DEFAULT_MAX_SECONDS,
+    allow_partial: bool = False,
+    source: list[VideoInfo] | None = None,
+):
     """Features (rgb, flow) of one video pooled by ``stride``, and its labels at the feature rate.
 
+    The video is streamed, downscaled to the extractor's :func:`frame_width` and resampled to the training rate
+    (:func:`~segmenter.extract.video.load_video`, which ``max_seconds`` and ``allow_partial`` go to); what it
+    was is appended to ``source`` when given.
+
     Raises:
-        ValueError: if the video is unreadable or empty, or its frame count differs from the label count.
+        ValueError: if the video is unreadable, empty, too long or cut off, or its frame count differs from
+            the label count.
     """
-    frames = read_video(video)
+    frames, info = load_video(
+        video, frame_width(extractor), max_seconds=max_seconds, allow_partial=allow_partial
+    )
+    if source is not None:
+        source.append(info)
     if labels is not None and len(labels) != len(frames):
         raise ValueError(f"{video}: {len(frames)} frames but its ground truth has {len(labels)} labels")
     rgb, flow = extractor(frames)
@@ -122,14 +145,33 @@ def _model(name: str, options: dict[str, Any]):
     return _MODELS[key]
 
 
-def video_features(video: str | Path, extractor: str = DEFAULT_EXTRACTOR) -> np.ndarray:
+def video_features(
+    video: str | Path,
+    extractor: str = DEFAULT_EXTRACTOR,
+    max_seconds: float | None = DEFAULT_MAX_SECONDS,
+    allow_partial: bool = False,
+) -> np.ndarray:
     """The (2D, T) features of one video file, RGB stacked over flow (the layout the models read).
 
     Raises:
-        ValueError: for an unknown extractor or an unreadable or empty video. FileNotFoundError: no such file.
+        ValueError: for an unknown extractor or an unreadable, empty, too long or cut-off video (see
+            :func:`~segmenter.extract.video.load_video`). FileNotFoundError: no such file.
     """
-    (rgb, flow), _ = extract_video(_model(extractor, {}), Path(video), None, 1)
-    return np.concatenate([rgb, flow], axis=0)
+    return video_features_and_source(video, extractor, max_seconds, allow_partial)[0]
+
+
+def video_features_and_source(
+    video: str | Path,
+    extractor: str = DEFAULT_EXTRACTOR,
+    max_seconds: float | None = DEFAULT_MAX_SECONDS,
+    allow_partial: bool = False,
+) -> tuple[np.ndarray, VideoInfo]:
+    """:func:`video_features` and what the video was (source rate, duration, rotation, partial)."""
+    source: list[VideoInfo] = []
+    (rgb, flow), _ = extract_video(
+        _model(extractor, {}), Path(video), None, 1, max_seconds, allow_partial, source
+    )
+    return np.concatenate([rgb, flow], axis=0), source[0]
 
 
 def _extract_job(job: tuple) -> tuple[str, float]:
