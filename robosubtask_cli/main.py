@@ -32,6 +32,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "robosubtask_cli.mjcf_commands",
     "robosubtask_cli.reachability_commands",
     "robosubtask_cli.scale_out_commands",
+    "robosubtask_cli.video_bench_commands",
 )
 
 

@@ -140,8 +140,11 @@ def measure_command(argv: list[str]) -> dict[str, Any]:
 def _startup_video(path: Path) -> None:
     """One second of a 160 x 120 moving gradient (the start-up cost's reference: almost no frames)."""
     ramp = np.linspace(0, 255, 160, dtype=np.float32)
-    frames = (np.clip(ramp[None, :] + 8.0 * k, 0, 255).astype(np.uint8) for k in range(30))
-    write_timed_video(path, (np.repeat(f[None], 120, axis=0)[..., None].repeat(3, 2) for f in frames), 30.0)
+    frames = []
+    for k in range(30):
+        row = np.clip(ramp + 8.0 * k, 0, 255).astype(np.uint8)
+        frames.append(np.broadcast_to(row[None, :, None], (120, 160, 3)))
+    write_timed_video(path, frames, 30.0)
 
 
 def bench_memory(workdir: Path, demo: np.ndarray, lengths_s: Iterable[float], with_run: bool) -> list[dict]:
@@ -158,7 +161,7 @@ def bench_memory(workdir: Path, demo: np.ndarray, lengths_s: Iterable[float], wi
         video = workdir / f"hd_{seconds:g}s_{HD_SIZE[0]}x{HD_SIZE[1]}_{HD_FPS:g}fps.mp4"
         if not video.is_file():
             count = int(round(seconds * HD_FPS))
-            write_timed_video(video, hd_frames(demo, count), HD_FPS, preset="ultrafast", crf=23)
+            write_timed_video(video, hd_frames(demo, count), HD_FPS, preset="ultrafast")
         commands = [("segment", ["segment", str(video), "--json", str(workdir / "segment.json")])]
         if with_run:
             out = workdir / "run_out"
@@ -191,11 +194,21 @@ def bench_rates(workdir: Path, tasks: Iterable[str], seed: int) -> list[dict]:
     """Rows of the plan read from one demonstration per task recorded at each of :data:`RATES` and at a
     variable rate, against the 30 fps recording's plan and the demonstrated task."""
     from robosubtask_env.demonstrator import record_demonstration
-    from segmenter.extract.pipeline import video_features_and_source
+    from segmenter.extract.pipeline import frame_width, get_extractor, video_features_and_source
+    from segmenter.extract.video import load_video
     from segmenter.inference import Segmenter
     from skills.plan import PlanError, make_plan
 
     segmenter = Segmenter.from_checkpoint(None)
+    extractor = get_extractor(segmenter.extractor)
+
+    def read_task(feats: np.ndarray) -> tuple[str | None, list[str] | None]:
+        try:
+            plan = make_plan(segmenter.segment(feats).frame_labels)
+        except PlanError:
+            return None, None
+        return plan.task, list(plan.steps)
+
     workdir.mkdir(parents=True, exist_ok=True)
     rows = []
     for task in tasks:
@@ -213,13 +226,10 @@ def bench_rates(workdir: Path, tasks: Iterable[str], seed: int) -> list[dict]:
         reference = None
         for name, path in versions:
             feats, source = video_features_and_source(path, segmenter.extractor)
-            labels = segmenter.segment(feats).frame_labels
-            try:
-                plan = make_plan(labels)
-                steps: list[str] | None = list(plan.steps)
-                read_task = plan.task
-            except PlanError:
-                steps, read_task = None, None
+            task_read, steps = read_task(feats)
+            # as videos were read before: every decoded frame taken as one training-rate frame
+            frames, _ = load_video(path, frame_width(extractor), fps=None)
+            task_unresampled, _ = read_task(np.concatenate(extractor(frames)))
             if name == "30":
                 reference = steps
             rows.append(
@@ -228,8 +238,9 @@ def bench_rates(workdir: Path, tasks: Iterable[str], seed: int) -> list[dict]:
                     "recording": name,
                     "source_frames": source.decoded_frames,
                     "frames": source.frames,
-                    "read_task": read_task,
-                    "right_task": read_task == task,
+                    "read_task": task_read,
+                    "right_task": task_read == task,
+                    "read_task_unresampled": task_unresampled,
                     "plan": steps,
                     "same_plan_as_30fps": None,  # filled below, once the 30 fps plan is known
                 }
@@ -254,11 +265,14 @@ def memory_table(rows: list[dict]) -> str:
 
 
 def rates_table(rows: list[dict]) -> str:
-    lines = [f"{'task':<11} {'recording':<12} {'decoded':>7} {'at 30':>6} {'task read':<11} {'same plan':>9}"]
+    lines = [
+        f"{'task':<11} {'recording':<12} {'decoded':>7} {'at 30':>6} {'task read':<11} {'same plan':>9}  "
+        "task read frame by frame (not resampled)"
+    ]
     for r in rows:
         lines.append(
             f"{r['task']:<11} {r['recording']:<12} {r['source_frames']:>7} {r['frames']:>6} "
-            f"{r['read_task'] or '-':<11} {str(r['same_plan_as_30fps']):>9}"
+            f"{r['read_task'] or '-':<11} {str(r['same_plan_as_30fps']):>9}  {r['read_task_unresampled'] or '-'}"
         )
     same = sum(r["same_plan_as_30fps"] for r in rows)
     right = sum(r["right_task"] for r in rows)

@@ -197,3 +197,13 @@ def test_the_run_report_records_the_source_video(tmp_path):
     assert report.failure is not None  # grey shows no demonstration: no plan, but the video was read
     assert report.to_dict()["source"]["source_fps"] == 25.0
     assert report.source["frames"] == 60 and report.source["decoded_frames"] == 50
+
+
+def test_bench_video_measures_a_short_video_in_its_own_process(tmp_path, capsys):
+    out = tmp_path / "bench.json"
+    argv = ["bench-video", "--lengths", "1", "--no-run", "--tasks", "", "--workdir", str(tmp_path / "w")]
+    assert main([*argv, "--json", str(out)]) == 0
+    (row,) = json.loads(out.read_text())["memory"]
+    assert row["command"] == "segment" and row["rc"] == 0 and row["frames"] == 30
+    assert 50 < row["peak_rss_mb"] < 1500 and row["cpu_s"] > 0
+    assert "peak RSS MB" in capsys.readouterr().out
