@@ -207,3 +207,23 @@ def test_bench_video_measures_a_short_video_in_its_own_process(tmp_path, capsys)
     assert row["command"] == "segment" and row["rc"] == 0 and row["frames"] == 30
     assert 50 < row["peak_rss_mb"] < 1500 and row["cpu_s"] > 0
     assert "peak RSS MB" in capsys.readouterr().out
+
+
+def test_the_hand_extractor_reads_a_video_as_a_stream_with_the_same_features(tmp_path):
+    from segmenter.extract.hand import HandExtractor
+    from segmenter.extract.pipeline import extract_video
+
+    frames = _bars(45)
+    path = tmp_path / "v.mp4"
+    write_timed_video(path, frames, 30.0)
+    hand = HandExtractor()
+    whole = hand(read_video(path))  # the (T, H, W, 3) array, as before
+    streamed = hand.stream(iter(read_video(path)))
+    (rgb, flow), _ = extract_video(hand, path, None, 1)  # decoded and extracted frame by frame
+    for a, b, c in zip(whole, streamed, (rgb, flow)):
+        np.testing.assert_array_equal(a, b)
+        np.testing.assert_array_equal(a, c)
+    with pytest.raises(ValueError, match="none"):
+        hand.stream(iter([]))
+    with pytest.raises(ValueError, match="change size"):
+        hand.stream(iter([frames[0], frames[1][:, :50]]))

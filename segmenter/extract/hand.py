@@ -24,6 +24,8 @@ reduced to ``FLOW_WIDTH`` / 2 pixels (the flow at ``FLOW_WIDTH``), about half a 
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import cv2
 import numpy as np
 
@@ -101,6 +103,16 @@ def table_box(frame: np.ndarray) -> tuple[float, float, float, float]:
     return 0.0, 0.0, float(w), float(h)  # no table-sized region at any tolerance: the image is the frame
 
 
+def _check_frame(frame: np.ndarray) -> None:
+    """A frame the hand extractor reads: (H, W, 3) uint8 RGB of at least 4 x 4 pixels, else ValueError."""
+    if frame.ndim != 3 or frame.shape[-1] != 3:
+        raise ValueError(f"frames must be (H, W, 3) RGB, got a frame of shape {frame.shape}")
+    if frame.dtype != np.uint8:
+        raise ValueError(f"frames must be uint8 RGB, got {frame.dtype}")
+    if frame.shape[0] < 4 or frame.shape[1] < 4:
+        raise ValueError(f"frames must be at least 4 x 4 pixels, got {frame.shape[1]} x {frame.shape[0]}")
+
+
 def colour_change(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """(T, h, w) largest per-channel absolute difference of two (T, h, w, 3) uint8 stacks (OpenCV: fast)."""
     d = cv2.absdiff(
@@ -138,12 +150,15 @@ class HandExtractor:
         frames = np.asarray(frames)
         if frames.ndim != 4 or frames.shape[-1] != 3 or len(frames) == 0:
             raise ValueError(f"frames must be a non-empty (T, H, W, 3) array, got {frames.shape}")
-        if frames.dtype != np.uint8:
-            raise ValueError(f"frames must be uint8 RGB, got {frames.dtype}")
-        if frames.shape[1] < 4 or frames.shape[2] < 4:
-            raise ValueError(
-                f"frames must be at least 4 x 4 pixels, got {frames.shape[2]} x {frames.shape[1]}"
-            )
+        return self.stream(frames)
+
+    def stream(self, frames: Iterable[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        """The same features of (H, W, 3) uint8 RGB frames taken one at a time (e.g. as a video is decoded):
+        only each frame's reduced copy and flow are kept, so a long video is never held whole.
+
+        Raises:
+            ValueError: for no frame, or frames that are not uint8 RGB of at least 4 x 4 pixels, all one size.
+        """
         self.flow.reset()  # a new clip: its flow must not depend on the clip before
         first, small, flow = self._reduce(frames)
         t, h, w = small.shape[:3]
@@ -214,31 +229,46 @@ class HandExtractor:
             np.ascontiguousarray(np.stack(motion_feats), dtype=np.float32),
         )
 
-    def _reduce(self, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _reduce(self, frames: Iterable[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The first frame at FLOW_WIDTH, all frames at half that (T, h, w, 3) uint8, their flow (T, h, w, 2) in
         pixels at that half size."""
-        height, width = frames.shape[1:3]
-        big = (
-            (FLOW_WIDTH, max(4, round(height * FLOW_WIDTH / width)))
-            if width > FLOW_WIDTH
-            else (width, height)
-        )
-        half = (max(2, big[0] // 2), max(2, big[1] // 2))
-        scale = half[0] / big[0]
-        first = cv2.resize(frames[0], big, interpolation=cv2.INTER_LINEAR)
-        small = np.empty((len(frames), half[1], half[0], 3), np.uint8)
-        flow = np.zeros((len(frames), half[1], half[0], 2), dtype=np.float32)
+        first = None
+        smalls: list[np.ndarray] = []
+        flows: list[np.ndarray] = []
         prev = None
-        for k, frame in enumerate(frames):
+        for frame in frames:
+            if first is None:
+                _check_frame(frame)
+                shape = frame.shape
+                height, width = shape[:2]
+                big = (
+                    (FLOW_WIDTH, max(4, round(height * FLOW_WIDTH / width)))
+                    if width > FLOW_WIDTH
+                    else (width, height)
+                )
+                half = (max(2, big[0] // 2), max(2, big[1] // 2))
+                scale = half[0] / big[0]
+                first = cv2.resize(frame, big, interpolation=cv2.INTER_LINEAR)
+            elif frame.shape != shape:
+                raise ValueError(f"frames change size: {frame.shape} after {shape}")
             # linear to FLOW_WIDTH (4x cheaper than area averaging at a non-integer factor), the blur and the
             # exact 2x area step below take out what it aliases
             reduced = cv2.resize(frame, big, interpolation=cv2.INTER_LINEAR)
-            small[k] = cv2.resize(reduced, half, interpolation=cv2.INTER_AREA)
+            smalls.append(cv2.resize(reduced, half, interpolation=cv2.INTER_AREA))
             grey = cv2.GaussianBlur(cv2.cvtColor(reduced, cv2.COLOR_RGB2GRAY), (0, 0), FLOW_BLUR)
             if prev is not None:
-                flow[k] = cv2.resize(self.flow.pair(prev, grey), half, interpolation=cv2.INTER_AREA) * scale
+                flows.append(
+                    cv2.resize(self.flow.pair(prev, grey), half, interpolation=cv2.INTER_AREA) * scale
+                )
             prev = grey
-        if len(frames) > 1:
+        if first is None:
+            raise ValueError("frames must be a non-empty sequence of (H, W, 3) frames, got none")
+        small = np.stack(smalls)
+        del smalls
+        flow = np.zeros((len(small), half[1], half[0], 2), dtype=np.float32)
+        for k, f in enumerate(flows, start=1):
+            flow[k] = f
+        if len(small) > 1:
             flow[0] = flow[1]
         return first, small, flow
 

@@ -25,7 +25,7 @@ import numpy as np
 from robosubtask_io import folder_lock, remove_partials, save_npy, write_bytes, write_text
 from segmenter.data import read_ground_truth
 from segmenter.extract.default import GridExtractor
-from segmenter.extract.video import DEFAULT_MAX_SECONDS, VIDEO_WIDTH, VideoInfo, load_video
+from segmenter.extract.video import DEFAULT_MAX_SECONDS, VIDEO_WIDTH, VideoInfo, VideoReader, load_video
 
 EXTRACTORS = ("grid", "cnn", "i3d", "hand", "grid+hand")
 #: What ``features`` and ``make-checkpoint`` use unless told otherwise: measured best on the validation splits
@@ -115,21 +115,27 @@ def extract_video(
     """Features (rgb, flow) of one video pooled by ``stride``, and its labels at the feature rate.
 
     The video is streamed, downscaled to the extractor's :func:`frame_width` and resampled to the training rate
-    (:func:`~segmenter.extract.video.load_video`, which ``max_seconds`` and ``allow_partial`` go to); what it
-    was is appended to ``source`` when given.
+    (:class:`~segmenter.extract.video.VideoReader`, which ``max_seconds`` and ``allow_partial`` go to); an
+    extractor with a ``stream`` method (``hand``) takes the frames one by one as they are decoded, the others
+    the small frames as one array. What the video was is appended to ``source`` when given.
 
     Raises:
         ValueError: if the video is unreadable, empty, too long or cut off, or its frame count differs from
             the label count.
     """
-    frames, info = load_video(
-        video, frame_width(extractor), max_seconds=max_seconds, allow_partial=allow_partial
-    )
+    width = frame_width(extractor)
+    if hasattr(extractor, "stream"):  # it takes the frames one by one as they are decoded (hand)
+        with VideoReader(video, width, max_seconds=max_seconds, allow_partial=allow_partial) as reader:
+            rgb, flow = extractor.stream(reader.frames())
+        info = reader.info
+    else:
+        frames, info = load_video(video, width, max_seconds=max_seconds, allow_partial=allow_partial)
+        rgb, flow = extractor(frames)
+        del frames
     if source is not None:
         source.append(info)
-    if labels is not None and len(labels) != len(frames):
-        raise ValueError(f"{video}: {len(frames)} frames but its ground truth has {len(labels)} labels")
-    rgb, flow = extractor(frames)
+    if labels is not None and len(labels) != rgb.shape[1]:
+        raise ValueError(f"{video}: {rgb.shape[1]} frames but its ground truth has {len(labels)} labels")
     pooled = pool_windows(rgb, stride), pool_windows(flow, stride)
     return pooled, (window_labels(labels, stride) if labels is not None else None)
 
