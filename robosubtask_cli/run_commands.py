@@ -170,6 +170,8 @@ def _run_tasks(args: argparse.Namespace, pipeline: Any, segmenter: Any, tasks: l
         workdir.mkdir()
         try:
             report = pipeline.run(task, args.seed, workdir, video=args.video, record=True, truth=truth)
+            if args.video is not None and report.failure and report.failure["stage"] == "segmentation":
+                raise ValueError(report.failure["reason"])  # unreadable, cut off: bad input, whatever --task
             if args.video is not None and task is None and report.plan is None:
                 stage = report.failure["stage"] if report.failure else "plan"
                 raise ValueError(

@@ -16,7 +16,9 @@ def register(sub: Any) -> None:
         "bench-video",
         help="peak memory and CPU per frame of segment / run --video on 1080p videos; plans across frame rates",
     )
-    p.add_argument("--lengths", type=float, nargs="+", default=[10.0, 300.0], help="video lengths (s)")
+    p.add_argument(
+        "--lengths", type=float, nargs="*", default=[10.0, 300.0], help="video lengths in s (none: skip)"
+    )
     p.add_argument("--no-run", action="store_true", help="measure segment only, not run --video")
     p.add_argument("--tasks", nargs="*", default=list(TASKS), help="tasks of the frame-rate check ('' none)")
     p.add_argument("--seed", type=int, default=5, help="demonstration seed of the frame-rate check")

@@ -227,3 +227,13 @@ def test_the_hand_extractor_reads_a_video_as_a_stream_with_the_same_features(tmp
         hand.stream(iter([]))
     with pytest.raises(ValueError, match="change size"):
         hand.stream(iter([frames[0], frames[1][:, :50]]))
+
+
+def test_run_refuses_a_cut_off_video_with_or_without_a_task(tmp_path, capfd):
+    cut = _cut_off(tmp_path, faststart=True)
+    out = tmp_path / "out"
+    for extra in ([], ["--task", "pick_place"]):
+        assert main(["run", "--video", str(cut), "--out", str(out), "--quiet", *extra]) == 2
+        err = capfd.readouterr().err
+        assert "is cut off" in err and "of the 150 frames" in err and err.count("\n") == 1
+        assert not out.exists() or not any(out.iterdir())
