@@ -5,6 +5,7 @@ the sub-task the segmenter decoded for the frame on screen, and on the right the
 is executing, so one file shows what was read and what was done.
 
 Alignment: both panels run at their own real time from t = 0 (the demonstration at its video's frame rate,
+resampled by the segmenter's reader to its 30 fps, one label per frame;
 the robot at its control rate, one rendered frame per control step), sampled at :data:`OUTPUT_FPS`; the
 video lasts as long as the longer of the two, and the shorter holds its last frame (with its last label)
 until the end. The two clocks are not matched step by step: a robot's pick takes as long as it takes.
@@ -44,30 +45,24 @@ DEMO_TITLE, ROBOT_TITLE = "demonstration", "robot"
 _EPS = 1e-9
 
 
-def video_frames(path: str | Path) -> tuple[Iterator[np.ndarray], float, int]:
-    """A video's RGB frames as a stream, its frame rate and the frame count its container declares.
+def video_frames(path: str | Path) -> tuple[Iterator[np.ndarray], float]:
+    """A video's RGB frames as a stream at the segmenter's frame rate (the rate its labels are at), full
+    size, rotated upright: the segmenter's own reader (:class:`segmenter.extract.video.VideoReader`), so the
+    panel shows the frames the labels were read from, whatever the recording's rate.
 
     Raises:
-        ValueError: if the file cannot be opened as a video or declares no frame rate.
+        FileNotFoundError, ValueError: a missing or unreadable video.
     """
-    cap = cv2.VideoCapture(str(path))
-    fps = float(cap.get(cv2.CAP_PROP_FPS)) if cap.isOpened() else 0.0
-    if not fps > 0:
-        cap.release()
-        raise ValueError(f"cannot read {path} as a video with a frame rate")
-    declared = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
+    from segmenter.extract.video import TRAINING_FPS, VideoReader
+
+    # The run has checked the video already (its length, a cut-off file): show what there is.
+    reader = VideoReader(path, max_width=None, fps=TRAINING_FPS, max_seconds=None, allow_partial=True)
 
     def stream() -> Iterator[np.ndarray]:
-        try:
-            while True:
-                ok, frame = cap.read()
-                if not ok:
-                    return
-                yield cv2.cvtColor(frame, cv2.COLOR_BGR2RGB)
-        finally:
-            cap.release()
+        with reader:
+            yield from reader.frames()
 
-    return stream(), fps, declared
+    return stream(), float(TRAINING_FPS)
 
 
 def _label_band(widths: tuple[int, int], labels: tuple[str, str]) -> np.ndarray:
@@ -171,18 +166,16 @@ def write_side_by_side(
 ) -> list[tuple[str, str]]:
     """Write ``path`` (H.264, through the project's one video writer) and return its (demo, robot) labels.
 
-    The demonstration is streamed from ``demo_video``; its labels are one per frame of the rate at which
-    they spread evenly over the declared frame count (today: one per video frame).
+    The demonstration is streamed from ``demo_video`` at the segmenter's frame rate, one label per frame.
     """
     from robosubtask_env.demonstrator import write_video
 
-    frames, demo_fps, declared = video_frames(demo_video)
-    label_fps = demo_fps * len(demo_labels) / declared if demo_labels and declared > 0 else demo_fps
+    frames, demo_fps = video_frames(demo_video)
     labels: list[tuple[str, str]] = []
 
     def drawn() -> Iterator[np.ndarray]:
         for frame, demo_label, robot_label in compose_side_by_side(
-            frames, demo_fps, demo_labels, label_fps, robot_frames, robot_fps, robot_labels
+            frames, demo_fps, demo_labels, demo_fps, robot_frames, robot_fps, robot_labels
         ):
             labels.append((demo_label, robot_label))
             yield frame
