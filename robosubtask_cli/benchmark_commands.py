@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from robosubtask_cli.pipeline import add_variation_options
+from robosubtask_cli.pipeline_options import add_variation_options
 from robosubtask_cli.progress import add_quiet_option
 from robosubtask_io import check_parent_folder, write_json
 
@@ -82,7 +82,7 @@ def run_episode(job: tuple[str, int, str | None, str, bool, str, bool]) -> dict[
 
     ``job``: (task, seed, checkpoint, perception, retry, demonstration variation profile, scene variation).
     """
-    from robosubtask_cli.pipeline import Pipeline, execution_seed
+    from robosubtask.pipeline import Pipeline, execution_seed
     from robosubtask_env.env import RoboSubtaskEnv
     from robosubtask_env.subtasks import TASK_SEQUENCES
     from skills.executor import execute_plan

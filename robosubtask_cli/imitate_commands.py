@@ -21,7 +21,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from robosubtask_cli.pipeline import add_video_options
+from robosubtask_cli.pipeline_options import add_video_options
 from robosubtask_io import check_parent_folder
 
 
@@ -131,7 +131,7 @@ def imitate_video(
 ) -> dict:
     """Segment, plan and execute one video with the ``run`` pipeline; the report row.
 
-    ``truth``: the demonstrated (task, steps, frame labels), from :func:`~robosubtask_cli.pipeline.dataset_truth`,
+    ``truth``: the demonstrated (task, steps, frame labels), from :func:`~robosubtask.pipeline.dataset_truth`,
     to judge ``imitated`` by. A video that cannot be read or planned is a row with ``error``, not an exception.
     """
     import shutil
@@ -209,7 +209,8 @@ def run_imitate(args: argparse.Namespace) -> int:
     """Run every video, print one line each and a total; 0 if all succeeded, 1 if not, 2 on bad input."""
     if args.json is not None:
         check_parent_folder(args.json, "--json")
-    from robosubtask_cli.pipeline import Pipeline, dataset_truth, video_limits
+    from robosubtask.pipeline import Pipeline, dataset_truth
+    from robosubtask_cli.pipeline_options import video_limits
     from robosubtask_io import write_json
     from segmenter.inference import Segmenter
     from skills.library import SkillLibrary, default_library

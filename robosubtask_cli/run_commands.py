@@ -3,7 +3,7 @@
 Without ``--video`` the simulated human demonstrates each task (layout from ``--seed``); with ``--video`` a
 given video is imitated (its task inferred from the labels unless ``--task`` names one). Each task gets
 ``OUT/<task>/`` with ``report.json``, ``demo.mp4``, ``execution.mp4``, ``side_by_side.mp4`` (both, labelled:
-:mod:`robosubtask_cli.side_by_side`) and ``segmentation.png``, written in a hidden temporary folder that
+:mod:`robosubtask.side_by_side`) and ``segmentation.png``, written in a hidden temporary folder that
 replaces the old one only when complete. Exit status: 0 when every episode succeeded, 1 when one failed, 2 on
 bad input (not a video, unreadable checkpoint, unknown task, a video whose labels make no task) with nothing
 written.
@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from robosubtask_cli.pipeline import add_variation_options, add_video_options, video_limits
+from robosubtask_cli.pipeline_options import add_variation_options, add_video_options, video_limits
 from robosubtask_io import partial_name, write_json
 
 TASK_CHOICES = ("pick_place", "pick_pour", "pick_give", "cleaning", "all")
@@ -126,7 +126,7 @@ def summary_row(report: Any) -> str:
 
 def run_run(args: argparse.Namespace) -> int:
     """Run the episodes; see the module docstring for files and exit codes."""
-    from robosubtask_cli.pipeline import Pipeline, dataset_truth
+    from robosubtask.pipeline import Pipeline, dataset_truth
     from segmenter.inference import Segmenter
 
     if args.task not in TASK_CHOICES:

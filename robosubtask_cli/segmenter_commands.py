@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from robosubtask_cli.pipeline import add_video_options
+from robosubtask_cli.pipeline_options import add_video_options
 from robosubtask_io import write_json
 
 
@@ -225,7 +225,7 @@ def _segment_inputs(inputs: list[str], extractor: str = "grid", sources: dict | 
 def cmd_segment(args: argparse.Namespace) -> int:
     import math
 
-    from robosubtask_cli.pipeline import video_limits
+    from robosubtask_cli.pipeline_options import video_limits
     from segmenter.extract.video import VIDEO_SUFFIXES
     from segmenter.inference import Segmenter
 

@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from robosubtask.side_by_side import BAND_HEIGHT
 from robosubtask_cli import imitate_commands
 from robosubtask_cli.main import main
-from robosubtask_cli.side_by_side import BAND_HEIGHT
 from robosubtask_env.demonstrator.video_writer import write_video
 from segmenter.extract.video import read_video
 from segmenter.inference import Segmentation

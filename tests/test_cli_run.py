@@ -61,7 +61,7 @@ def _check_side_by_side(folder: Path, report: dict) -> None:
     """side_by_side.mp4: both panels at 360 rows under the label band, as long as the longer timeline (30 fps
     output, demonstration at 30 fps, robot at 20 Hz), and each half of the band changes exactly where its
     label does (the demonstration's decoded label; the robot's executing step)."""
-    from robosubtask_cli.side_by_side import BAND_HEIGHT
+    from robosubtask.side_by_side import BAND_HEIGHT
     from segmenter.extract.video import read_video
 
     assert report["side_by_side"] == "side_by_side.mp4" and report["timings"]["side_by_side"] > 0

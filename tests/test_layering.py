@@ -19,6 +19,8 @@ CASES = [
     # The CLI joins the layers and hands its job runner (robosubtask_cli.parallel) down as map_jobs.
     ("import robosubtask_env, robosubtask_env.demonstrator.dataset", "robosubtask_cli"),
     ("import segmenter, segmenter.extract.pipeline", "robosubtask_cli"),
+    # The product layer (the pipeline a user imports) sits below the command line.
+    ("import robosubtask, robosubtask.pipeline, robosubtask.side_by_side", "robosubtask_cli"),
 ]
 
 
@@ -35,6 +37,7 @@ FORBIDDEN = {
     "robosubtask_env": ("torch", "segmenter", "skills", "robosubtask_cli"),
     "skills": ("torch", "segmenter", "robosubtask_cli"),
     "robosubtask_io": ("mujoco", "torch", "robosubtask_env", "skills", "segmenter", "robosubtask_cli"),
+    "robosubtask": ("robosubtask_cli",),
 }
 
 

@@ -16,7 +16,16 @@ def test_every_package_is_listed_in_pyproject() -> None:
     listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
     found = set(
         find_packages(
-            ROOT, include=["robosubtask_env*", "skills*", "segmenter*", "robosubtask_cli*", "robosubtask_io*"]
+            ROOT,
+            include=[
+                "robosubtask_env*",
+                "skills*",
+                "segmenter*",
+                "robosubtask",
+                "robosubtask.*",
+                "robosubtask_cli*",
+                "robosubtask_io*",
+            ],
         )
     )
     assert found <= listed, f"add to pyproject.toml [tool.setuptools] packages: {sorted(found - listed)}"

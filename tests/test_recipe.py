@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from robosubtask_cli.pipeline import demo_seed
+from robosubtask.pipeline import demo_seed
 from robosubtask_cli.recipe import Recipe, build_checkpoint
 from robosubtask_env.demonstrator import record_demonstration, write_video
 from robosubtask_env.subtasks import TASK_SEQUENCES

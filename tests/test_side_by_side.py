@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from robosubtask_cli.side_by_side import BAND_HEIGHT, compose_side_by_side, write_side_by_side
+from robosubtask.side_by_side import BAND_HEIGHT, compose_side_by_side, write_side_by_side
 from robosubtask_env.demonstrator.video_writer import write_video
 from segmenter.extract.video import read_video
 

@@ -187,7 +187,7 @@ def test_a_too_long_video_is_refused_before_any_work(tmp_path, capsys, monkeypat
 
 
 def test_the_run_report_records_the_source_video(tmp_path):
-    from robosubtask_cli.pipeline import Pipeline
+    from robosubtask.pipeline import Pipeline
     from segmenter.inference import Segmenter
 
     path = tmp_path / "grey.mp4"

@@ -124,7 +124,7 @@ def test_robosubtask_run_from_the_installed_wheel_outside_the_checkout(wheel: Pa
     modules = {n: Path(f).resolve() for n, f in found["modules"].items() if f is not None}
     outside = {n: str(f) for n, f in modules.items() if not f.is_relative_to(site.resolve())}
     assert not outside, f"imported from outside the installed wheel: {outside}"
-    assert {"robosubtask_env", "segmenter", "skills", "robosubtask_cli.pipeline"} <= set(found["modules"])
+    assert {"robosubtask_env", "segmenter", "skills", "robosubtask.pipeline"} <= set(found["modules"])
     site = site.resolve()
     assert all(Path(p).resolve().is_relative_to(site) and Path(p).is_file() for p in found["data"]), found
     assert Path(found["dist"]).resolve() == site  # the wheel's metadata, not the editable's

@@ -94,7 +94,7 @@ class EpisodeReport:
     typicality: float | None = None
     activity: float | None = None
     #: The demonstration and the execution side by side, labelled (file name in the episode's folder; None
-    #: when not recorded): robosubtask_cli.side_by_side.
+    #: when not recorded): robosubtask.side_by_side.
     side_by_side: str | None = None
     #: The given video as read (segmenter.extract.video.VideoInfo: source frame rate, duration, rotation,
     #: frames decoded, ``partial`` when a cut-off video was read with --allow-partial); None for a simulated demo.
@@ -102,54 +102,6 @@ class EpisodeReport:
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
-
-
-def add_variation_options(parser: Any) -> None:
-    """``--variation`` (the simulated human's profile) and ``--scene-variation`` (the robot's scene) for the
-    commands that run a :class:`Pipeline` (``run``, ``benchmark``)."""
-    parser.add_argument(
-        "--variation",
-        default="default",
-        help="the simulated human's variation profile: default, heldout (outside the training ranges) or a JSON file",
-    )
-    parser.add_argument(
-        "--scene-variation",
-        action="store_true",
-        help="the robot's scene varies too (light, table finish, clutter) for both plan and video runs",
-    )
-
-
-def add_video_options(parser: Any) -> None:
-    """``--max-minutes`` and ``--allow-partial`` for the commands that read a user's video."""
-    parser.add_argument(
-        "--max-minutes",
-        type=float,
-        default=None,
-        help="refuse a video longer than this, before any work (default: 10, "
-        "segmenter.extract.video.DEFAULT_MAX_SECONDS)",
-    )
-    parser.add_argument(
-        "--allow-partial",
-        action="store_true",
-        help="read a cut-off video (fewer frames than its container declares) up to where it stops; the "
-        "report says partial",
-    )
-
-
-def video_limits(args: Any) -> dict[str, Any]:
-    """The ``video_features`` keywords (``max_seconds``, ``allow_partial``) of :func:`add_video_options`'s
-    options; a limit not given is left to the reader's default.
-
-    Raises:
-        ValueError: for a limit that is not positive.
-    """
-    out: dict[str, Any] = {"allow_partial": bool(getattr(args, "allow_partial", False))}
-    minutes = getattr(args, "max_minutes", None)
-    if minutes is not None:
-        if not minutes > 0:
-            raise ValueError(f"--max-minutes must be > 0, got {minutes}")
-        out["max_seconds"] = 60.0 * minutes
-    return out
 
 
 class Pipeline:
@@ -340,7 +292,7 @@ class Pipeline:
         report.success = result.success
         report.control_steps = result.control_steps
         if frames:
-            from robosubtask_cli.side_by_side import write_side_by_side
+            from robosubtask.side_by_side import write_side_by_side
             from robosubtask_env.demonstrator import write_video
 
             write_video(workdir / "execution.mp4", frames, fps)
