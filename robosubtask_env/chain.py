@@ -302,6 +302,16 @@ def random_chain(spec: TaskSpec, length: int, rng: np.random.Generator) -> Chain
     return parse_chain(Chain(tuple(tasks)), spec)
 
 
+def task_roles(task: ChainTask, mop: str | None) -> dict[str, str]:
+    """The roles of ``task``'s single-task spec -> the instances they are in this chain task (its arguments,
+    :data:`ROLE_OF_ARG`; ``hand`` the human hand; ``mop`` the scene's mop, if it has one)."""
+    out = {role: task.arg(arg) for role, arg in ROLE_OF_ARG[task.task].items()}
+    out["hand"] = "hand"
+    if mop is not None:
+        out["mop"] = mop
+    return out
+
+
 def chain_bindings(chain: Chain, spec: TaskSpec, task_specs: Mapping[str, TaskSpec]) -> tuple[Binding, ...]:
     """Per label of ``chain``, the instances the step acts on: each single-task spec's binding with its roles
     renamed to the task's arguments (roles the chain scene has no counterpart of, e.g. a scanned distractor,
@@ -309,10 +319,7 @@ def chain_bindings(chain: Chain, spec: TaskSpec, task_specs: Mapping[str, TaskSp
     mop = SceneInstances.of(spec).mop
     out: list[Binding] = []
     for t in chain.tasks:
-        rename = {role: t.arg(arg) for role, arg in ROLE_OF_ARG[t.task].items()}
-        rename["hand"] = "hand"
-        if mop is not None:
-            rename["mop"] = mop
+        rename = task_roles(t, mop)
 
         def role(r: str | None, names: dict[str, str] = rename) -> str | None:
             return None if r is None else names[r]

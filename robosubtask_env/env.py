@@ -25,7 +25,7 @@ from robosubtask_env.ik import ArmIK
 from robosubtask_env.observations import OBS_MODES, build_observation, observation_space
 from robosubtask_env.physics import PhysicsHealth, check_health
 from robosubtask_env.placement import apply_layout, place_in_gripper
-from robosubtask_env.rewards import make_tracker
+from robosubtask_env.rewards import check_reward_type, make_tracker
 from robosubtask_env.scene import SceneIndex, compile_scene
 from robosubtask_env.scene_variation import (
     CLUTTER_SLOTS,
@@ -118,8 +118,12 @@ class RoboSubtaskEnv(gym.Env):
         self.scene_spec = self.spec_task
         self.task_options = dict(task_options or {})
         self.reward_type = reward_type
-        #: The staged/dense reward's progress (``None`` for ``sparse``, whose reward is the success flag).
-        self._reward = make_tracker(self.spec_task.rewards, reward_type, self.spec_task.name)
+        #: The staged/dense reward's progress (``None`` for ``sparse``, whose reward is the success flag). A scene
+        #: whose episodes differ (the chain scene) gets it at reset, from the episode's spec.
+        check_reward_type(reward_type)
+        self._reward = None
+        if self.spec_task.start_episode is None:
+            self._reward = make_tracker(self.spec_task.rewards, reward_type, self.spec_task.name)
         if action_mode not in ACTION_MODES:
             raise ValueError(f"unknown action_mode {action_mode!r}; expected one of {ACTION_MODES}")
         if obs_mode not in OBS_MODES:
@@ -402,7 +406,7 @@ class RoboSubtaskEnv(gym.Env):
 
     def _measures(self, info: dict[str, Any]) -> dict[str, Any]:
         """What the reward stages read: the task's predicates plus its stage measures."""
-        return {**info, **self.spec_task.rewards.measure(self.index, self.model, self.data)}
+        return self.spec_task.rewards.measures(info, self.index, self.model, self.data)
 
     @property
     def target_pose(self) -> tuple[np.ndarray, np.ndarray]:

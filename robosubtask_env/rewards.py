@@ -74,18 +74,34 @@ class Stage:
 #: A task's measures, called as ``measure(index, model, data)`` on the live state (like its ``evaluate``): the
 #: stage predicates and shaping distances its stages name, beyond the success predicates.
 Measure = Callable[[Any, Any, Any], dict[str, float | bool]]
+#: Measures read off the task's own predicates (its ``evaluate`` output) rather than recomputed from the state.
+PredicateMeasure = Callable[[Mapping[str, Any]], dict[str, float | bool]]
 
 
 @dataclass(frozen=True)
 class RewardSpec:
-    """A task's reward stages (one per sub-task, in order; the last one ``final``) and its ``measure``."""
+    """A task's reward stages (one per sub-task, in order; the last one ``final``) and its ``measure``.
+
+    Attributes:
+        weights: each stage's payment (default: equal, 1 in all); a chain's from :func:`concat_stages`.
+        from_predicates: more measures taken from the predicates (a chain's: its judge's per-task verdicts).
+    """
 
     stages: tuple[Stage, ...]
     measure: Measure
+    weights: tuple[float, ...] = ()
+    from_predicates: PredicateMeasure | None = None
 
     def __post_init__(self) -> None:
         if not self.stages or not self.stages[-1].final:
             raise ValueError("a task's reward stages must end with its final (success) stage")
+
+    def measures(self, predicates: Mapping[str, Any], index: Any, model: Any, data: Any) -> dict[str, Any]:
+        """What the stages read on the live state: the task's ``predicates`` and its measures."""
+        out = {**predicates, **self.measure(index, model, data)}
+        if self.from_predicates is not None:
+            out.update(self.from_predicates(predicates))
+        return out
 
 
 def concat_stages(
@@ -121,8 +137,7 @@ class StagedReward:
     _potential: float = field(default=0.0, repr=False)
 
     def __post_init__(self) -> None:
-        if self.reward_type not in REWARD_TYPES:
-            raise ValueError(f"unknown reward_type {self.reward_type!r}; expected one of {REWARD_TYPES}")
+        check_reward_type(self.reward_type)
         if not self.weights:
             self.weights = tuple([1.0 / len(self.stages)] * len(self.stages))
         if len(self.weights) != len(self.stages):
@@ -180,29 +195,40 @@ class StagedReward:
         return SHAPING_SHARE * self.weights[self.paid] * stage.shaping.progress(measures)
 
 
+def check_reward_type(reward_type: str) -> str:
+    """``reward_type`` itself if it is one of :data:`REWARD_TYPES`.
+
+    Raises:
+        ValueError: any other, named.
+    """
+    if reward_type not in REWARD_TYPES:
+        raise ValueError(f"unknown reward_type {reward_type!r}; expected one of {REWARD_TYPES}")
+    return reward_type
+
+
 def make_tracker(rewards: RewardSpec | None, reward_type: str, task: str) -> StagedReward | None:
     """The tracker of a task's ``reward_type`` (``None`` for ``sparse``, whose reward is the success flag).
 
     Raises:
         ValueError: an unknown reward type, or ``staged``/``dense`` for a task without reward stages.
     """
-    if reward_type not in REWARD_TYPES:
-        raise ValueError(f"unknown reward_type {reward_type!r}; expected one of {REWARD_TYPES}")
-    if reward_type == "sparse":
+    if check_reward_type(reward_type) == "sparse":
         return None
     if rewards is None:
         raise ValueError(f"task {task!r} declares no reward stages for reward_type {reward_type!r}")
-    return StagedReward(rewards.stages, reward_type)
+    return StagedReward(rewards.stages, reward_type, rewards.weights)
 
 
 __all__ = [
     "REWARD_TYPES",
     "SHAPING_SHARE",
     "Measure",
+    "PredicateMeasure",
     "RewardSpec",
     "Shaping",
     "Stage",
     "StagedReward",
+    "check_reward_type",
     "concat_stages",
     "make_tracker",
 ]

@@ -35,6 +35,7 @@ from robosubtask_env.chain import ChainError, chain_bindings, parse_chain, rando
 from robosubtask_env.scene import PLACE_RGBA, SceneIndex
 from robosubtask_env.task import Region, TaskSpec
 from robosubtask_env.tasks.chain_judge import ChainJudge
+from robosubtask_env.tasks.chain_rewards import chain_rewards
 from robosubtask_env.tasks.cleaning import CLEANING, DIRT_PATCH_HALF
 from robosubtask_env.tasks.common import PLACE_RADIUS
 from robosubtask_env.tasks.pick_give import PICK_GIVE
@@ -152,7 +153,8 @@ def start_chain_episode(
     options: dict[str, Any],
 ) -> TaskSpec:
     """The episode's spec: the chain given in ``options["chain"]`` or drawn from ``rng`` with
-    ``options["chain_length"]`` tasks (default :data:`DEFAULT_CHAIN_LENGTH`), its labels, bindings and judge.
+    ``options["chain_length"]`` tasks (default :data:`DEFAULT_CHAIN_LENGTH`), its labels, bindings, judge and
+    reward stages (:mod:`~robosubtask_env.tasks.chain_rewards`).
 
     Raises:
         ValueError: an unknown option, a bad length, or a chain :func:`~robosubtask_env.chain.parse_chain`
@@ -178,6 +180,7 @@ def start_chain_episode(
         evaluate=ChainJudge.start_of(chain, index, data),
         max_episode_steps=sum(SINGLE_TASKS[t.task].max_episode_steps for t in chain.tasks),
         start_episode=None,
+        rewards=chain_rewards(chain, index, model, SINGLE_TASKS),
     )
 
 

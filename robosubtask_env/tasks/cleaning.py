@@ -42,7 +42,8 @@ def evaluate(index: SceneIndex, model: mujoco.MjModel, data: mujoco.MjData) -> d
 def measure(index: SceneIndex, model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, float | bool]:
     """The reward stages' measures: the mop head over the dirt patch (what the dirt bookkeeping reads: the
     head's pose and the spots'), its distance to the patch, the pinch site's to the ready pose."""
-    head = data.geom_xpos[model.geom(f"{index.spec.start_holding}_head").id]
+    mop = model.body(index.bodies[index.spec.start_holding]).name  # the instance playing the mop's role
+    head = data.geom_xpos[model.geom(f"{mop}_head").id]
     centre = data.mocap_pos[index.dirt_mocap].mean(axis=0)
     offset = head - centre
     return {
