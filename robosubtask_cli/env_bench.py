@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import time
 from dataclasses import asdict, dataclass
 
@@ -20,6 +21,8 @@ class EnvSpeed:
     physics_ms: float
     #: Control steps per second of CPU time (process time, one thread): fair on a shared machine.
     steps_per_cpu_s: float = 0.0
+    #: Mean CPU time (ms) of the staged/dense reward per control step: its measures and tracker (0: sparse).
+    reward_ms: float = 0.0
 
     def as_dict(self) -> dict[str, object]:
         return asdict(self)
@@ -59,16 +62,44 @@ def _rates(env: RoboSubtaskEnv, steps: int, seed: int) -> tuple[float, float]:
 
 
 def bench_task(
-    task: str, steps: int = 300, camera_size: tuple[int, int] = (128, 128), seed: int = 0
+    task: str,
+    steps: int = 300,
+    camera_size: tuple[int, int] = (128, 128),
+    seed: int = 0,
+    reward_type: str = "sparse",
 ) -> EnvSpeed:
-    """Measure one task: without camera, and with one RGB wrist camera at ``camera_size``."""
-    plain = RoboSubtaskEnv(task)
+    """Measure one task: without camera, and with one RGB wrist camera at ``camera_size``, both computing the
+    ``reward_type`` reward."""
+    plain = RoboSubtaskEnv(task, reward_type=reward_type)
     rate, cpu_rate = _rates(plain, steps, seed)
     physics = _physics_ms(plain, steps)
-    with_cam = RoboSubtaskEnv(task, obs_mode="rgb", cameras=("wrist",), camera_size=camera_size)
+    reward = reward_ms(plain, steps)
+    with_cam = RoboSubtaskEnv(
+        task, obs_mode="rgb", cameras=("wrist",), camera_size=camera_size, reward_type=reward_type
+    )
     rate_cam = steps_per_second(with_cam, max(steps // 3, 20), seed)
     with_cam.close()
-    return EnvSpeed(task, rate, rate_cam, f"wrist rgb {camera_size[0]}x{camera_size[1]}", physics, cpu_rate)
+    camera = f"wrist rgb {camera_size[0]}x{camera_size[1]}"
+    return EnvSpeed(task, rate, rate_cam, camera, physics, cpu_rate, reward)
+
+
+def reward_ms(env: RoboSubtaskEnv, steps: int) -> float:
+    """Mean CPU time (ms) of the reward alone for one control step (what :meth:`RoboSubtaskEnv.step` adds to
+    the sparse reward: the measures and the tracker's step, on a copy so the episode's own is untouched), on the
+    same motion; 0 for ``sparse``."""
+    if env.reward_type == "sparse":
+        return 0.0
+    env.reset(seed=0)
+    total = 0.0
+    for i in range(steps):
+        _, _, terminated, truncated, info = env.step(_wiggle(i))
+        tracker = copy.copy(env._reward)
+        start = time.process_time()
+        tracker.step(env._measures(info), info["success"])
+        total += time.process_time() - start
+        if terminated or truncated:
+            env.reset(seed=i + 1)
+    return 1000.0 * total / steps
 
 
 def _physics_ms(env: RoboSubtaskEnv, steps: int) -> float:

@@ -23,6 +23,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     bench.add_argument("--steps", type=int, default=300, help="control steps timed per task")
     bench.add_argument("--camera-size", type=int, nargs=2, default=(128, 128), metavar=("W", "H"))
     bench.add_argument("--json", type=Path, default=None, help="write the results here")
+    bench.add_argument(
+        "--reward-type", default="sparse", help="the envs' reward_type: sparse (default), staged or dense"
+    )
     bench.set_defaults(func=_bench_env)
 
     render = sub.add_parser(
@@ -51,14 +54,20 @@ def _bench_env(args: argparse.Namespace) -> int:
     if args.steps < 10:
         raise ValueError(f"--steps must be at least 10, got {args.steps}")
     rows = [
-        bench_task(t, args.steps, tuple(args.camera_size)).as_dict() for t in _tasks(args.tasks, scenes=True)
+        bench_task(t, args.steps, tuple(args.camera_size), reward_type=args.reward_type).as_dict()
+        for t in _tasks(args.tasks, scenes=True)
     ]
     ik = bench_ik()
-    print(f"{'task':<12} {'steps/s':>9} {'steps/cpu s':>12} {'steps/s+cam':>12} {'physics ms/step':>16}")
+    reward = args.reward_type != "sparse"
+    head = f" {'reward ms/step':>15}" if reward else ""
+    print(
+        f"{'task':<12} {'steps/s':>9} {'steps/cpu s':>12} {'steps/s+cam':>12} {'physics ms/step':>16}{head}"
+    )
     for r in rows:
         print(
             f"{r['task']:<12} {r['steps_per_s']:>9.0f} {r['steps_per_cpu_s']:>12.0f} "
             f"{r['steps_per_s_camera']:>12.0f} {r['physics_ms']:>16.2f}"
+            + (f" {r['reward_ms']:>15.3f}" if reward else "")
         )
     print(f"IK step: median {ik['ik_median_ms']:.3f} ms, p95 {ik['ik_p95_ms']:.3f} ms (mink + daqp)")
     if args.json is not None:
@@ -68,7 +77,14 @@ def _bench_env(args: argparse.Namespace) -> int:
             "python": platform.python_version(),
         }
         write_json(
-            args.json, {"tasks": rows, **ik, "camera": rows[0]["camera"] if rows else "", "machine": machine}
+            args.json,
+            {
+                "tasks": rows,
+                **ik,
+                "camera": rows[0]["camera"] if rows else "",
+                "reward_type": args.reward_type,
+                "machine": machine,
+            },
         )
     return 0
 

@@ -247,3 +247,10 @@ def test_dm_env_passes_the_chains_staged_reward_through() -> None:
     last = env.step(HOLD)
     assert sum(rewards) == pytest.approx(0.5) and last.last() and last.reward == pytest.approx(0.5)
     env.close()
+
+
+def test_bench_env_times_the_chains_reward(staged: RoboSubtaskEnv) -> None:
+    from robosubtask_cli.env_bench import reward_ms
+
+    assert 0.0 < reward_ms(staged, 10) < 50.0
+    assert reward_ms(RoboSubtaskEnv("pick_give"), 10) == 0.0  # sparse: the success flag, nothing to time
