@@ -96,9 +96,8 @@ def test_the_chain_stages_are_its_tasks_stages_one_share_per_task(staged: RoboSu
     assert measures["1/pinch_to_object"] == pytest.approx(np.linalg.norm(pinch - box))
     spots = next(p for p in staged.scene_spec.dirt_sets() if p.role == "dirt_right")
     head = staged.data.geom_xpos[staged.model.geom("mop_head").id]
-    centre = staged.data.mocap_pos[staged.index.dirt_mocap[spots.start : spots.start + spots.count]].mean(
-        axis=0
-    )
+    spot_ids = staged.index.dirt_mocap[spots.start : spots.start + spots.count]
+    centre = staged.data.mocap_pos[spot_ids].mean(axis=0)
     assert measures["2/head_to_dirt"] == pytest.approx(np.linalg.norm(head - centre))
     assert measures["0/fraction_in_target"] == info["tasks"][0]["fraction_in_target"] == 0.0
 
@@ -116,16 +115,14 @@ def test_a_view_maps_the_single_tasks_roles_to_the_named_instances(staged: RoboS
     }
     assert view.markers == {"place": index.markers["blue_coaster"]}
     assert np.array_equal(view.particles, index.particle_sets["green_bottle"])
-    assert give[2].weld_eq == index.hand_welds["syrup"] and give[2].bodies == {
-        "object": index.bodies["syrup"]
-    }
+    assert give[2].weld_eq == index.hand_welds["syrup"]
+    assert give[2].bodies == {"object": index.bodies["syrup"]}
     assert give[2].particles.size == 0 and give[2].dirt_mocap.size == 0
     staged.reset(seed=2, options={"chain": "cleaning(dirt_right)"})
     patch = next(p for p in staged.scene_spec.dirt_sets() if p.role == "dirt_right")
     clean = task_view(index, staged.model, staged.spec_task.evaluate.chain.tasks[0], TASKS["cleaning"])
-    assert clean.bodies == {"mop": index.bodies["mop"]} and clean.markers == {
-        "dirt": index.markers["dirt_right"]
-    }
+    assert clean.bodies == {"mop": index.bodies["mop"]}
+    assert clean.markers == {"dirt": index.markers["dirt_right"]}
     assert np.array_equal(clean.dirt_mocap, index.dirt_mocap[patch.start : patch.start + patch.count])
 
 
