@@ -251,3 +251,35 @@ def test_bench_env_times_the_chains_reward(staged: RoboSubtaskEnv) -> None:
 
     assert 0.0 < reward_ms(staged, 10) < 50.0
     assert reward_ms(RoboSubtaskEnv("pick_give"), 10) == 0.0  # sparse: the success flag, nothing to time
+
+
+def test_along_the_skill_librarys_execution_each_stage_is_paid_in_its_own_subtask() -> None:
+    from skills.executor import execute_plan
+    from skills.plan import Plan
+
+    class Recording(RoboSubtaskEnv):
+        def reset(self, **kwargs):
+            self.rewards, self.stages, self.ends = [], [], []
+            return super().reset(**kwargs)
+
+        def step(self, action):
+            obs, reward, terminated, truncated, info = super().step(action)
+            self.rewards.append(reward)
+            self.stages.append(info["stages_done"])
+            self.ends.append((terminated, truncated))
+            return obs, reward, terminated, truncated, info
+
+    chain = "pick_place(syrup, pink_coaster); pick_give(box)"
+    env = Recording("chain", action_mode="ee_abs", reward_type="staged", task_options={"chain": chain})
+    env.reset(seed=3)  # the chain's spec, whose labels and bindings the executor runs
+    labels = env.spec_task.subtasks
+    result = execute_plan(env, Plan("chain", labels, ()), seed=3, perception="ground_truth")
+    assert result.success, result.failure
+    rewards = np.array(env.rewards)
+    paid = np.flatnonzero(rewards)
+    # one stage at a time, each while the executor runs that very sub-task, the first task's retract included
+    assert [result.step_labels[i] for i in paid] == list(labels)
+    assert list(np.array(env.stages)[paid]) == list(range(1, len(labels) + 1))
+    assert np.allclose(rewards[paid], env.spec_task.rewards.weights)
+    assert paid[-1] == len(rewards) - 1 and env.ends[-1] == (True, False) and rewards.sum() == 1.0
+    env.close()
