@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from robosubtask_cli.progress import add_quiet_option, progress_bar
-from robosubtask_io import write_json
+from robosubtask_io import check_parent_folder, write_json
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -22,6 +22,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     bench.add_argument("--camera-size", type=int, nargs=2, default=(128, 128), metavar=("W", "H"))
     bench.add_argument("--json", type=Path, default=None, help="write the results here")
     bench.set_defaults(func=_bench_env)
+
+    particles = sub.add_parser(
+        "bench-particles",
+        help="what pick & pour's liquid particles cost: physics per step in a demonstration and an execution",
+    )
+    particles.add_argument("--episodes", type=int, default=3, help="episodes (seeds from --seed)")
+    particles.add_argument("--seed", type=int, default=0)
+    particles.add_argument("--perception", default="camera", choices=("camera", "ground_truth"))
+    particles.add_argument("--json", type=Path, default=None, help="write the results here")
+    particles.set_defaults(func=_bench_particles)
 
     render = sub.add_parser(
         "render", help="render each task's start (PNG) and its plan executed by the skill library (MP4)"
@@ -42,6 +52,10 @@ def _tasks(names: list[str] | None) -> list[str]:
     return [get_task(n).name for n in names]
 
 
+def _machine() -> dict[str, object]:
+    return {"platform": platform.platform(), "cpus": os.cpu_count(), "python": platform.python_version()}
+
+
 def _bench_env(args: argparse.Namespace) -> int:
     from robosubtask_cli.env_bench import bench_ik, bench_task
 
@@ -56,14 +70,48 @@ def _bench_env(args: argparse.Namespace) -> int:
         )
     print(f"IK step: median {ik['ik_median_ms']:.3f} ms, p95 {ik['ik_p95_ms']:.3f} ms (mink + daqp)")
     if args.json is not None:
-        machine = {
-            "platform": platform.platform(),
-            "cpus": os.cpu_count(),
-            "python": platform.python_version(),
-        }
         write_json(
-            args.json, {"tasks": rows, **ik, "camera": rows[0]["camera"] if rows else "", "machine": machine}
+            args.json,
+            {"tasks": rows, **ik, "camera": rows[0]["camera"] if rows else "", "machine": _machine()},
         )
+    return 0
+
+
+def _bench_particles(args: argparse.Namespace) -> int:
+    from robosubtask_cli.particle_bench import VARIANTS, pour_episode, summarise
+
+    if args.episodes < 1:
+        raise ValueError(f"--episodes must be at least 1, got {args.episodes}")
+    if args.json is not None:
+        check_parent_folder(args.json, "--json")
+    episodes = [pour_episode(args.seed + i, args.perception).as_dict() for i in range(args.episodes)]
+    summary = summarise(episodes)
+    probes = "  ".join(f"{'us ' + v:>24}" for v in VARIANTS)
+    print(
+        "cpu s: the phase's process CPU (the step probes included); us: thread CPU per mj_step; probes: the same"
+    )
+    print(
+        "states stepped once more on the model as is, without particle-particle contacts, without particle contacts"
+    )
+    print(
+        f"{'phase':<14} {'cpu s':>6} {'physics s':>9} {'steps':>6} {'us/step':>7} {'contacts':>8} {'p-p':>5} {'p-other':>7} "
+        f"{'awake p':>7}  {probes}"
+    )
+    for phase, row in summary["phases"].items():
+        cells = "  ".join(f"{row['probe_us ' + v]:>24.1f}" for v in VARIANTS)
+        print(
+            f"{phase:<14} {row['cpu_s']:>6.2f} {row['physics_cpu_s']:>9.2f} {row['steps']:>6.0f} {row['us_per_step']:>7.1f} "
+            f"{row['contacts']:>8.1f} {row['particle_particle']:>5.1f} {row['particle_other']:>7.1f} "
+            f"{row['awake_particles']:>7.1f}  {cells}"
+        )
+    for name, m in summary["margins"].items():
+        print(
+            f"{name}: in target {m['in_target']} (min {m['min_in_target']:.2f}, needs >= {m['needs_in']}), "
+            f"spilled {m['spilled']} (max {m['max_spilled']:.2f}, needs <= {m['needs_spilled']})"
+        )
+    print(f"execution success {summary['successes']}/{len(episodes)}")
+    if args.json is not None:
+        write_json(args.json, {"episodes": episodes, **summary, "machine": _machine()})
     return 0
 
 

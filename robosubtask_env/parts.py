@@ -226,10 +226,22 @@ def add_particles(
     bodies = []
     affinity = WORLD_BIT | (PARTICLE_BIT if self_collide else 0)
     for i in range(count):
-        body = parent.add_body(name=f"{prefix}{i}", pos=[0.0, 0.0, -1.0 - 0.05 * i])
-        # Viscous drag on the free joint stands in for the liquid's internal friction: frictionless spheres
-        # would otherwise never come to rest (and never fall asleep).
-        body.add_joint(name=f"{prefix}{i}_free", type=mujoco.mjtJoint.mjJNT_FREE, damping=damping)
+        parked = (0.0, 0.0, -1.0 - 0.05 * i)  # below the table until the task places it
+        body = parent.add_body(name=f"{prefix}{i}", pos=list(parked))
+        # Three slide joints, not a free joint: a frictionless sphere's contacts all push through its centre,
+        # so its rotation is never excited and three of a free joint's six dofs would only cost solver time.
+        # Each joint's ``ref`` is the parked coordinate (the body's own position), so the particle's three qpos
+        # values are its world position (:func:`robosubtask_env.placement.set_particle_position`).
+        # Viscous drag on the joints stands in for the liquid's internal friction: frictionless spheres would
+        # otherwise never come to rest (and never fall asleep).
+        for axis_name, axis, ref in zip("xyz", np.eye(3), parked):
+            body.add_joint(
+                name=f"{prefix}{i}_{axis_name}",
+                type=mujoco.mjtJoint.mjJNT_SLIDE,
+                axis=axis.tolist(),
+                ref=ref,
+                damping=damping,
+            )
         body.add_geom(
             name=f"{prefix}{i}_geom",
             type=mujoco.mjtGeom.mjGEOM_SPHERE,

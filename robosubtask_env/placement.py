@@ -29,6 +29,12 @@ def set_free_pose(data: mujoco.MjData, qpos_adr: int, pos: np.ndarray, quat: np.
     data.qpos[qpos_adr + 3 : qpos_adr + 7] = quat
 
 
+def set_particle_position(data: mujoco.MjData, qpos_adr: int, pos: np.ndarray) -> None:
+    """Put a liquid particle (three slide joints from ``qpos_adr``, see :func:`~robosubtask_env.parts.add_particles`)
+    at world position ``pos``."""
+    data.qpos[qpos_adr : qpos_adr + 3] = pos
+
+
 def particle_positions(count: int, inner_radius: float, floor: float, rng: np.random.Generator) -> np.ndarray:
     """Local positions of ``count`` spheres stacked in rings inside a container (body frame), slightly jittered."""
     r = PARTICLE_RADIUS
@@ -81,7 +87,7 @@ def apply_layout(
         rot = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1.0]])
         world = local @ rot.T + np.array([x, y, DROP_HEIGHT])
         for adr, pos in zip(index.particle_qpos, world):
-            set_free_pose(data, int(adr), pos, np.array([1.0, 0, 0, 0]))
+            set_particle_position(data, int(adr), pos)
     if spec.dirt_count:
         xy = dirt_positions(layout.poses["dirt"], spec.dirt_count, rng)
         data.mocap_pos[index.dirt_mocap, :2] = xy

@@ -58,3 +58,26 @@ def test_bench_scale_out_runs_generate_and_features(tmp_path, capsys):
 def test_bad_input_is_refused_before_any_work(argv, message, capsys):
     assert main(argv) == 2
     assert message in capsys.readouterr().err
+
+
+def test_bench_particles_splits_the_pour_physics_and_reports_the_margins(tmp_path, capsys):
+    out = tmp_path / "particles.json"
+    assert (
+        main(["bench-particles", "--episodes", "1", "--perception", "ground_truth", "--json", str(out)]) == 0
+    )
+    assert "no particle contacts" in capsys.readouterr().out
+    report = json.loads(out.read_text())
+    demo, execution = report["phases"]["demonstration"], report["phases"]["execution"]
+    for phase in (demo, execution):
+        assert phase["steps"] > 1000 and phase["particle_particle"] > 0 and phase["particle_other"] > 0
+        assert 0 < phase["physics_cpu_s"] < phase["cpu_s"]
+        # The particles' contacts cost time: the same states step faster without them.
+        assert phase["probe_us no particle contacts"] < phase["probe_us as is"]
+    assert demo["awake_particles"] < 20  # asleep in the resting bottle for part of the demonstration
+    margins = report["margins"]["execution"]
+    assert margins["needs_in"] == 0.7 and margins["min_in_target"] >= 0.7 and report["successes"] == 1
+
+
+def test_bench_particles_refuses_zero_episodes(capsys):
+    assert main(["bench-particles", "--episodes", "0"]) == 2
+    assert "--episodes must be at least 1" in capsys.readouterr().err

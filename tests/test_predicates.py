@@ -10,7 +10,7 @@ from robosubtask_env import predicates as P
 from robosubtask_env.catalog import BOTTLE_SHAPE, CUP_SHAPE
 from robosubtask_env.dirt import DirtTracker
 from robosubtask_env.env import RoboSubtaskEnv
-from robosubtask_env.placement import set_free_pose, yaw_quat
+from robosubtask_env.placement import set_free_pose, set_particle_position, yaw_quat
 from robosubtask_env.tasks.common import placed, retracted
 
 
@@ -81,14 +81,14 @@ def test_particle_fractions_count_cup_bottle_and_table() -> None:
             pos = cup + [0.0, 0.0, 0.02 + 0.003 * i]  # inside the cup
         else:
             pos = cup + [0.3, 0.0, 0.01]  # on the table
-        set_free_pose(env.data, int(adr), pos, np.array([1.0, 0, 0, 0]))
+        set_particle_position(env.data, int(adr), pos)
     settle(env)
     f_in, f_src, f_spill = P.particle_fractions(env.data, *args)
     assert f_in == pytest.approx(0.75) and f_src == 0.0 and f_spill == pytest.approx(0.25)
     for i, adr in enumerate(idx.particle_qpos[:3]):  # 3 of 20 out: exactly 0.15, no rounding above it
-        set_free_pose(env.data, int(adr), cup + [0.3, 0.1 * i, 0.01], np.array([1.0, 0, 0, 0]))
+        set_particle_position(env.data, int(adr), cup + [0.3, 0.1 * i, 0.01])
     for adr in idx.particle_qpos[3:]:
-        set_free_pose(env.data, int(adr), cup + [0.0, 0.0, 0.03], np.array([1.0, 0, 0, 0]))
+        set_particle_position(env.data, int(adr), cup + [0.0, 0.0, 0.03])
     settle(env)
     assert P.particle_fractions(env.data, *args)[2] <= 0.15
     # Containers are judged at their current pose: lift the cup away and the particles are no longer in it.

@@ -18,7 +18,13 @@ import numpy as np
 from robosubtask_env.catalog import get_kind
 from robosubtask_env.demonstrator.hand import PALM_BODY, HandPoser, add_demo_hand
 from robosubtask_env.demonstrator.variation import Distractor, Variation
-from robosubtask_env.placement import dirt_positions, particle_positions, set_free_pose, yaw_quat
+from robosubtask_env.placement import (
+    dirt_positions,
+    particle_positions,
+    set_free_pose,
+    set_particle_position,
+    yaw_quat,
+)
 from robosubtask_env.scene import TaskIds, compose_scene
 from robosubtask_env.task import Layout, TaskSpec
 
@@ -75,8 +81,8 @@ def build_demo_model(
     model = scene.compile()
     frame = 1.0 / fps
     model.opt.timestep = frame / int(np.ceil(frame / MAX_TIMESTEP - 1e-9))
-    # Sleeping islands would not notice a weld switched on; the scenes are small enough to stay awake.
-    model.opt.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+    # Sleeping stays on (the scene's option): resting objects and the liquid particles in the bottle cost little
+    # until the hand takes them; switching a weld on to a moving palm wakes the welded object's tree.
     for light, scale in zip(range(model.nlight), variation.light_scale):
         model.light_diffuse[light] *= scale
         model.light_pos[light] += np.asarray(variation.light_shift)
@@ -130,9 +136,8 @@ class DemoWorld(TaskIds):
             x, y, yaw = poses["source"]
             local = particle_positions(spec.particles, shape.radius, shape.floor, rng)
             rot = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1.0]])
-            for body, pos in zip(self.particles, local @ rot.T + np.array([x, y, 0.002])):
-                adr = int(self.model.jnt_qposadr[self.model.body_jntadr[body]])
-                set_free_pose(data, adr, pos, np.array([1.0, 0, 0, 0]))
+            for adr, pos in zip(self.particle_qpos, local @ rot.T + np.array([x, y, 0.002])):
+                set_particle_position(data, int(adr), pos)
         if spec.dirt_count:
             data.mocap_pos[self.dirt_mocap, :2] = dirt_positions(poses["dirt"], spec.dirt_count, rng)
             data.mocap_pos[self.dirt_mocap, 2] = 0.0
