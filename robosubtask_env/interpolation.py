@@ -1,20 +1,24 @@
-"""Interpolating between two states: the minimum-jerk time profile and quaternion slerp (mink's ``SO3``).
+"""Interpolating between two states: the minimum-jerk time profile and quaternion slerp (MuJoCo's ``mju_*``).
 
 The demonstrator and the skill library time their motions with :func:`minimum_jerk`; the scripted motions
 and the demonstrator turn the hand with :func:`slerp`. This module is their one copy. Quaternions are
-``(w, x, y, z)``, as in MuJoCo and mink.
+``(w, x, y, z)``, as in MuJoCo and mink. :func:`slerp` is mink's ``SO3.interpolate`` step for step (the same
+``mju_*`` calls, the same results to the last bit) without building ``SO3`` objects: the demonstrator calls it
+at every physics step and the transport at every path point, where the objects cost three quarters of its time.
 """
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
-from mink.lie import SO3
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = ["minimum_jerk", "slerp"]
 
 #: How far past [0, 1] a slerp fraction may stray by floating-point rounding (it is then clipped).
 U_ROUNDING = 1e-9
+#: Rotations smaller than this (rad / 2, float64) count as none (mink's ``get_epsilon``).
+SMALL_ANGLE = 1e-10
 
 
 def minimum_jerk(u: ArrayLike) -> NDArray[np.float64]:
@@ -35,6 +39,20 @@ def slerp(q0: ArrayLike, q1: ArrayLike, u: float) -> NDArray[np.float64]:
     u = float(u)
     if not -U_ROUNDING <= u <= 1.0 + U_ROUNDING:
         raise ValueError(f"slerp fraction must lie in [0, 1], got {u!r}")
-    u = min(max(u, 0.0), 1.0)  # progress from minimum_jerk can land 2e-16 past 1, which mink refuses
-    start = SO3(wxyz=np.asarray(q0, dtype=float))
-    return start.interpolate(SO3(wxyz=np.asarray(q1, dtype=float)), u).wxyz
+    u = min(max(u, 0.0), 1.0)  # progress from minimum_jerk can land 2e-16 past 1
+    start = np.asarray(q0, dtype=float)
+    relative = np.empty(4)
+    inverse = np.empty(4)
+    mujoco.mju_negQuat(inverse, start)
+    mujoco.mju_mulQuat(relative, inverse, np.asarray(q1, dtype=float))
+    relative *= np.sign(relative[0])  # the shortest arc
+    axis = relative[1:]
+    half_sin = mujoco.mju_normalize3(axis)
+    rotvec = np.zeros(3) if half_sin < SMALL_ANGLE else 2 * np.arctan2(half_sin, relative[0]) * axis
+    step_axis = u * rotvec
+    angle = mujoco.mju_normalize3(step_axis)
+    step = np.empty(4)
+    mujoco.mju_axisAngle2Quat(step, step_axis, angle)
+    out = np.empty(4)
+    mujoco.mju_mulQuat(out, start, step)
+    return out

@@ -1,4 +1,4 @@
-"""The one minimum-jerk profile and the one slerp (mink's SO3) of the world layer."""
+"""The one minimum-jerk profile and the one slerp (mink's SO3.interpolate through mju_*) of the world layer."""
 
 from __future__ import annotations
 
@@ -40,3 +40,17 @@ def test_slerp_turns_at_constant_rate_along_the_shortest_arc():
     # A rounding error past the end (minimum_jerk(1 - 1e-16) gives 1.0000000000000002) is the end itself:
     # it once stopped a pick & give demonstration.
     assert np.allclose(slerp(q0, q1, 1.0 + 2e-16), q1) and np.allclose(slerp(q0, q1, -2e-16), q0)
+
+
+def test_slerp_gives_minks_so3_interpolation_to_the_last_bit():
+    from mink.lie import SO3
+
+    rng = np.random.default_rng(0)
+    for i in range(500):
+        q0 = rng.normal(size=4)
+        q0 /= np.linalg.norm(q0)
+        q1 = [rng.normal(size=4), q0 + 1e-7 * rng.normal(size=4), -q0, q0][i % 4]
+        q1 = q1 / np.linalg.norm(q1)
+        u = float(rng.uniform()) if i % 5 else float(i % 2)
+        expected = SO3(wxyz=q0).interpolate(SO3(wxyz=q1), u).wxyz
+        assert np.array_equal(slerp(q0, q1, u), expected), (q0, q1, u)
