@@ -202,9 +202,21 @@ class DMPBase:
         tau: float,
     ) -> NDArray[np.float64]:
         """Tangent acceleration of the transformation system at point ``x``, velocity ``xd``, phase ``s``."""
-        f = self.basis.forcing(s, self._require_fitted())
-        k = self.stiffness
-        drive = k * (self._error(goal, x) - self._error(goal, start) * s + f)
+        forcing = self.basis.forcing(s, self._require_fitted())
+        return self._acceleration(x, xd, s, self._error(goal, start), forcing, goal, tau)
+
+    def _acceleration(
+        self,
+        x: NDArray[np.float64],
+        xd: NDArray[np.float64],
+        s: float,
+        start_error: NDArray[np.float64],
+        forcing: NDArray[np.float64],
+        goal: NDArray[np.float64],
+        tau: float,
+    ) -> NDArray[np.float64]:
+        """:meth:`acceleration` from its parts: ``start_error = goal (-) start`` and the forcing term at ``s``."""
+        drive = self.stiffness * (self._error(goal, x) - start_error * s + forcing)
         return (drive - self.alpha * tau * xd) / tau**2
 
     def initial_state(
@@ -240,16 +252,24 @@ class DMPBase:
         h = dt / n_sub
         decay = math.exp(-self.alpha_s * h / tau)
         x, xd, xdd, g, s = state.x, state.xd, state.xdd, state.goal, state.s
-        for _ in range(n_sub):
-            g = (
-                target
-                if self.goal_alpha is None
-                else self._advance(g, self._error(target, g), h * self.goal_alpha / tau)
-            )
-            xdd = self.acceleration(x, xd, s, state.start, g, tau)
+        # The phase of every sub-step is known in advance, so the basis is evaluated for all of them at once
+        # (the same numbers as one sub-step at a time, to the last bit); with a fixed goal so is g (-) start.
+        phases = np.empty(n_sub)
+        for i in range(n_sub):
+            phases[i] = s
+            s *= decay
+        features = self.basis.features(phases)
+        weights = self._require_fitted()
+        start_error = self._error(target, state.start) if self.goal_alpha is None else None
+        for i in range(n_sub):
+            if start_error is None:
+                g = self._advance(g, self._error(target, g), h * self.goal_alpha / tau)
+                error = self._error(g, state.start)
+            else:
+                g, error = target, start_error
+            xdd = self._acceleration(x, xd, float(phases[i]), error, features[i] @ weights, g, tau)
             xd = xd + h * xdd
             x = self._advance(x, xd, h)
-            s *= decay
         return DMPState(state.t + dt, x, xd, xdd, s, state.start, g)
 
     def rollout(

@@ -275,3 +275,34 @@ def test_single_quaternion_fast_paths_match_the_batched_ones():
         np.testing.assert_allclose(quat_multiply(a[i], b[i]), quat_multiply(a, b)[i], atol=1e-14)
         np.testing.assert_allclose(quat_to_rotvec(a[i]), quat_to_rotvec(a)[i], atol=1e-12)
         np.testing.assert_allclose(quat_from_rotvec(r[i]), quat_from_rotvec(r)[i], atol=1e-14)
+
+
+@pytest.mark.parametrize("goal_alpha", [None, 10.0])
+def test_step_equals_one_acceleration_per_sub_step_to_the_last_bit(dmp, goal_alpha):
+    """step() evaluates the basis for all its sub-steps at once; the result is the plain sub-step loop's."""
+    model = CartesianDMP.from_dict({**dmp.to_dict(), "goal_alpha": goal_alpha})
+    tilt = OrientationDMP(n_basis=20).fit(*tilt_demo([1.0, 0.0, 0.0, 0.0], duration=1.0))
+    for m, goal in ((model, GOAL + [0.03, -0.02, 0.01]), (tilt, None)):
+        state = m.initial_state(m.demo_start, m.demo_goal, tau=1.3 * m.tau)
+        ref = state
+        for _ in range(12):
+            state = m.step(state, 0.05, goal=goal, tau=1.3 * m.tau)
+            target = ref.goal if goal is None else np.asarray(goal, dtype=float)
+            n_sub = int(np.ceil(0.05 / m.integration_dt - 1e-9))
+            h, x, xd, xdd, g, s = 0.05 / n_sub, ref.x, ref.xd, ref.xdd, ref.goal, ref.s
+            decay = np.exp(-m.alpha_s * h / (1.3 * m.tau))
+            for _ in range(n_sub):
+                g = (
+                    target
+                    if m.goal_alpha is None
+                    else m._advance(g, m._error(target, g), h * m.goal_alpha / (1.3 * m.tau))
+                )
+                xdd = m.acceleration(x, xd, s, ref.start, g, 1.3 * m.tau)
+                xd = xd + h * xdd
+                x = m._advance(x, xd, h)
+                s *= decay
+            assert (
+                np.array_equal(state.x, x) and np.array_equal(state.xd, xd) and np.array_equal(state.xdd, xdd)
+            )
+            assert state.s == s and np.array_equal(state.goal, g)
+            ref = state
