@@ -132,6 +132,7 @@ def rollout_episode(job: tuple[str, int, str, str | None, str | None, bool]) -> 
         task, action_mode="ee_abs", render_mode="rgb_array" if video else None, variation=variation
     )
     frames: list[Any] = []
+    cpu0 = time.process_time()
     try:
         result = execute_plan(
             env,
@@ -143,7 +144,8 @@ def rollout_episode(job: tuple[str, int, str, str | None, str | None, bool]) -> 
         )
         if frames:
             write_video(video, np.stack(frames), env.metadata["render_fps"])
-        return {"seed": seed, **result.to_dict(), "control_dt": env.control_dt}
+        cpu_s = round(time.process_time() - cpu0, 3)  # this process's CPU (rendering threads included)
+        return {"seed": seed, **result.to_dict(), "cpu_s": cpu_s, "control_dt": env.control_dt}
     finally:
         env.close()
 
@@ -183,6 +185,7 @@ def _run_task(task: str, args: argparse.Namespace, video: Path | None) -> dict[s
         "success_rate": successes / len(episodes),
         "mean_wall_s": sum(walls) / len(walls),
         "max_wall_s": max(walls),
+        "mean_cpu_s": sum(e["cpu_s"] for e in episodes) / len(episodes),
         "mean_control_steps": sum(steps) / len(steps),
         "mean_sim_s": sum(steps) / len(steps) * episodes[0]["control_dt"],
         "step_failures": dict(step_failures),
@@ -220,7 +223,8 @@ def run_rollout(args: argparse.Namespace) -> int:
         "tasks": {},
     }
     print(
-        f"{'task':<11} {'episodes':>8} {'success':>8} {'rate':>6} {'wall s/ep':>9} {'sim s/ep':>8}  failures"
+        f"{'task':<11} {'episodes':>8} {'success':>8} {'rate':>6} {'wall s/ep':>9} {'cpu s/ep':>8} {'sim s/ep':>8}  "
+        "failures"
     )
     for task in tasks:
         video = _video_path(Path(args.video), task, len(tasks) > 1) if args.video else None
@@ -229,7 +233,7 @@ def run_rollout(args: argparse.Namespace) -> int:
         fails = ", ".join(f"{k} {v}" for k, v in row["step_failures"].items()) or "-"
         print(
             f"{task:<11} {row['episodes']:>8} {row['successes']:>8} {row['success_rate']:>6.2f} "
-            f"{row['mean_wall_s']:>9.2f} {row['mean_sim_s']:>8.1f}  {fails}",
+            f"{row['mean_wall_s']:>9.2f} {row['mean_cpu_s']:>8.2f} {row['mean_sim_s']:>8.1f}  {fails}",
             flush=True,
         )
     report["total_wall_s"] = time.perf_counter() - t0

@@ -20,8 +20,9 @@ def test_rollout_all_tasks_with_camera_perception(tmp_path, capsys):
     assert set(data["tasks"]) == set(TASK_SEQUENCES)
     for task, row in data["tasks"].items():
         assert row["episodes"] == 1 and row["successes"] == 1 and row["success_rate"] == 1.0, row["failures"]
-        assert row["step_failures"] == {} and row["mean_wall_s"] > 0
+        assert row["step_failures"] == {} and row["mean_wall_s"] > 0 and row["mean_cpu_s"] > 0
         episode = row["episodes_detail"][0]
+        assert episode["cpu_s"] == row["mean_cpu_s"]
         assert episode["seed"] == 7 and episode["success"] is True
         assert [s["skill"] for s in episode["steps"]] == list(TASK_SEQUENCES[task])
         assert task in out
