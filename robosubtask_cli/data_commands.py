@@ -37,6 +37,18 @@ def add_speed_copy_argument(parser: Any, lead: str = "") -> None:
     )
 
 
+def chain_lengths(text: str) -> tuple[int, ...]:
+    """``--chains``: one chain length (``3``) or a range (``1-4``)."""
+    low, _, high = text.partition("-")
+    try:
+        first, last = int(low), int(high or low)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a chain length (1-4) or a range like 1-4, got {text!r}") from None
+    if not 1 <= first <= last <= 4:
+        raise argparse.ArgumentTypeError(f"a chain has 1 to 4 tasks, got {text!r}")
+    return tuple(range(first, last + 1))
+
+
 def register(subparsers: Any) -> None:
     """Add ``generate`` and ``features`` to the ``robosubtask`` parser."""
     gen = subparsers.add_parser(
@@ -49,7 +61,20 @@ def register(subparsers: Any) -> None:
         ),
     )
     gen.add_argument("--out", required=True, type=Path, help="dataset folder")
-    gen.add_argument("--per-task", required=True, type=int, help="demonstrations per task")
+    gen.add_argument(
+        "--per-task",
+        required=True,
+        type=int,
+        help="demonstrations per task (with --chains: per chain length)",
+    )
+    gen.add_argument(
+        "--chains",
+        type=chain_lengths,
+        default=None,
+        metavar="LEN",
+        help="chain demonstrations in the chain scene instead: LEN (1-4) or a range like 1-4 tasks in a row, "
+        "PER_TASK videos of each length (ids chain<L>_<k>), each with its chain file chains/<id>.json",
+    )
     gen.add_argument("--seed", type=int, default=0)
     gen.add_argument("--workers", type=int, default=1, help="parallel render processes")
     gen.add_argument("--backend", choices=BACKENDS, default="local", help=BACKEND_HELP)
@@ -116,6 +141,21 @@ def register(subparsers: Any) -> None:
     bench.add_argument("--json", type=Path, default=None, help="write the results here")
     bench.set_defaults(func=run_bench_features)
 
+    demo = subparsers.add_parser(
+        "bench-demo",
+        help="CPU seconds of chain demonstrations (simulated, and simulated + rendered) per chain length",
+        description=(
+            "Record SEEDS chain demonstrations of each length of --chains twice, without and with rendering, "
+            "and print the CPU seconds (this process, all its threads) per video; --json writes the rows."
+        ),
+    )
+    demo.add_argument("--chains", type=chain_lengths, default=(1, 3), metavar="LEN", help="1-4 or a range")
+    demo.add_argument("--seeds", type=int, default=3, help="videos per length (seeds 0..SEEDS-1)")
+    demo.add_argument("--width", type=int, default=160)
+    demo.add_argument("--height", type=int, default=120)
+    demo.add_argument("--json", type=Path, default=None, help="write the rows here")
+    demo.set_defaults(func=run_bench_demo)
+
 
 def run_generate(args: argparse.Namespace) -> int:
     """Generate (or resume) a dataset and print a JSON summary; 0 on success."""
@@ -123,6 +163,8 @@ def run_generate(args: argparse.Namespace) -> int:
     from robosubtask_env.demonstrator.dataset import DatasetConfig, generate_dataset
     from robosubtask_env.subtasks import TASK_NAMES
 
+    if args.chains and args.tasks:
+        raise ValueError("--tasks does not apply with --chains (a chain's tasks are drawn per video)")
     config = DatasetConfig(
         out=args.out,
         per_task=args.per_task,
@@ -136,6 +178,7 @@ def run_generate(args: argparse.Namespace) -> int:
         speed_copy=args.speed_copy,
         workers=args.workers,
         variation=args.variation,
+        chains=args.chains or (),
     )
     report = generate_dataset(
         config, progress=not args.quiet, map_jobs=partial(run_jobs, backend=args.backend)
@@ -246,4 +289,54 @@ def run_bench_features(args: argparse.Namespace) -> int:
     if args.json is not None:
         result = {"machine": platform.processor() or platform.machine(), "cpus": os.cpu_count(), "rows": rows}
         args.json.write_text(json.dumps(result, indent=1))
+    return 0
+
+
+def run_bench_demo(args: argparse.Namespace) -> int:
+    """Time chain demonstrations per length (process CPU seconds); prints a table, optionally writes JSON."""
+    import time
+
+    import numpy as np
+
+    from robosubtask_env.demonstrator.chain_demo import record_chain_demonstration
+
+    if args.seeds < 1:
+        raise ValueError("--seeds must be >= 1")
+    rows = []
+    for length in args.chains:
+        for seed in range(args.seeds):
+            t0 = time.process_time()
+            sim = record_chain_demonstration(length, seed, args.width, args.height, render=False)
+            t1 = time.process_time()
+            record_chain_demonstration(length, seed, args.width, args.height, render=True)
+            t2 = time.process_time()
+            rows.append(
+                {
+                    "length": length,
+                    "seed": seed,
+                    "chain": str(sim.chain),
+                    "frames": len(sim.labels),
+                    "video_s": round(len(sim.labels) / 30.0, 1),
+                    "sim_cpu_s": round(t1 - t0, 2),
+                    "rendered_cpu_s": round(t2 - t1, 2),
+                    "success": bool(sim.outcome["success"]),
+                }
+            )
+    print(
+        f"{'length':>6}{'seed':>5}{'frames':>8}{'video s':>9}{'sim cpu s':>11}{'rendered cpu s':>16}  success"
+    )
+    for r in rows:
+        print(
+            f"{r['length']:>6}{r['seed']:>5}{r['frames']:>8}{r['video_s']:>9.1f}{r['sim_cpu_s']:>11.2f}"
+            f"{r['rendered_cpu_s']:>16.2f}  {r['success']}"
+        )
+    for length in args.chains:
+        mine = [r for r in rows if r["length"] == length]
+        print(
+            f"length {length}: median {np.median([r['rendered_cpu_s'] for r in mine]):.2f} CPU s rendered, "
+            f"{np.median([r['sim_cpu_s'] for r in mine]):.2f} simulated only, "
+            f"{sum(r['success'] for r in mine)}/{len(mine)} achieved without side effects"
+        )
+    if args.json is not None:
+        args.json.write_text(json.dumps({"size": f"{args.width}x{args.height}", "rows": rows}, indent=1))
     return 0

@@ -2,9 +2,13 @@
 
 The robot stays out of the scene (``compose_scene(spec, with_robot=False)``); the hand is kinematic (mocap) and
 carries objects by welds switched on once its fingers have closed. Labels come from the demonstrator's own
-phase. :func:`record_demonstration` makes one video; :func:`generate_dataset` a whole MS-TCN-style dataset.
+phase. :func:`record_demonstration` makes one video; :func:`record_chain_demonstration` one of a chain of tasks
+in the chain scene (with its chain file, :func:`read_chain_file`); :func:`generate_dataset` a whole MS-TCN-style
+dataset.
 """
 
+from robosubtask_env.demonstrator.chain_demo import ChainDemonstration, record_chain_demonstration
+from robosubtask_env.demonstrator.chain_file import ChainFile, read_chain_file, task_spans
 from robosubtask_env.demonstrator.dataset import (
     DatasetConfig,
     GenerationReport,
@@ -25,6 +29,8 @@ from robosubtask_env.demonstrator.variation import (
 from robosubtask_env.demonstrator.video_writer import write_video
 
 __all__ = [
+    "ChainDemonstration",
+    "ChainFile",
     "DEFAULT_PROFILE",
     "FPS",
     "DatasetConfig",
@@ -41,8 +47,11 @@ __all__ = [
     "assign_splits",
     "generate_dataset",
     "load_variation_profile",
+    "read_chain_file",
+    "record_chain_demonstration",
     "record_demonstration",
     "sample_variation",
+    "task_spans",
     "video_id",
     "write_video",
 ]

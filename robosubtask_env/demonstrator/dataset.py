@@ -21,6 +21,11 @@ written under a unique temporary name and renamed; a video counts as done once i
 an interrupted run resumes where it stopped. One run at a time writes a folder (``DIR/.lock``), and it removes the
 temporary files a killed run left (:mod:`robosubtask_io.output_folder`). The demonstrations are
 rendered by ``map_jobs`` (the CLI passes its local process pool or Ray), else one by one in this process.
+
+With ``chains`` (lengths 1-4) the dataset holds chain demonstrations in the chain scene instead
+(:func:`~robosubtask_env.demonstrator.chain_demo.record_chain_demonstration`): ``per_task`` videos per length,
+ids ``chain<L>_<k>``, split per length like a task's, the same copies and labels, and beside every video (copies
+included) its chain file ``chains/<id>.json`` (:mod:`~robosubtask_env.demonstrator.chain_file`).
 """
 
 from __future__ import annotations
@@ -36,6 +41,8 @@ from typing import Any
 
 import numpy as np
 
+from robosubtask_env.chain import MAX_TASKS, MIN_TASKS
+from robosubtask_env.demonstrator.chain_file import CHAINS_FOLDER, chain_record, task_spans, write_chain_file
 from robosubtask_env.demonstrator.profiles import load_variation_profile
 from robosubtask_env.demonstrator.variation import DEFAULT_PROFILE, VariationProfile
 from robosubtask_env.subtasks import SUBTASKS, TASK_NAMES
@@ -70,6 +77,7 @@ class DatasetConfig:
         workers: processes rendering in parallel.
         variation: variation profile, a name (``default``, ``heldout``) or a JSON file (see
             :mod:`~robosubtask_env.demonstrator.profiles`); other than ``default``: a held-out set.
+        chains: chain lengths (1-4); when given, ``per_task`` chain videos of each length instead of ``tasks``.
     """
 
     out: Path
@@ -85,6 +93,7 @@ class DatasetConfig:
     speed_copy: tuple[float, float] | None = None
     workers: int = 1
     variation: str = "default"
+    chains: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
         self.profile  # noqa: B018 - loads (and checks) the profile now rather than in a worker
@@ -103,6 +112,18 @@ class DatasetConfig:
             raise ValueError(f"brightness range must be positive and ordered, got {self.brightness}")
         if self.speed_copy is not None and not 0 < self.speed_copy[0] <= self.speed_copy[1]:
             raise ValueError(f"speed_copy range must be positive and ordered, got {self.speed_copy}")
+        for length in self.chains:
+            if (
+                isinstance(length, bool)
+                or not isinstance(length, int)
+                or not MIN_TASKS <= length <= MAX_TASKS
+            ):
+                raise ValueError(f"a chain has {MIN_TASKS} to {MAX_TASKS} tasks, got chain length {length!r}")
+
+    @property
+    def groups(self) -> tuple[str, ...]:
+        """What ``per_task`` counts videos of: the tasks, or ``chain<L>`` per chain length."""
+        return tuple(chain_group(n) for n in self.chains) if self.chains else self.tasks
 
     @cached_property
     def profile(self) -> VariationProfile:
@@ -121,6 +142,8 @@ class DatasetConfig:
             out["variation"] = json.loads(json.dumps(asdict(self.profile)))
         if self.speed_copy is not None:  # likewise: folders without speed copies keep their settings
             out["speed_copy"] = list(self.speed_copy)
+        if self.chains:
+            out["chains"] = list(self.chains)
         return out
 
     def copies(self) -> tuple[str, ...]:
@@ -132,6 +155,16 @@ class DatasetConfig:
     def split_names(self) -> tuple[str, ...]:
         """The splits this configuration writes."""
         return (self.held_out, f"{self.held_out}_val") if self.held_out else ("train", "val", "test")
+
+
+def chain_group(length: int) -> str:
+    """The name chain videos of ``length`` tasks go by (their ids, seeds and splits)."""
+    return f"chain{length}"
+
+
+def chain_length(group: str) -> int | None:
+    """The chain length of a :func:`chain_group` name, ``None`` for a task."""
+    return int(group[5:]) if group.startswith("chain") and group[5:].isdigit() else None
 
 
 def video_id(task: str, k: int, held_out: str | None = None) -> str:
@@ -147,14 +180,14 @@ def assign_splits(config: DatasetConfig) -> dict[str, str]:
     n = config.per_task
     name = config.held_out
     if name:
-        for task in config.tasks:
+        for task in config.groups:
             rng = np.random.default_rng(np.random.SeedSequence([config.seed, sum(map(ord, task)), 7919]))
             order = rng.permutation(n)
             n_val = max(1, round(config.val_fraction * n)) if n >= 2 and config.val_fraction > 0 else 0
             for rank, k in enumerate(order):
                 out[video_id(task, int(k), name)] = f"{name}_val" if rank < n_val else name
         return out
-    for task in config.tasks:
+    for task in config.groups:
         rng = np.random.default_rng(np.random.SeedSequence([config.seed, sum(map(ord, task)), 7919]))
         order = rng.permutation(n)
         n_test = max(1, round(config.test_fraction * n)) if n >= 2 and config.test_fraction > 0 else 0
@@ -194,15 +227,23 @@ def _render_job(job: tuple) -> tuple[str, float, dict]:
     """Worker: render, augment and write one demonstration (videos first, ground truth last)."""
     out, task, k, seed, split, cfg = job
     from robosubtask_env.demonstrator.augment import time_warp, view_change
-    from robosubtask_env.demonstrator.demonstrate import record_demonstration
+    from robosubtask_env.demonstrator.demonstrate import FPS, record_demonstration
     from robosubtask_env.demonstrator.video_writer import write_video
 
     start = time.perf_counter()
     profile, held_out = cfg["profile"], cfg["held_out"]
     vid = video_id(task, k, held_out)
-    demo = record_demonstration(
-        task, video_seed(seed, task, k, held_out), cfg["width"], cfg["height"], profile=profile
-    )
+    length = chain_length(task)
+    if length is None:
+        demo = record_demonstration(
+            task, video_seed(seed, task, k, held_out), cfg["width"], cfg["height"], profile=profile
+        )
+    else:
+        from robosubtask_env.demonstrator.chain_demo import record_chain_demonstration
+
+        demo = record_chain_demonstration(
+            length, video_seed(seed, task, k, held_out), cfg["width"], cfg["height"], profile=profile
+        )
     copies = {vid: (demo.frames, demo.labels)}
     extra: dict[str, float] = {}
     if cfg["augment"] and split == "train":
@@ -222,6 +263,13 @@ def _render_job(job: tuple) -> tuple[str, float, dict]:
         write_video(out / "videos" / f"{name}.mp4", frames)
     meta = {"id": vid, "task": task, "split": split, "seed": demo.seed, "outcome": demo.outcome, **demo.info}
     meta.update(extra)
+    if length is not None:
+        chain = demo.chain  # type: ignore[attr-defined]
+        meta["chain"] = chain.as_data()
+        for name, (_, labels) in copies.items():
+            origin = {} if name == vid else {"copy_of": vid, "mirrored": name.endswith("_flip")}
+            record = chain_record(name, chain, task_spans(labels, chain), FPS, **origin)
+            write_chain_file(out / CHAINS_FOLDER / f"{name}.json", record)
     write_text(out / "meta" / f"{vid}.json", json.dumps(meta, indent=1, default=float))
     for name in list(copies)[1:] + [vid]:  # the original's labels last: they mark the video as done
         write_text(out / "groundTruth" / f"{name}.txt", "\n".join(copies[name][1]) + "\n")
@@ -262,7 +310,7 @@ def generate_dataset(
     out = Path(config.out)
     out.mkdir(parents=True, exist_ok=True)
     with folder_lock(out):
-        folders = [out, *(out / sub for sub in FOLDERS)]
+        folders = [out, *(out / sub for sub in FOLDERS), *([out / CHAINS_FOLDER] if config.chains else [])]
         remove_partials(folders)  # left by a killed run: nobody else writes here while we hold the lock
         report = _generate(config, progress, map_jobs)
         remove_partials(folders)  # left by a worker that died and was rerun
@@ -271,7 +319,7 @@ def generate_dataset(
 
 def _generate(config: DatasetConfig, progress: bool, map_jobs: MapJobs | None) -> GenerationReport:
     out = Path(config.out)
-    for sub in FOLDERS:
+    for sub in (*FOLDERS, *((CHAINS_FOLDER,) if config.chains else ())):
         (out / sub).mkdir(parents=True, exist_ok=True)
     settings = out / (f"dataset_{config.held_out}.json" if config.held_out else "dataset.json")
     if settings.is_file():
@@ -293,14 +341,14 @@ def _generate(config: DatasetConfig, progress: bool, map_jobs: MapJobs | None) -
         "profile": config.profile,
         "held_out": config.held_out,
     }
-    for task in config.tasks:
+    for task in config.groups:
         for k in range(config.per_task):
             vid = video_id(task, k, config.held_out)
             if _is_done(out, output_ids(vid, splits[vid], config.copies())):
                 report.skipped.append(vid)
             else:
                 jobs.append((root, task, k, config.seed, splits[vid], cfg))
-    write_text(settings, json.dumps({"content": config.content(), "tasks": list(config.tasks)}, indent=1))
+    write_text(settings, json.dumps({"content": config.content(), "tasks": list(config.groups)}, indent=1))
     start = time.perf_counter()
     bar = None
     if progress:

@@ -9,6 +9,7 @@ final state, so a dataset can report how many demonstrations really achieved the
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import mujoco
@@ -17,7 +18,8 @@ import numpy as np
 from robosubtask_env import predicates as P
 from robosubtask_env.cameras import CameraRig
 from robosubtask_env.catalog import get_kind
-from robosubtask_env.demonstrator.plans import SceneFacts, build_trajectory
+from robosubtask_env.demonstrator.plans import HandPose, SceneFacts
+from robosubtask_env.demonstrator.sequence import build_trajectory
 from robosubtask_env.demonstrator.trajectory import Event, Trajectory
 from robosubtask_env.demonstrator.variation import (
     DEFAULT_PROFILE,
@@ -84,14 +86,20 @@ def _sample_mop_pose(
 class _Player:
     """Steps the world along a trajectory, applying its events and the partner's withdrawal."""
 
-    def __init__(self, world: DemoWorld, traj: Trajectory, dirt: DirtTracker | None) -> None:
+    def __init__(
+        self, world: DemoWorld, traj: Trajectory, dirt: DirtTracker | None, per_frame: bool = False
+    ) -> None:
         self.world = world
+        self.per_frame = per_frame
         self.traj = traj
         self.dirt = dirt
         self.done_segments = 0
         self.withdraw_start: float | None = None
         self.receiver_start = np.zeros(3)
         self.held: str | None = None
+        # A sleeping scene (the chain scene's) only tracks dirt while the mop is awake: asleep, it wipes nothing.
+        self.sleeps = bool(world.model.opt.enableflags & int(mujoco.mjtEnableBit.mjENBL_SLEEP))
+        self.mop_body = world.bodies[world.mop] if world.mop is not None else -1
 
     def _apply(self, event: Event, t: float) -> None:
         w = self.world
@@ -102,7 +110,7 @@ class _Player:
             w.data.eq_active[w.welds[event.role]] = 0
             self.held = None
         elif event.kind == "handover":
-            w.activate_weld(w.weld_eq)
+            w.activate_weld(w.hand_welds[event.role])
             w.data.eq_active[w.welds[event.role]] = 0
             self.held = None
             self.withdraw_start = t
@@ -115,7 +123,10 @@ class _Player:
         model, data = w.model, w.data
         dt = model.opt.timestep
         n = int(round((t_end - data.time) / dt))
-        for _ in range(n):
+        if self.per_frame and n:
+            first, last = self.traj.pose(data.time), self.traj.pose(t_end)
+            flip = -1.0 if float(first.quat @ last.quat) < 0 else 1.0
+        for i in range(n):
             t = data.time + dt
             while (
                 self.done_segments < len(self.traj.segments) and t >= self.traj.starts[self.done_segments + 1]
@@ -123,14 +134,19 @@ class _Player:
                 for event in self.traj.segments[self.done_segments].events:
                     self._apply(event, t)
                 self.done_segments += 1
-            pose = self.traj.pose(t)
-            w.hand.set_palm(data, pose.pos, pose.quat)
+            if self.per_frame:
+                u = (i + 1) / n
+                quat = (1 - u) * first.quat + u * flip * last.quat
+                w.hand.set_palm(data, first.pos + u * (last.pos - first.pos), quat / np.linalg.norm(quat))
+            else:
+                pose = self.traj.pose(t)
+                w.hand.set_palm(data, pose.pos, pose.quat)
             if self.withdraw_start is not None:
                 dist, span = RECEIVER_WITHDRAW
                 u = float(np.clip((t - self.withdraw_start) / span, 0.0, 1.0))
                 data.mocap_pos[w.hand_mocap] = self.receiver_start + dist * u * RECEIVER_DIRECTION
             mujoco.mj_step(model, data)
-            if self.dirt is not None:
+            if self.dirt is not None and (not self.sleeps or data.body_awake[self.mop_body]):
                 self.dirt.update(model, data)
 
     def pose_fingers(self) -> None:
@@ -169,6 +185,12 @@ def _outcome(world: DemoWorld) -> dict[str, float | bool]:
     return out
 
 
+def check_image_size(width: int, height: int) -> None:
+    """Raises ValueError for a video size the demo camera's offscreen buffer and the encoder do not take."""
+    if not (16 <= width <= 640 and 16 <= height <= 480) or width % 2 or height % 2:
+        raise ValueError(f"image size {width}x{height}: width 16-640 and height 16-480, both even")
+
+
 def record_demonstration(
     task: str,
     seed: int,
@@ -187,8 +209,7 @@ def record_demonstration(
         ValueError: for an unknown task or an image size outside 16..640 x 16..480 (even numbers).
     """
     spec = get_task(task)
-    if not (16 <= width <= 640 and 16 <= height <= 480) or width % 2 or height % 2:
-        raise ValueError(f"image size {width}x{height}: width 16-640 and height 16-480, both even")
+    check_image_size(width, height)
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), sum(map(ord, task))]))
     variation: Variation = sample_variation(rng, profile)
     layout = sample_layout(spec, rng)
@@ -203,48 +224,95 @@ def record_demonstration(
     model = build_demo_model(spec, variation, distractors, np.array([0.86, 0.1, 0.1]), FPS)
     world = DemoWorld.create(spec, model, variation)
     world.apply_layout(layout, extra, rng)
-    facts = SceneFacts(
-        objects={role: world.object_pos(role) for role in spec.objects},
-        markers={role: world.data.mocap_pos[mid].copy() for role, mid in world.markers.items()},
-        dirt_centre=layout.poses.get("dirt"),
-        receiver_site=world.data.site_xpos[world.hand_grasp_site].copy()
-        if world.hand_grasp_site >= 0
-        else None,
-    )
+    facts = scene_facts(world, poses)
     traj, rest = build_trajectory(task, facts, variation, rng)
+    frames = play(world, traj, rest, width, height, render)
+    labels = traj.frame_labels(FPS)
+    info = {**demo_info(traj, variation, len(distractors), profile), "spans": label_spans(traj)}
+    return Demonstration(task, int(seed), frames, labels, _outcome(world), info)
+
+
+def demo_info(
+    traj: Trajectory, variation: Variation, distractors: int, profile: VariationProfile
+) -> dict[str, object]:
+    """What a demonstration's meta file says of its timing and variation."""
+    return {
+        "duration_s": traj.duration,
+        "frames": traj.frame_count(FPS),
+        "speed": variation.speed,
+        "hand_scale": variation.style.scale,
+        "distractors": distractors,
+        **(_profile_info(profile, variation) if profile != DEFAULT_PROFILE else {}),
+    }
+
+
+def label_spans(traj: Trajectory) -> list[tuple[str, float, float]]:
+    """The trajectory's sub-task spans (label, start s, end s), rounded to ms."""
+    return [(label, round(t0, 3), round(t1, 3)) for label, t0, t1 in traj.label_spans()]
+
+
+def scene_facts(world: DemoWorld, poses: dict[str, tuple[float, float, float]]) -> SceneFacts:
+    """What the scripts read of the world as laid out (``poses``: every placed instance's (x, y, yaw))."""
+    spec, data = world.spec, world.data
+    patches = {p.role for p in spec.dirt_sets()}
+    return SceneFacts(
+        objects={role: world.object_pos(role) for role in spec.objects},
+        markers={role: data.mocap_pos[mid].copy() for role, mid in world.markers.items()},
+        kinds=dict(spec.objects),
+        yaws={role: float(poses[role][2]) for role in spec.objects if role in poses},
+        patches={role: poses[role] for role in patches},
+        receiver_site=data.site_xpos[world.hand_grasp_site].copy() if world.hand_grasp_site >= 0 else None,
+        mop=world.mop or "mop",
+    )
+
+
+#: ``on_frame(k, world)``: called after frame ``k``'s state is reached (before it is rendered).
+FrameHook = Callable[[int, DemoWorld], None]
+
+
+def play(
+    world: DemoWorld,
+    traj: Trajectory,
+    rest: HandPose,
+    width: int,
+    height: int,
+    render: bool,
+    on_frame: FrameHook | None = None,
+    per_frame: bool = False,
+) -> np.ndarray | None:
+    """Settle the scene with the hand at ``rest``, then step it along ``traj`` and render the ``demo`` camera
+    once per frame at :data:`FPS` ((T, H, W, 3) uint8, ``None`` without rendering).
+
+    ``per_frame``: evaluate the trajectory once per video frame and interpolate the palm linearly between
+    (quaternions normalised) at the physics steps inside it, instead of at every step; within a 33 ms frame
+    the minimum-jerk path is nearly straight, and it halves the cost of a sleeping scene's step.
+    """
+    spec, model = world.spec, world.model
     world.hand.set_palm(world.data, rest.pos, rest.quat)
     mujoco.mj_step(model, world.data, int(round(SETTLE_TIME / model.opt.timestep)))
     world.data.time = 0.0
     dirt = None
-    if spec.dirt_count:
-        head = model.geom(f"{spec.start_holding}_head").id
+    if spec.dirt_total:
+        head = model.geom(f"{world.mop}_head").id
         dirt = DirtTracker(head_geom=head, table_geom=model.geom("table_top").id, dirt_mocap=world.dirt_mocap)
-    player = _Player(world, traj, dirt)
+    player = _Player(world, traj, dirt, per_frame)
     rig = CameraRig(model) if render else None
     n_frames = traj.frame_count(FPS)
     frames = np.empty((n_frames, height, width, 3), dtype=np.uint8) if render else None
     try:
         for k in range(n_frames):
             player.advance(k / FPS)
+            if on_frame is not None:
+                on_frame(k, world)
             if rig is None:
                 continue
             player.pose_fingers()
             if dirt is not None:
-                cleared = world.data.userdata[: spec.dirt_count] > 0.5
+                cleared = world.data.userdata[: spec.dirt_total] > 0.5
                 model.geom_rgba[world.dirt_discs[cleared], 3] = 0.0
             mujoco.mj_forward(model, world.data)
             frames[k] = rig.rgb(world.data, "demo", width, height)
     finally:
         if rig is not None:
             rig.close()
-    labels = traj.frame_labels(FPS)
-    info = {
-        "duration_s": traj.duration,
-        "frames": n_frames,
-        "speed": variation.speed,
-        "hand_scale": variation.style.scale,
-        "distractors": len(distractors),
-        **(_profile_info(profile, variation) if profile != DEFAULT_PROFILE else {}),
-        "spans": [(label, round(t0, 3), round(t1, 3)) for label, t0, t1 in traj.label_spans()],
-    }
-    return Demonstration(task, int(seed), frames, labels, _outcome(world), info)
+    return frames

@@ -1,5 +1,12 @@
 """Per-task scripts of the demonstrator: the labelled hand segments of one demonstration.
 
+A script acts on the instances it is given (:class:`Act`: the task and its chain arguments, e.g.
+``pick_pour(source=green_bottle, target=red_cup, place=blue_coaster)``); a single-task demonstration is the act
+whose arguments are the task's own roles (:func:`single_task_act`), a chain demonstration one act per task,
+played in a row from and back to one rest pose (:func:`build_chain_trajectory`). On a crowded table (facts with
+``obstacles``) carries pass over what stands in the way, pours and wipes keep clear of it and the mop goes
+back where it stood (:mod:`~robosubtask_env.demonstrator.clearance`).
+
 Each task's sequence from :data:`~robosubtask_env.subtasks.TASK_SEQUENCES` is played as movements of the
 grasp frame (see :mod:`~robosubtask_env.demonstrator.hand`): reach the object through a random via-point and
 a pre-grasp point, close the fingers (the weld attaches the object), lift, move, pour by rolling the wrist
@@ -15,10 +22,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from robosubtask_env.catalog import get_kind
-from robosubtask_env.demonstrator.trajectory import Event, HandPose, Segment, Trajectory
+from robosubtask_env.chain import ROLE_OF_ARG
+from robosubtask_env.demonstrator.clearance import HAND_DEPTH, HAND_RADIUS, Obstacles
+from robosubtask_env.demonstrator.trajectory import Event, HandPose, Segment
 from robosubtask_env.demonstrator.variation import Variation
 from robosubtask_env.placement import yaw_quat
-from robosubtask_env.subtasks import TASK_SEQUENCES
 
 #: Where the demonstrator's shoulder is (world x, y): across the table from the camera, a little to the left.
 SHOULDER_XY = np.array([1.3, 0.15])
@@ -49,23 +57,74 @@ def roll_quat(yaw: float, roll: float) -> np.ndarray:
 
 @dataclass
 class SceneFacts:
-    """What a script needs to know about the scene at the start (world positions, m)."""
+    """What a script needs to know about the scene at the start (world positions, m).
+
+    Attributes:
+        objects, markers: instance -> position; ``kinds``: object instance -> catalogue kind; ``yaws``: object
+            instance -> yaw (rad) where it stands.
+        patches: dirt patch instance -> (x, y, yaw) of its centre.
+        receiver_site: the partner's hand, for a hand-over.
+        mop: the scene's mop instance.
+        obstacles: the standing instances to keep clear of (the chain scene), ``None`` on a single-task table
+            (whose scripts stay exactly as they were); with it, cleaning puts the mop back where it stood.
+    """
 
     objects: dict[str, np.ndarray]
     markers: dict[str, np.ndarray]
-    dirt_centre: tuple[float, float, float] | None = None
+    kinds: dict[str, str] = field(default_factory=dict)
+    yaws: dict[str, float] = field(default_factory=dict)
+    patches: dict[str, tuple[float, float, float]] = field(default_factory=dict)
     receiver_site: np.ndarray | None = None
-    extra: dict[str, float] = field(default_factory=dict)
+    mop: str = "mop"
+    obstacles: Obstacles | None = None
+
+
+@dataclass(frozen=True)
+class Act:
+    """One task of a demonstration: its name and ``args`` (chain argument -> scene instance)."""
+
+    task: str
+    args: dict[str, str]
+
+
+def single_task_act(task: str) -> Act:
+    """The act of a single-task demonstration: each chain argument is the single-task spec's role."""
+    if task not in ROLE_OF_ARG:
+        raise ValueError(f"no demonstration script for task {task!r}; known: {', '.join(ROLE_OF_ARG)}")
+    return Act(task, {arg: role for role, arg in ROLE_OF_ARG[task].items()})
 
 
 class ScriptBuilder:
     """Appends segments from the hand's current pose; inserts random hesitation pauses."""
 
-    def __init__(self, start: HandPose, variation: Variation, rng: np.random.Generator) -> None:
+    def __init__(
+        self, start: HandPose, variation: Variation, rng: np.random.Generator, facts: SceneFacts
+    ) -> None:
         self.pose = start
         self.var = variation
         self.rng = rng
+        self.facts = facts
         self.segments: list[Segment] = []
+
+    def carry(
+        self,
+        end: np.ndarray,
+        vias: list[np.ndarray],
+        held: str | None = None,
+        exclude: tuple[str, ...] = (),
+    ) -> list[np.ndarray]:
+        """``vias`` of a move from the current pose to ``end``, raised over what stands in the way on a crowded
+        table (carrying ``held``, or the empty hand); unchanged on a single-task table."""
+        obstacles = self.facts.obstacles
+        if obstacles is None:
+            return vias
+        if held is None:
+            radius, depth = HAND_RADIUS, HAND_DEPTH
+        else:
+            kind = get_kind(self.facts.kinds[held])
+            radius, depth = kind.footprint_radius, kind.grasp_height
+        skip = (*exclude, *((held,) if held else ()))
+        return obstacles.carry_vias(self.pose.pos, np.asarray(end, dtype=float), vias, radius, depth, skip)
 
     def go(
         self,
@@ -109,13 +168,9 @@ def _reach_and_pick(b: ScriptBuilder, facts: SceneFacts, role: str, kind: str) -
     yaw = approach_yaw(grasp.pos)
     pre = grasp.pos - rng.uniform(0.06, 0.1) * np.array([np.cos(yaw), np.sin(yaw), 0.0])
     pre[2] += rng.uniform(0.01, 0.04)
-    b.go(
-        "reach",
-        grasp,
-        var.duration("reach", rng),
-        [b.wander(b.pose.pos, pre, (0.04, 0.12)), pre],
-        radius=radius,
-    )
+    duration = var.duration("reach", rng)  # drawn before the via-point, as always
+    vias = b.carry(pre, [b.wander(b.pose.pos, pre, (0.04, 0.12))], exclude=(role,))
+    b.go("reach", grasp, duration, [*vias, pre], radius=radius)
     pick = var.duration("pick", rng)
     b.go(
         "pick", grasp.moved(grip=1.0), 0.4 * pick, events=(Event("attach", role),), radius=radius, pause=False
@@ -130,13 +185,9 @@ def _place(b: ScriptBuilder, role: str, kind: str, spot: np.ndarray, move_label:
     height = get_kind(kind).grasp_height
     above = spot + np.array([0.0, 0.0, height + rng.uniform(0.04, 0.08)])
     quat = yaw_quat(approach_yaw(above))
-    b.go(
-        move_label,
-        HandPose(above, quat, 1.0),
-        var.duration("move", rng),
-        [b.wander(b.pose.pos, above, (0.02, 0.06))],
-        radius=radius,
-    )
+    duration = var.duration("move", rng)
+    vias = b.carry(above, [b.wander(b.pose.pos, above, (0.02, 0.06))], held=role)
+    b.go(move_label, HandPose(above, quat, 1.0), duration, vias, radius=radius)
     place = var.duration("place", rng)
     down = spot + np.array([0.0, 0.0, height + 0.001])
     b.go(
@@ -154,53 +205,90 @@ def _place(b: ScriptBuilder, role: str, kind: str, spot: np.ndarray, move_label:
 
 
 def _retract(b: ScriptBuilder, rest: HandPose) -> None:
-    b.go(
-        "retract",
-        rest,
-        b.var.duration("retract", b.rng),
-        [b.wander(b.pose.pos, rest.pos, (0.02, 0.08))],
-        pause=False,
-    )
+    duration = b.var.duration("retract", b.rng)
+    vias = b.carry(rest.pos, [b.wander(b.pose.pos, rest.pos, (0.02, 0.08))])
+    b.go("retract", rest, duration, vias, pause=False)
 
 
-def script_pick_place(b: ScriptBuilder, facts: SceneFacts, rest: HandPose) -> None:
-    _reach_and_pick(b, facts, "object", "syrup")
-    _place(b, "object", "syrup", facts.markers["place"])
+def script_pick_place(b: ScriptBuilder, facts: SceneFacts, rest: HandPose, args: dict[str, str]) -> None:
+    obj = args["object"]
+    kind = facts.kinds[obj]
+    _reach_and_pick(b, facts, obj, kind)
+    _place(b, obj, kind, facts.markers[args["target"]])
     _retract(b, rest)
 
 
-def script_pick_pour(b: ScriptBuilder, facts: SceneFacts, rest: HandPose) -> None:
+def _pour_spot(container: np.ndarray, side: float, mid: float, neck: float) -> tuple[np.ndarray, float]:
+    """The grasp-point spot (x, y) whose rolled bottle opening sits over the container's centre at the mid-pour
+    angle ``mid``, on ``side`` of the hand, and the hand's yaw there."""
+    yaw = approach_yaw(container)
+    for _ in range(3):
+        left = np.array([-np.sin(yaw), np.cos(yaw), 0.0])
+        grasp_xy = container[:2] + side * neck * np.sin(mid) * left[:2]
+        yaw = approach_yaw(grasp_xy)
+    return grasp_xy, yaw
+
+
+def _bottle_axis(grasp: np.ndarray, yaw: float, roll: float, kind_name: str) -> np.ndarray:
+    """Points along a held bottle's axis, base to opening, with its grasp point at ``grasp``."""
+    kind = get_kind(kind_name)
+    up = np.empty(3)
+    quat = roll_quat(yaw, roll)
+    # The bottle's axis is the hand frame's z axis rotated by the wrist roll about the hand's x axis.
+    w, x, y, z = quat
+    up[:] = [2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)]
+    s = np.linspace(-kind.grasp_height, kind.height - kind.grasp_height, 6)
+    return grasp + s[:, None] * up
+
+
+def _clear_pour_side(
+    b: ScriptBuilder, source: str, target: str, side: float, mid: float, neck: float, poses: tuple
+) -> float:
+    """On a crowded table, the drawn ``side`` of the pour if the bottle clears every neighbour there (upright
+    beside the container, rolled, deepest), else the other side when that one is clear."""
+    obstacles = b.facts.obstacles
+    if obstacles is None:
+        return side
+    kind = b.facts.kinds[source]
+    radius = get_kind(kind).footprint_radius
+    container = b.facts.objects[target]
+    for candidate in (side, -side):
+        grasp_xy, yaw = _pour_spot(container, candidate, mid, neck)
+        points = [
+            _bottle_axis(np.array([grasp_xy[0], grasp_xy[1], z]), yaw, candidate * roll, kind)
+            for z, roll in poses
+        ]
+        if obstacles.axis_clear(np.vstack(points), radius, (source, target)):
+            return candidate
+    return side
+
+
+def script_pick_pour(b: ScriptBuilder, facts: SceneFacts, rest: HandPose, args: dict[str, str]) -> None:
     var, rng = b.var, b.rng
-    kind = get_kind("bottle")
+    source = args["source"]
+    kind = get_kind(facts.kinds[source])
     radius = kind.grasp_width / 2
-    _reach_and_pick(b, facts, "source", "bottle")
-    cup = facts.objects["target"]
-    cup_top = cup[2] + get_kind("cup").height
+    _reach_and_pick(b, facts, source, facts.kinds[source])
+    cup = facts.objects[args["target"]]
+    cup_top = cup[2] + get_kind(facts.kinds[args["target"]]).height
     angle = float(rng.uniform(*POUR_ANGLE))
     deepest = angle + np.deg2rad(rng.uniform(5, 15))
     side = 1.0 if rng.random() < 0.5 else -1.0
     neck = kind.height - kind.grasp_height
     rim = kind.grasp_width / 2
-    # The grasp-point spot whose rolled bottle opening sits over the cup's centre (mid-pour angle).
     mid = 0.5 * (angle + deepest)
-    yaw = approach_yaw(cup)
-    for _ in range(3):
-        left = np.array([-np.sin(yaw), np.cos(yaw), 0.0])
-        grasp_xy = cup[:2] + side * neck * np.sin(mid) * left[:2]
-        yaw = approach_yaw(grasp_xy)
     # Upright beside the cup the bottle's base must clear the rim; rolled, the opening's lowest rim point.
     high = cup_top + POUR_CLEARANCE + kind.grasp_height
     low = cup_top + POUR_CLEARANCE + max(rim * np.sin(a) - neck * np.cos(a) for a in (angle, deepest))
+    checked = ((high, 0.0), (low, angle), (low, deepest))
+    side = _clear_pour_side(b, source, args["target"], side, mid, neck, checked)
+    grasp_xy, yaw = _pour_spot(cup, side, mid, neck)
     start = np.array([grasp_xy[0], grasp_xy[1], high])
     pour_pos = np.array([grasp_xy[0], grasp_xy[1], low])
     upright = yaw_quat(yaw)
-    b.go(
-        "move",
-        HandPose(start, upright, 1.0),
-        var.duration("move", rng),
-        [b.wander(b.pose.pos, start, (0.03, 0.08))],
-        radius=radius,
-    )
+    duration = var.duration("move", rng)
+    vias = b.carry(start, [b.wander(b.pose.pos, start, (0.03, 0.08))], held=source, exclude=(args["target"],))
+    b.go("move", HandPose(start, upright, 1.0), duration, vias, radius=radius)
     pour = var.duration("pour", rng)
     b.go(
         "pour", HandPose(pour_pos, roll_quat(yaw, side * angle), 1.0), 0.3 * pour, radius=radius, pause=False
@@ -213,26 +301,27 @@ def script_pick_pour(b: ScriptBuilder, facts: SceneFacts, rest: HandPose) -> Non
         pause=False,
     )
     b.go("pour", HandPose(start, upright, 1.0), 0.3 * pour, radius=radius)
-    _place(b, "source", "bottle", facts.markers["place"])
+    _place(b, source, facts.kinds[source], facts.markers[args["place"]])
     _retract(b, rest)
 
 
-def script_pick_give(b: ScriptBuilder, facts: SceneFacts, rest: HandPose) -> None:
+def script_pick_give(b: ScriptBuilder, facts: SceneFacts, rest: HandPose, args: dict[str, str]) -> None:
     var, rng = b.var, b.rng
-    kind = get_kind("box")
+    obj = args["object"]
+    kind = get_kind(facts.kinds[obj])
     radius = kind.grasp_width / 2
-    _reach_and_pick(b, facts, "object", "box")
+    _reach_and_pick(b, facts, obj, facts.kinds[obj])
     give = var.duration("give", rng)
     assert facts.receiver_site is not None
     target = facts.receiver_site + np.array([0.0, 0.0, kind.grasp_height + 0.01])
     quat = yaw_quat(approach_yaw(target))
-    vias = [b.wander(b.pose.pos, target, (0.02, 0.06))]
+    vias = b.carry(target, [b.wander(b.pose.pos, target, (0.02, 0.06))], held=obj)
     b.go(
         "give",
         HandPose(target, quat, 1.0),
         0.5 * give,
         vias,
-        events=(Event("handover", "object"),),
+        events=(Event("handover", obj),),
         radius=radius,
         pause=False,
     )
@@ -240,102 +329,3 @@ def script_pick_give(b: ScriptBuilder, facts: SceneFacts, rest: HandPose) -> Non
     back = target + np.array([0.06, 0.05, 0.03])
     b.go("give", HandPose(back, quat, 0.0), 0.3 * give, radius=radius)
     _retract(b, rest)
-
-
-def script_cleaning(b: ScriptBuilder, facts: SceneFacts, rest: HandPose) -> None:
-    var, rng = b.var, b.rng
-    kind = get_kind("mop")
-    radius = kind.grasp_width / 2
-    mop = facts.objects["mop"]
-    grasp = _grasp_pose(mop, "mop")
-    yaw = approach_yaw(grasp.pos)
-    pre = grasp.pos - rng.uniform(0.06, 0.1) * np.array([np.cos(yaw), np.sin(yaw), 0.0])
-    pre[2] += rng.uniform(0.02, 0.05)
-    reach = var.duration("reach", rng)
-    b.go(
-        "reach", grasp, 0.8 * reach, [b.wander(b.pose.pos, pre, (0.04, 0.1)), pre], radius=radius, pause=False
-    )
-    b.go(
-        "reach",
-        grasp.moved(grip=1.0),
-        0.2 * reach,
-        events=(Event("attach", "mop"),),
-        radius=radius,
-        pause=False,
-    )
-    assert facts.dirt_centre is not None
-    cx, cy, patch_yaw = facts.dirt_centre
-    rot = np.array([[np.cos(patch_yaw), -np.sin(patch_yaw)], [np.sin(patch_yaw), np.cos(patch_yaw)]])
-    height = kind.grasp_height - 0.004  # press the head lightly onto the table
-
-    def spot(px: float, py: float) -> np.ndarray:
-        xy = np.array([cx, cy]) + rot @ np.array([px, py])
-        return np.array([xy[0], xy[1], height])
-
-    strokes = int(rng.integers(3, 6))
-    rows = (-0.045, 0.045) if rng.random() < 0.5 else (0.045, -0.045)
-    reach_x = float(rng.uniform(0.07, 0.085))
-    path = []
-    x_sign = 1.0 if rng.random() < 0.5 else -1.0
-    for k in range(strokes):
-        row = rows[k % 2]
-        path.append(spot(-x_sign * reach_x, row))
-        path.append(spot(x_sign * reach_x, row))
-        x_sign = -x_sign
-    wipe = var.duration("wipe", rng)
-    hold_quat = grasp.quat
-    first = path[0]
-    lifted = first + np.array([0.0, 0.0, 0.03])
-    b.go(
-        "wipe",
-        HandPose(lifted, hold_quat, 1.0),
-        0.2 * wipe,
-        [b.wander(b.pose.pos, lifted, (0.02, 0.04))],
-        radius=radius,
-        pause=False,
-    )
-    b.go("wipe", HandPose(first, hold_quat, 1.0), 0.1 * wipe, radius=radius, pause=False)
-    stroke_time = 0.7 * wipe / (len(path) - 1)
-    for k, point in enumerate(path[1:], start=1):
-        last = k == len(path) - 1
-        events = (Event("release", "mop"),) if last else ()
-        end = point.copy()
-        if last:
-            end[2] = kind.grasp_height + 0.002
-        b.go("wipe", HandPose(end, hold_quat, 1.0), stroke_time, events=events, radius=radius, pause=False)
-    b.go("retract", HandPose(b.pose.pos, hold_quat, 0.0), 0.5, radius=radius, pause=False)
-    _retract(b, rest)
-
-
-SCRIPTS = {
-    "pick_place": script_pick_place,
-    "pick_pour": script_pick_pour,
-    "pick_give": script_pick_give,
-    "cleaning": script_cleaning,
-}
-
-
-def build_trajectory(
-    task: str, facts: SceneFacts, variation: Variation, rng: np.random.Generator
-) -> tuple[Trajectory, HandPose]:
-    """The labelled trajectory of one demonstration of ``task`` and the rest pose it starts from.
-
-    Raises:
-        ValueError: for an unknown task.
-    """
-    if task not in SCRIPTS:
-        raise ValueError(f"no demonstration script for task {task!r}; known: {', '.join(SCRIPTS)}")
-    rest = rest_pose(rng)
-    builder = ScriptBuilder(rest, variation, rng)
-    builder.go("reach", rest, float(rng.uniform(0.2, 0.5)), pause=False)  # the hand is still, then starts
-    SCRIPTS[task](builder, facts, rest)
-    traj = Trajectory(builder.segments)
-    labels = [span[0] for span in traj.label_spans()]
-    if tuple(labels) != TASK_SEQUENCES[task]:
-        raise AssertionError(f"script of {task} produced {labels}, expected {TASK_SEQUENCES[task]}")
-    if traj.duration > MAX_DURATION:
-        scale = (MAX_DURATION - 0.05) / traj.duration
-        for seg in traj.segments:
-            seg.duration *= scale
-        traj = Trajectory(traj.segments)
-    return traj, rest

@@ -18,7 +18,7 @@ import numpy as np
 from robosubtask_env.catalog import get_kind
 from robosubtask_env.demonstrator.hand import PALM_BODY, HandPoser, add_demo_hand
 from robosubtask_env.demonstrator.variation import Distractor, Variation
-from robosubtask_env.placement import dirt_positions, particle_positions, set_free_pose, yaw_quat
+from robosubtask_env.placement import apply_layout, yaw_quat
 from robosubtask_env.scene import TaskIds, compose_scene
 from robosubtask_env.task import Layout, TaskSpec
 
@@ -101,6 +101,7 @@ class DemoWorld(TaskIds):
     hand: HandPoser
     welds: dict[str, int] = field(default_factory=dict)
     dirt_discs: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    mop: str | None = None
 
     @classmethod
     def create(cls, spec: TaskSpec, model: mujoco.MjModel, variation: Variation) -> DemoWorld:
@@ -112,35 +113,16 @@ class DemoWorld(TaskIds):
             welds={role: model.equality(weld_name(role)).id for role in spec.objects},
             **TaskIds.resolve(model, spec),
         )
-        if spec.dirt_count:
-            world.dirt_discs = np.array([model.geom(f"dirt{i}_disc").id for i in range(spec.dirt_count)])
+        spots = [f"{p.prefix}{i}_disc" for p in spec.dirt_sets() for i in range(p.count)]
+        if spots:
+            world.dirt_discs = np.array([model.geom(name).id for name in spots])
+        mops = [role for role, kind in spec.objects.items() if get_kind(kind).base_kind == "mop"]
+        world.mop = mops[0] if mops else None
         return world
 
     def apply_layout(self, layout: Layout, extra: dict[str, tuple[float, float, float]], rng) -> None:
         """Write the layout (plus ``extra`` poses for roles the task holds at reset, e.g. the mop)."""
-        spec, data = self.spec, self.data
-        poses = {**layout.poses, **extra}
-        for role, (x, y, yaw) in poses.items():
-            if role in self.free_qpos:
-                set_free_pose(data, self.free_qpos[role], np.array([x, y, 0.002]), yaw_quat(yaw))
-            elif role in self.markers:
-                data.mocap_pos[self.markers[role]] = [x, y, 0.0]
-        if spec.particles:
-            shape = get_kind(spec.objects["source"]).container
-            x, y, yaw = poses["source"]
-            local = particle_positions(spec.particles, shape.radius, shape.floor, rng)
-            rot = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1.0]])
-            for body, pos in zip(self.particles, local @ rot.T + np.array([x, y, 0.002])):
-                adr = int(self.model.jnt_qposadr[self.model.body_jntadr[body]])
-                set_free_pose(data, adr, pos, np.array([1.0, 0, 0, 0]))
-        if spec.dirt_count:
-            data.mocap_pos[self.dirt_mocap, :2] = dirt_positions(poses["dirt"], spec.dirt_count, rng)
-            data.mocap_pos[self.dirt_mocap, 2] = 0.0
-            data.userdata[: spec.dirt_count] = 0.0
-        if layout.hand is not None:
-            data.mocap_pos[self.hand_mocap] = layout.hand
-            data.mocap_quat[self.hand_mocap] = [0.0, 0.0, 0.0, 1.0]
-        mujoco.mj_forward(self.model, data)
+        apply_layout(self.model, self.data, self, Layout({**layout.poses, **extra}, layout.hand), rng)
 
     def object_pos(self, role: str) -> np.ndarray:
         return self.data.xpos[self.bodies[role]].copy()
