@@ -153,6 +153,8 @@ def register(subparsers: Any) -> None:
     demo.add_argument("--seeds", type=int, default=3, help="videos per length (seeds 0..SEEDS-1)")
     demo.add_argument("--width", type=int, default=160)
     demo.add_argument("--height", type=int, default=120)
+    demo.add_argument("--variation", default="default", help="variation profile: default, heldout or a file")
+    demo.add_argument("--sim-only", action="store_true", help="no rendered run (the outcome sweep alone)")
     demo.add_argument("--json", type=Path, default=None, help="write the rows here")
     demo.set_defaults(func=run_bench_demo)
 
@@ -298,17 +300,22 @@ def run_bench_demo(args: argparse.Namespace) -> int:
 
     import numpy as np
 
+    from robosubtask_env.demonstrator import load_variation_profile
     from robosubtask_env.demonstrator.chain_demo import record_chain_demonstration
 
     if args.seeds < 1:
         raise ValueError("--seeds must be >= 1")
+    profile = load_variation_profile(args.variation)
     rows = []
     for length in args.chains:
         for seed in range(args.seeds):
             t0 = time.process_time()
-            sim = record_chain_demonstration(length, seed, args.width, args.height, render=False)
+            sim = record_chain_demonstration(
+                length, seed, args.width, args.height, render=False, profile=profile
+            )
             t1 = time.process_time()
-            record_chain_demonstration(length, seed, args.width, args.height, render=True)
+            if not args.sim_only:
+                record_chain_demonstration(length, seed, args.width, args.height, profile=profile)
             t2 = time.process_time()
             rows.append(
                 {
@@ -318,7 +325,7 @@ def run_bench_demo(args: argparse.Namespace) -> int:
                     "frames": len(sim.labels),
                     "video_s": round(len(sim.labels) / 30.0, 1),
                     "sim_cpu_s": round(t1 - t0, 2),
-                    "rendered_cpu_s": round(t2 - t1, 2),
+                    "rendered_cpu_s": None if args.sim_only else round(t2 - t1, 2),
                     "success": bool(sim.outcome["success"]),
                 }
             )
@@ -328,15 +335,18 @@ def run_bench_demo(args: argparse.Namespace) -> int:
     for r in rows:
         print(
             f"{r['length']:>6}{r['seed']:>5}{r['frames']:>8}{r['video_s']:>9.1f}{r['sim_cpu_s']:>11.2f}"
-            f"{r['rendered_cpu_s']:>16.2f}  {r['success']}"
+            f"{'-' if r['rendered_cpu_s'] is None else r['rendered_cpu_s']:>16}  {r['success']}"
         )
     for length in args.chains:
         mine = [r for r in rows if r["length"] == length]
+        rendered = (
+            "" if args.sim_only else f"{np.median([r['rendered_cpu_s'] for r in mine]):.2f} CPU s rendered, "
+        )
         print(
-            f"length {length}: median {np.median([r['rendered_cpu_s'] for r in mine]):.2f} CPU s rendered, "
-            f"{np.median([r['sim_cpu_s'] for r in mine]):.2f} simulated only, "
+            f"length {length}: median {rendered}{np.median([r['sim_cpu_s'] for r in mine]):.2f} simulated only, "
             f"{sum(r['success'] for r in mine)}/{len(mine)} achieved without side effects"
         )
     if args.json is not None:
-        args.json.write_text(json.dumps({"size": f"{args.width}x{args.height}", "rows": rows}, indent=1))
+        summary = {"size": f"{args.width}x{args.height}", "variation": profile.name, "rows": rows}
+        args.json.write_text(json.dumps(summary, indent=1))
     return 0

@@ -57,6 +57,9 @@ from robosubtask_env.tasks.pick_pour import POUR_MAX_SPILLED, POUR_MIN_IN_TARGET
 CHAIN_SALT = 0xC4A1
 #: A patch's footprint for the distractor sampler (m): its spots and the mop head's strokes around them.
 PATCH_FOOTPRINT = 0.12
+#: Distractor colours of a chain demonstration: greys, no hue of any instance (the grounding of issue 21 tells
+#: instances apart by colour; the single-task palette has a green, a blue, a pink and a white like theirs).
+DISTRACTOR_GREYS = np.array([[0.2, 0.2, 0.25], [0.45, 0.45, 0.47], [0.32, 0.3, 0.3]])
 
 
 @dataclass
@@ -167,7 +170,7 @@ def record_chain_demonstration(
     ]
     if layout.hand is not None:
         occupied.append((layout.hand[0], layout.hand[1], 0.1))
-    distractors = sample_distractors(variation.distractor_count, occupied, rng)
+    distractors = sample_distractors(variation.distractor_count, occupied, rng, colours=DISTRACTOR_GREYS)
     model = build_demo_model(spec, variation, distractors, np.array([0.86, 0.1, 0.1]), FPS)
     model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
     world = DemoWorld.create(spec, model, variation)

@@ -198,9 +198,14 @@ def sample_variation(rng: np.random.Generator, profile: VariationProfile = DEFAU
 
 
 def sample_distractors(
-    count: int, occupied: list[tuple[float, float, float]], rng: np.random.Generator, max_tries: int = 200
+    count: int,
+    occupied: list[tuple[float, float, float]],
+    rng: np.random.Generator,
+    max_tries: int = 200,
+    colours: np.ndarray = DISTRACTOR_COLOURS,
 ) -> list[Distractor]:
-    """Up to ``count`` distractors on free table spots, keeping ``radius + 0.08`` m from each (x, y, radius)."""
+    """Up to ``count`` distractors on free table spots, keeping ``radius + 0.08`` m from each (x, y, radius),
+    each coloured from ``colours`` (RGB rows)."""
     out: list[Distractor] = []
     taken = list(occupied)
     for _ in range(count):
@@ -213,7 +218,7 @@ def sample_distractors(
             )
             r = float(np.hypot(half[0], half[1]))
             if all(np.hypot(x - ox, y - oy) >= r + orad + 0.08 for ox, oy, orad in taken):
-                colour = DISTRACTOR_COLOURS[rng.integers(len(DISTRACTOR_COLOURS))]
+                colour = colours[rng.integers(len(colours))]
                 out.append(
                     Distractor(
                         shape="box" if rng.random() < 0.5 else "cylinder",
