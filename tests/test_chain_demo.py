@@ -169,3 +169,23 @@ def test_a_chain_file_naming_an_unknown_instance_is_refused(tmp_path):
     path.write_text("{not json")
     with pytest.raises(ValueError, match="not valid JSON"):
         read_chain_file(path, CHAIN_SCENE)
+
+
+def test_bench_demo_prints_a_row_per_video_and_writes_them(tmp_path, capsys):
+    out = tmp_path / "bench.json"
+    args = [
+        "bench-demo",
+        "--chains",
+        "1",
+        "--seeds",
+        "1",
+        "--sim-only",
+        "--width",
+        str(W),
+        "--height",
+        str(H),
+    ]
+    assert main([*args, "--json", str(out)]) == 0
+    assert "1/1 achieved without side effects" in capsys.readouterr().out
+    (row,) = json.loads(out.read_text())["rows"]
+    assert row["length"] == 1 and row["frames"] > 90 and row["success"] and row["rendered_cpu_s"] is None

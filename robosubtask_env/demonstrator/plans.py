@@ -156,7 +156,8 @@ def rest_pose(rng: np.random.Generator) -> HandPose:
     return HandPose(pos, yaw_quat(approach_yaw(pos[:2] - np.array([0.3, 0.0])) + rng.normal(0, 0.1)), 0.15)
 
 
-def _grasp_pose(base: np.ndarray, kind: str, grip: float = 0.0) -> HandPose:
+def grasp_pose(base: np.ndarray, kind: str, grip: float = 0.0) -> HandPose:
+    """The hand at an object's grasp point (``base``: where it stands), turned along the reach."""
     point = base + np.array([0.0, 0.0, get_kind(kind).grasp_height])
     return HandPose(point, yaw_quat(approach_yaw(point)), grip)
 
@@ -164,7 +165,7 @@ def _grasp_pose(base: np.ndarray, kind: str, grip: float = 0.0) -> HandPose:
 def _reach_and_pick(b: ScriptBuilder, facts: SceneFacts, role: str, kind: str) -> None:
     var, rng = b.var, b.rng
     radius = get_kind(kind).grasp_width / 2
-    grasp = _grasp_pose(facts.objects[role], kind)
+    grasp = grasp_pose(facts.objects[role], kind)
     yaw = approach_yaw(grasp.pos)
     pre = grasp.pos - rng.uniform(0.06, 0.1) * np.array([np.cos(yaw), np.sin(yaw), 0.0])
     pre[2] += rng.uniform(0.01, 0.04)
@@ -204,7 +205,8 @@ def _place(b: ScriptBuilder, role: str, kind: str, spot: np.ndarray, move_label:
     b.go("place", HandPose(back, quat, 0.0), 0.3 * place, radius=radius)
 
 
-def _retract(b: ScriptBuilder, rest: HandPose) -> None:
+def retract_to(b: ScriptBuilder, rest: HandPose) -> None:
+    """Back to the rest pose through a random via-point (over what stands in the way on a crowded table)."""
     duration = b.var.duration("retract", b.rng)
     vias = b.carry(rest.pos, [b.wander(b.pose.pos, rest.pos, (0.02, 0.08))])
     b.go("retract", rest, duration, vias, pause=False)
@@ -215,7 +217,7 @@ def script_pick_place(b: ScriptBuilder, facts: SceneFacts, rest: HandPose, args:
     kind = facts.kinds[obj]
     _reach_and_pick(b, facts, obj, kind)
     _place(b, obj, kind, facts.markers[args["target"]])
-    _retract(b, rest)
+    retract_to(b, rest)
 
 
 def _pour_spot(container: np.ndarray, side: float, mid: float, neck: float) -> tuple[np.ndarray, float]:
@@ -302,7 +304,7 @@ def script_pick_pour(b: ScriptBuilder, facts: SceneFacts, rest: HandPose, args: 
     )
     b.go("pour", HandPose(start, upright, 1.0), 0.3 * pour, radius=radius)
     _place(b, source, facts.kinds[source], facts.markers[args["place"]])
-    _retract(b, rest)
+    retract_to(b, rest)
 
 
 def script_pick_give(b: ScriptBuilder, facts: SceneFacts, rest: HandPose, args: dict[str, str]) -> None:
@@ -328,4 +330,4 @@ def script_pick_give(b: ScriptBuilder, facts: SceneFacts, rest: HandPose, args: 
     b.go("give", HandPose(target, quat, 0.0), 0.2 * give, radius=radius, pause=False)
     back = target + np.array([0.06, 0.05, 0.03])
     b.go("give", HandPose(back, quat, 0.0), 0.3 * give, radius=radius)
-    _retract(b, rest)
+    retract_to(b, rest)

@@ -16,9 +16,9 @@ from robosubtask_env.demonstrator.plans import (
     HandPose,
     SceneFacts,
     ScriptBuilder,
-    _grasp_pose,
-    _retract,
     approach_yaw,
+    grasp_pose,
+    retract_to,
 )
 from robosubtask_env.demonstrator.trajectory import Event
 from robosubtask_env.placement import yaw_quat
@@ -40,7 +40,7 @@ def script_cleaning(b: ScriptBuilder, facts: SceneFacts, rest: HandPose, args: d
     kind = get_kind(facts.kinds[name])
     radius = kind.grasp_width / 2
     mop = facts.objects[name]
-    grasp = _grasp_pose(mop, facts.kinds[name])
+    grasp = grasp_pose(mop, facts.kinds[name])
     yaw = approach_yaw(grasp.pos)
     pre = grasp.pos - rng.uniform(0.06, 0.1) * np.array([np.cos(yaw), np.sin(yaw), 0.0])
     pre[2] += rng.uniform(0.02, 0.05)
@@ -100,7 +100,7 @@ def script_cleaning(b: ScriptBuilder, facts: SceneFacts, rest: HandPose, args: d
         _put_back(b, facts, grasp, radius)
     else:
         b.go("retract", HandPose(b.pose.pos, hold_quat, 0.0), 0.5, radius=radius, pause=False)
-    _retract(b, rest)
+    retract_to(b, rest)
 
 
 def _put_back(b: ScriptBuilder, facts: SceneFacts, grasp: HandPose, radius: float) -> None:
