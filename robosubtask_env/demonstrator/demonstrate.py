@@ -233,12 +233,12 @@ def record_demonstration(
 
 
 def demo_info(
-    traj: Trajectory, variation: Variation, distractors: int, profile: VariationProfile
+    traj: Trajectory, variation: Variation, distractors: int, profile: VariationProfile, fps: float = FPS
 ) -> dict[str, object]:
     """What a demonstration's meta file says of its timing and variation."""
     return {
         "duration_s": traj.duration,
-        "frames": traj.frame_count(FPS),
+        "frames": traj.frame_count(fps),
         "speed": variation.speed,
         "hand_scale": variation.style.scale,
         "distractors": distractors,
@@ -279,9 +279,11 @@ def play(
     render: bool,
     on_frame: FrameHook | None = None,
     per_frame: bool = False,
+    fps: float = FPS,
 ) -> np.ndarray | None:
     """Settle the scene with the hand at ``rest``, then step it along ``traj`` and render the ``demo`` camera
-    once per frame at :data:`FPS` ((T, H, W, 3) uint8, ``None`` without rendering).
+    once per frame at ``fps`` ((T, H, W, 3) uint8, ``None`` without rendering; the model's timestep must divide
+    a frame, :func:`~robosubtask_env.demonstrator.world.build_demo_model`).
 
     ``per_frame``: evaluate the trajectory once per video frame and interpolate the palm linearly between
     (quaternions normalised) at the physics steps inside it, instead of at every step; within a 33 ms frame
@@ -297,11 +299,11 @@ def play(
         dirt = DirtTracker(head_geom=head, table_geom=model.geom("table_top").id, dirt_mocap=world.dirt_mocap)
     player = _Player(world, traj, dirt, per_frame)
     rig = CameraRig(model) if render else None
-    n_frames = traj.frame_count(FPS)
+    n_frames = traj.frame_count(fps)
     frames = np.empty((n_frames, height, width, 3), dtype=np.uint8) if render else None
     try:
         for k in range(n_frames):
-            player.advance(k / FPS)
+            player.advance(k / fps)
             if on_frame is not None:
                 on_frame(k, world)
             if rig is None:
