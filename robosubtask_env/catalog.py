@@ -39,6 +39,8 @@ class ObjectKind:
             ``"side"`` (tool horizontal, pointing at the object: the bottle, whose mouth must stay free for a
             pour, which is then a roll of the wrist about the tool axis). ``""`` for objects no task grasps.
         family: the kind it is a colour variant of (``"bottle"`` for ``"teal_bottle"``); ``""``: itself.
+        colour_top: height of the top of the part in the main colour when that is not the object's top (the
+            mop's blue head, below its pale handle), m; ``None``: the object's top (``height``).
     """
 
     kind: str
@@ -51,6 +53,12 @@ class ObjectKind:
     container: ContainerShape | None = None
     grasp: str = "top"
     family: str = ""
+    colour_top: float | None = None
+
+    @property
+    def seen_top(self) -> float:
+        """Height above its base of the top of what a camera sees in the object's main colour, m."""
+        return self.height if self.colour_top is None else self.colour_top
 
     @property
     def base_kind(self) -> str:
@@ -140,6 +148,7 @@ CATALOG: dict[str, ObjectKind] = {
         grasp_width=2 * MOP_SHAPE.handle_radius,
         build=lambda parent, name: add_mop(parent, name, MOP_SHAPE),
         rgba=(0.15, 0.45, 0.85, 1.0),
+        colour_top=2 * MOP_SHAPE.head_half[2],
     ),
 }
 

@@ -152,7 +152,7 @@ class SegmentationDetector:
     """Object detector on the rendered segmentation buffer (the stand-in for YOLOv8-n, see module docstring).
 
     Roles: the task's free objects and markers, ``hand`` (the human hand, if any) and ``dirt0`` ...
-    (each dirt spot on its own).
+    (each dirt spot on its own; in a scene of several patches ``dirt_left0`` ..., ``dirt_right0`` ...).
     """
 
     def __init__(self, model: mujoco.MjModel, index: SceneIndex) -> None:
@@ -165,8 +165,9 @@ class SegmentationDetector:
             self.heights[role] = top_height(model, index.geoms[role])
         for role in index.markers:
             self._add(role, _body_geoms(model, model.body(role).id))
-        for i in range(spec.dirt_count):
-            self._add(f"dirt{i}", _body_geoms(model, model.body(f"dirt{i}").id))
+        for patch in spec.dirt_sets():  # spot i of patch P is role ``{P}{i}`` (``dirt3``, ``dirt_left3``)
+            for i in range(patch.count):
+                self._add(f"{patch.role}{i}", _body_geoms(model, model.body(f"{patch.prefix}{i}").id))
         if index.hand_mocap >= 0:
             self._add("hand", _body_geoms(model, model.body("human_hand").id))
 

@@ -16,14 +16,19 @@ frame (HSV image, measured depth, camera pose from kinematics):
    is not far smaller than its footprint; a class keeps at most as many boxes as the task has objects of it;
    dirt components the size of two spots are split with k-means.
 
+The classes come from the catalogue and the scene's spec (:mod:`skills.detector_classes`): in the chain scene
+the two bottles are two classes by hue (green, teal), the coloured coasters are flat classes of their own colour
+(flat pixels near the marker's hue), the standing mop is found by its blue head (the catalogue's ``colour_top``),
+and the hand threshold rises above the mop's handle. A scene naming instances keeps every candidate of a class:
+parts of one object are joined by their world positions, and more candidates than the scene has objects of the
+class is an :class:`AmbiguousDetection`.
+
 It never reads the simulator's segmentation. Its cost on a 128 x 128 frame is a few milliseconds
 (``robosubtask bench-perception``).
 """
 
 from __future__ import annotations
 
-import colorsys
-from collections import Counter
 from dataclasses import dataclass
 
 import cv2
@@ -32,18 +37,24 @@ from numpy.typing import NDArray
 
 from robosubtask_env.catalog import get_kind
 from robosubtask_env.task import TaskSpec
+from skills.detector_classes import (
+    AmbiguousDetection,
+    KindAppearance,
+    SceneClasses,
+    hsv_of,
+    hue_distance,
+)
 from skills.perception import Detection, Frame, locate_in_frame
 
-__all__ = ["Blob", "ColourDepthDetector", "KindAppearance"]
+__all__ = ["AmbiguousDetection", "Blob", "ColourDepthDetector", "KindAppearance"]
 
 #: The table top's height in the world (m): the fixed set-up (the arm's base sits on it).
 TABLE_Z = 0.0
 #: Pixels higher than this above the table are raised (m), lower than ON_TABLE on it (markers are 1.6 mm).
 RAISED = 0.008
 ON_TABLE = 0.005
-#: Hue tolerance (OpenCV hue units, 0-180) and the part of the catalogue colour's saturation a pixel needs.
+#: Hue tolerance (OpenCV hue units, 0-180).
 HUE_TOL = 18.0
-SAT_FRACTION = 0.4
 #: An object's measured top must be within this of its nominal height (m).
 TOP_TOL = 0.02
 #: A component clear of the image border must cover at least this part of the area its kind's footprint
@@ -55,9 +66,6 @@ BORDER = 1
 FINGER_ROWS = 0.08
 #: Percentile of a component's heights taken as its top (robust to a few stray pixels).
 TOP_PERCENTILE = 95.0
-#: Nothing on the table stands this high (the tallest catalogue object on the table is 0.156 m); the human's
-#: hand is held out above it.
-HAND_ELEVATION = 0.17
 #: The place disc: saturation below WHITE_SAT and below WHITE_SAT_RATIO times the table's median
 #: saturation, brightness at least the table's median minus WHITE_BELOW_TABLE (0-255).
 WHITE_SAT = 7
@@ -78,41 +86,19 @@ MAX_MERGED_SPOTS = 2
 DIRT_MIN_PIXELS = 5
 #: Catalogue colours of what is not a catalogue object: the place disc, dirt (RGB).
 DIRT_RGB = (0.35, 0.22, 0.1)
-
-
-def _hsv_of(rgb: tuple[float, ...]) -> tuple[float, float]:
-    """OpenCV hue (0-180) and saturation (0-255) of an RGB colour in [0, 1]."""
-    h, s, _ = colorsys.rgb_to_hsv(*rgb[:3])
-    return 180.0 * h, 255.0 * s
-
-
-def _hue_distance(h: NDArray, centre: float) -> NDArray:
-    d = np.abs(h - centre)
-    return np.minimum(d, 180.0 - d)
-
-
-@dataclass(frozen=True)
-class KindAppearance:
-    """What the detector knows of a catalogue kind: its hue, saturation and nominal top height (m)."""
-
-    kind: str
-    hue: float
-    min_sat: float
-    top: float | None  # None: no height or size check (a tool held in the gripper)
-    radius: float
-
-    @staticmethod
-    def of(kind: str, held: bool = False) -> KindAppearance:
-        entry = get_kind(kind)
-        hue, sat = _hsv_of(entry.rgba)
-        return KindAppearance(
-            kind, hue, SAT_FRACTION * sat, None if held else entry.height, entry.footprint_radius
-        )
+#: A scene naming instances: components of one class whose median points lie closer than this many footprint
+#: radii (world x-y) are parts of one object (a mop head cut in two by its handle, a bottle by a finger);
+#: distinct objects stand at least two radii plus the layout clearance apart.
+SAME_OBJECT_RADII = 1.0
+#: A scene naming instances (many objects standing near the patches): a dirt component within this many pixels
+#: of raised pixels is an object's shadow or dark edge, not a spot.
+DIRT_CLEAR_PX = 2
 
 
 @dataclass(frozen=True)
 class Blob:
-    """One detected component: its class (a kind, ``place``, ``dirt`` or ``hand``), mask and box."""
+    """One detected component: its class (a kind, ``place``, a disc colour, ``dirt`` or ``hand``), mask and
+    box."""
 
     cls: str
     mask: NDArray[np.bool_]
@@ -121,58 +107,63 @@ class Blob:
 
 
 class ColourDepthDetector:
-    """Classes of one task: its object kinds, ``place`` and ``dirt`` markers, ``hand``; see module docstring.
+    """Classes of one scene (:class:`~skills.detector_classes.SceneClasses`: its object kinds, white and
+    coloured discs, dirt, the hand); see the module docstring.
 
     Args:
-        spec: the task (which kinds are on the table, which markers, whether a hand takes part).
+        spec: the scene (which kinds are on the table, which markers, whether a hand takes part).
+        instances: keep every candidate of a class and report ambiguities (default: when the scene names
+            instances, see :mod:`skills.detector_classes`).
     """
 
-    def __init__(self, spec: TaskSpec) -> None:
-        self.role_class: dict[str, str] = {}
-        #: Nominal heights (catalogue) of the roles that are objects: the base is that far below the top.
-        self.heights = {role: get_kind(kind).height for role, kind in spec.objects.items()}
-        self.kinds: list[KindAppearance] = []
-        #: How many objects of each class the task has: a frame shows at most that many (the largest ones).
-        self.counts: Counter[str] = Counter(spec.objects.values())
-        for role, kind in spec.objects.items():
-            self.role_class[role] = kind
-            if all(k.kind != kind for k in self.kinds):
-                self.kinds.append(KindAppearance.of(kind, held=role == spec.start_holding))
-        self.markers = [m for m in spec.markers if m != "dirt"]
-        self._place_radius = max((spec.markers[m] for m in self.markers), default=0.0)
-        for marker in self.markers:
-            self.role_class[marker] = "place"
-        self.dirt = bool(spec.dirt_count)
-        self.hand = spec.hand_region is not None
-        if self.hand:
-            self.role_class["hand"] = "hand"
-        self._dirt_hue, _ = _hsv_of(DIRT_RGB)
+    def __init__(self, spec: TaskSpec, instances: bool | None = None) -> None:
+        self.scene = SceneClasses.of(spec, instances)
+        self.role_class = self.scene.role_class
+        #: Seen top heights (catalogue) of the roles that are objects: the base is that far below the top.
+        self.heights = self.scene.heights
+        self.kinds: list[KindAppearance] = self.scene.kinds
+        #: How many objects of each class the scene has: a single-task frame shows at most that many (the largest
+        #: ones); more in a scene naming instances is an ambiguity.
+        self.counts = self.scene.counts
+        self.instances = self.scene.instances
+        self.markers = self.scene.white
+        self._place_radius = self.scene.place_radius
+        self.dirt = self.scene.dirt
+        self.hand = self.scene.hand
+        self._dirt_hue, _ = hsv_of(DIRT_RGB)
         self._rays: tuple | None = None  # per-pixel ray directions of the last intrinsics
+        self._elev: NDArray = np.zeros((0, 0))
 
     @property
     def classes(self) -> list[str]:
-        out = [k.kind for k in self.kinds] + (["place"] if self.markers else [])
-        return out + (["dirt"] if self.dirt else []) + (["hand"] if self.hand else [])
+        return self.scene.names
 
     def class_of(self, role: str) -> str:
-        if role.startswith("dirt") and self.dirt:
-            return "dirt"
-        if role not in self.role_class:
-            raise ValueError(f"unknown role {role!r}; known: {', '.join(self.role_class)}")
-        return self.role_class[role]
+        return self.scene.class_of(role)
 
     # ------------------------------------------------------------------------------------------ per frame
-    def elevation(self, depth: NDArray, cam_pos: NDArray, cam_rot: NDArray, intr) -> NDArray[np.float64]:
-        """Height above the table of every pixel (NaN where the depth is invalid)."""
+    def _lift(self, depth: NDArray, cam_pos: NDArray, cam_rot: NDArray, intr, axes: tuple[int, ...]):
+        """World coordinates ``axes`` (0 x, 1 y, 2 z) of every pixel (NaN where the depth is invalid)."""
         if self._rays is None or self._rays[0] != intr:
             v, u = np.mgrid[0 : intr.height, 0 : intr.width]
             self._rays = (intr, (u - intr.cx) / intr.fx, -(v - intr.cy) / intr.fy)
         _, x, y = self._rays
         d = depth.astype(float)
-        # World z of the camera-frame point d * (x, y, -1): row 2 of the rotation times it.
-        z = cam_pos[2] - TABLE_Z + d * (cam_rot[2, 0] * x + cam_rot[2, 1] * y - cam_rot[2, 2])
-        z[d <= 0] = np.nan
-        return z
+        out = []
+        for a in axes:
+            # World coordinate a of the camera-frame point d * (x, y, -1): row a of the rotation times it.
+            w = (
+                cam_pos[a]
+                - (TABLE_Z if a == 2 else 0.0)
+                + d * (cam_rot[a, 0] * x + cam_rot[a, 1] * y - cam_rot[a, 2])
+            )
+            w[d <= 0] = np.nan
+            out.append(w)
+        return out
+
+    def elevation(self, depth: NDArray, cam_pos: NDArray, cam_rot: NDArray, intr) -> NDArray[np.float64]:
+        """Height above the table of every pixel (NaN where the depth is invalid)."""
+        return self._lift(depth, cam_pos, cam_rot, intr, (2,))[0]
 
     def detect_all(self, frame) -> list[Blob]:
         """Every component of every class in ``frame`` (a :class:`~skills.perception.Frame` with ``rgb``)."""
@@ -180,26 +171,44 @@ class ColourDepthDetector:
             raise ValueError("the colour detector needs a frame with an RGB image")
         hsv = cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2HSV)
         hue, sat, val = (hsv[..., i].astype(float) for i in range(3))
-        elev = self.elevation(frame.depth, frame.cam_pos, frame.cam_rot, frame.intrinsics)
+        if self.instances:
+            wx, wy, elev = self._lift(frame.depth, frame.cam_pos, frame.cam_rot, frame.intrinsics, (0, 1, 2))
+        else:
+            elev = self.elevation(frame.depth, frame.cam_pos, frame.cam_rot, frame.intrinsics)
         with np.errstate(invalid="ignore"):
             raised, flat = elev > RAISED, np.abs(elev) < ON_TABLE
             # On the table or unmeasured (a marker next to a raised edge loses pixels to the stereo shadow).
             low = flat | np.isnan(elev)
+            above_hand = elev > self.scene.hand_elevation
+        self._elev = elev  # the last frame's heights, for detect's tie-breaks
         blobs: list[Blob] = []
+        kept: list[tuple[Blob, KindAppearance]] = []
         if self.kinds:
-            dist = np.stack([_hue_distance(hue, k.hue) for k in self.kinds])
+            dist = np.stack([hue_distance(hue, k.hue) for k in self.kinds])
             nearest = np.argmin(dist, axis=0)
             for i, kind in enumerate(self.kinds):
-                mask = raised & (nearest == i) & (dist[i] <= HUE_TOL) & (sat >= kind.min_sat)
+                # A scene naming instances does not split pixels by the nearest hue (a brightly lit orange syrup
+                # bottle reads nearly as yellow as the bowl): components of every kind near in hue are kept, and
+                # the nominal height, then the median hue decide between overlapping ones.
+                mask = raised & (dist[i] <= HUE_TOL) & (sat >= kind.min_sat)
+                if not self.instances:
+                    mask &= nearest == i
                 if self.hand:
-                    mask &= ~(elev > HAND_ELEVATION)
+                    mask &= ~above_hand
                 found = self._components(mask, kind.kind, MIN_PIXELS)
+                if self.instances:
+                    found = self._merge_parts(found, wx, wy, kind.radius)
                 found = [
                     b
                     for b in found
                     if self._fits(b, elev, kind, frame.intrinsics) and self._big_enough(b, frame, kind.radius)
                 ]
-                blobs += found[: self.counts[kind.kind]]
+                if self.instances:
+                    kept += [(b, kind) for b in found]
+                else:
+                    blobs += found[: self.counts[kind.kind]]
+            if self.instances:
+                blobs += self._one_per_family(self._by_hue(kept, hue, elev), wx, wy)
         if self.markers and flat.any():
             table_s, table_v = float(np.median(sat[flat])), float(np.median(val[flat]))
             white = (
@@ -209,28 +218,70 @@ class ColourDepthDetector:
             found = [
                 b for b in found if self._on_table(b, elev) and self._big_enough(b, frame, self._place_radius)
             ]
-            blobs += found[: len(self.markers)]
+            blobs += found if self.instances else found[: len(self.markers)]
+        if self.scene.discs:
+            # Flat pixels (measured: a standing object's unmeasured edge is no disc) whose hue is nearest the
+            # disc's among the discs' and the objects' hues (the mop's blue head lies 15 hue units from the blue
+            # coaster's).
+            hues = [d.hue for d in self.scene.discs] + [k.hue for k in self.kinds]
+            dist = np.stack([hue_distance(hue, h) for h in hues])
+            nearest = np.argmin(dist, axis=0)
+            for i, disc in enumerate(self.scene.discs):
+                mask = flat & (nearest == i) & (dist[i] <= HUE_TOL) & (sat >= disc.min_sat)
+                found = self._components(mask, disc.cls, MIN_PIXELS)
+                blobs += [
+                    b for b in found if self._on_table(b, elev) and self._big_enough(b, frame, disc.radius)
+                ]
         if self.dirt and flat.any():
             spot_px = 2 * DIRT_RADIUS * frame.intrinsics.fx / float(np.median(frame.depth[flat]))
             size = 2 * int(DIRT_KERNEL_SPOTS * spot_px / 2) + 1
             kernel = cv2.getStructuringElement(cv2.MORPH_RECT, (size, size))
             dark = cv2.morphologyEx(hsv[..., 2], cv2.MORPH_BLACKHAT, kernel).astype(float)
-            stain = (dark > DIRT_DARK) | (sat > float(np.median(sat[flat])) + DIRT_SAT_ABOVE)
-            mask = low & stain & (_hue_distance(hue, self._dirt_hue) <= DIRT_HUE_TOL)
+            darker, richer = dark > DIRT_DARK, sat > float(np.median(sat[flat])) + DIRT_SAT_ABOVE
+            # A scene of many standing objects casts shadows on the table that are as dark as a spot, but only a
+            # spot is also more saturated than the table.
+            stain = (darker & richer) if self.instances else (darker | richer)
+            mask = low & stain & (hue_distance(hue, self._dirt_hue) <= DIRT_HUE_TOL)
+            if self.instances:
+                near = cv2.dilate(raised.astype(np.uint8), np.ones((2 * DIRT_CLEAR_PX + 1,) * 2, np.uint8))
+                mask &= near == 0
             for blob in self._components(mask, "dirt", DIRT_MIN_PIXELS):
                 if self._on_table(blob, elev):
                     blobs += self._split_spots(blob, frame)
         if self.hand:
-            with np.errstate(invalid="ignore"):
-                blobs += self._components(elev > HAND_ELEVATION, "hand", MIN_PIXELS)[:1]
+            blobs += self._components(above_hand, "hand", MIN_PIXELS)[:1]
         return blobs
 
     def detect(self, frame: Frame, role: str, base_pose: tuple[NDArray, NDArray]) -> Detection | None:
-        """Detect ``role`` (the largest component of its class) and locate it; ``None`` if not in view."""
-        blob = self.detect_role(frame, role)
-        if blob is None:
+        """Detect ``role`` (the largest component of its class) and locate it; ``None`` if not in view.
+
+        Raises:
+            AmbiguousDetection: (a scene naming instances) more components of the class than the scene has
+                objects of it: which is ``role`` is unknown.
+        """
+        cls = self.class_of(role)
+        found = [b for b in self.detect_all(frame) if b.cls == cls]
+        if not found:
             return None
-        return locate_in_frame(frame, blob.mask, role, base_pose, self.heights.get(role, 0.0))
+        height = self.heights.get(role, 0.0)
+        if self.instances:
+            # Components cut off by the border (or fitting their kind's height only as such a view may) may be
+            # parts of something else: they neither count towards an ambiguity nor win over a whole view.
+            kind = next((k for k in self.kinds if k.kind == cls), None)
+            whole = [
+                b
+                for b in found
+                if not self._cut_off(b, frame.intrinsics)
+                and (kind is None or _top_matches(b, self._elev, kind))
+            ]
+            if cls != "dirt" and len(whole) > self.counts[cls]:
+                located = [locate_in_frame(frame, b.mask, role, base_pose, height) for b in whole]
+                located = [d for d in located if d is not None]
+                if len(located) > self.counts[cls]:
+                    raise AmbiguousDetection(role, cls, located)
+            found = whole or found
+        blob = max(found, key=lambda b: b.n_pixels)
+        return locate_in_frame(frame, blob.mask, role, base_pose, height)
 
     def detect_group(self, frame: Frame, prefix: str, base_pose: tuple[NDArray, NDArray]) -> list[Detection]:
         """Every component of the class of ``prefix`` roles (the dirt spots), located."""
@@ -246,6 +297,76 @@ class ColourDepthDetector:
         cls = self.class_of(role)
         found = [b for b in self.detect_all(frame) if b.cls == cls]
         return max(found, key=lambda b: b.n_pixels) if found else None
+
+    @staticmethod
+    def _by_hue(
+        found: list[tuple[Blob, KindAppearance]], hue: NDArray, elev: NDArray
+    ) -> list[tuple[Blob, KindAppearance]]:
+        """Of components of different kinds that share pixels, the one whose top matches its kind's height (not
+        only as a cut-off view may), then whose kind's hue is nearest the median hue of its pixels, stays."""
+        score = [
+            (not _top_matches(b, elev, k), float(np.median(hue_distance(hue[b.mask], k.hue))))
+            for b, k in found
+        ]
+        return [
+            (b, k)
+            for i, (b, k) in enumerate(found)
+            if not any(
+                j != i and o.cls != b.cls and (score[j], j) < (score[i], i) and np.any(o.mask & b.mask)
+                for j, (o, _) in enumerate(found)
+            )
+        ]
+
+    def _one_per_family(
+        self, found: list[tuple[Blob, KindAppearance]], wx: NDArray, wy: NDArray
+    ) -> list[Blob]:
+        """Candidates of two colour variants of one family (green and teal bottle) within SAME_OBJECT_RADII
+        footprint radii of each other are one object (a green bottle's shaded inside, blue particles behind its
+        wall, looks teal): the larger component keeps it."""
+        family = {k.kind: get_kind(k.kind).base_kind for _, k in found}
+        centres = []
+        for blob, _ in found:
+            xs, ys = wx[blob.mask], wy[blob.mask]
+            ok = np.isfinite(xs)
+            centres.append(np.array([np.median(xs[ok]), np.median(ys[ok])]) if ok.any() else None)
+        out = []
+        for i, (blob, kind) in enumerate(found):
+            beaten = any(
+                j != i
+                and other.cls != blob.cls
+                and family[okind.kind] == family[kind.kind]
+                and centres[i] is not None
+                and centres[j] is not None
+                and np.linalg.norm(centres[i] - centres[j]) <= SAME_OBJECT_RADII * kind.radius
+                and (other.n_pixels, j) > (blob.n_pixels, i)
+                for j, (other, okind) in enumerate(found)
+            )
+            if not beaten:
+                out.append(blob)
+        return out
+
+    @staticmethod
+    def _merge_parts(blobs: list[Blob], wx: NDArray, wy: NDArray, radius: float) -> list[Blob]:
+        """Join components whose median world points (x, y) lie within SAME_OBJECT_RADII footprint radii: parts
+        of one object (largest first; a part joins the first kept blob near it)."""
+        kept: list[tuple[Blob, NDArray]] = []
+        for blob in blobs:
+            xs, ys = wx[blob.mask], wy[blob.mask]
+            ok = np.isfinite(xs)
+            if not ok.any():
+                kept.append((blob, np.array([np.nan, np.nan])))
+                continue
+            centre = np.array([np.median(xs[ok]), np.median(ys[ok])])
+            for j, (other, where) in enumerate(kept):
+                if np.linalg.norm(where - centre) <= SAME_OBJECT_RADII * radius:
+                    mask = other.mask | blob.mask
+                    b0, b1 = other.bbox, blob.bbox
+                    box = (min(b0[0], b1[0]), min(b0[1], b1[1]), max(b0[2], b1[2]), max(b0[3], b1[3]))
+                    kept[j] = (Blob(other.cls, mask, box, other.n_pixels + blob.n_pixels), where)
+                    break
+            else:
+                kept.append((blob, centre))
+        return [b for b, _ in kept]
 
     # --------------------------------------------------------------------------------------------- parts
     @staticmethod
@@ -324,3 +445,12 @@ class ColourDepthDetector:
             box = (int(us[sel].min()), int(vs[sel].min()), int(us[sel].max()), int(vs[sel].max()))
             out.append(Blob("dirt", mask, box, int(sel.sum())))
         return out
+
+
+def _top_matches(blob: Blob, elev: NDArray, kind: KindAppearance) -> bool:
+    """The component's top lies within TOP_TOL of its kind's nominal seen top (always, for a kind with none)."""
+    if kind.top is None:
+        return True
+    tops = elev[blob.mask]
+    tops = tops[np.isfinite(tops)]
+    return tops.size > 0 and abs(float(np.percentile(tops, TOP_PERCENTILE)) - kind.top) <= TOP_TOL

@@ -8,6 +8,12 @@ the joint angles; :class:`~skills.pixel_detector.ColourDepthDetector`); its ``or
 depth, the segmentation buffer and the simulator's camera and base poses (ablations, auto-labelling).
 :class:`GroundTruthGoals` reads the simulator's object poses instead (a baseline and a debugging aid). All
 return :class:`ObjectEstimate`.
+
+Roles are a task's roles (``object``, ``place``, ``hand``, ``dirt`` ...) or, in a scene naming instances (the
+chain scene), its instance names: an object (``teal_bottle``), a coaster (``pink_coaster``), a dirt patch
+(``dirt_left``) or ``hand``. The camera finds an instance by its catalogue colour (:mod:`skills.detector_classes`)
+and a patch's spots by the side of the table its placement region lies on; two candidates of one colour where the
+scene has one such instance raise :class:`AmbiguousGoal` instead of one being picked.
 """
 
 from __future__ import annotations
@@ -18,13 +24,13 @@ from numpy.typing import NDArray
 from skills.camera_pose import WristCameraPose
 from skills.dmp import CartesianDMP
 from skills.perception import Detection, Frame, SegmentationDetector, WristCamera
-from skills.pixel_detector import ColourDepthDetector
+from skills.pixel_detector import AmbiguousDetection, ColourDepthDetector
 from skills.primitives.base import ExecutionContext, GoalResolver, SkillFailure
 from skills.primitives.memory import ObjectEstimate
 from skills.primitives.motion import transport_to
 from skills.servo import ServoGains, servo_velocity
 
-__all__ = ["HAND_OFFSET", "SURVEY_POSES", "CameraGoals", "GroundTruthGoals"]
+__all__ = ["HAND_OFFSET", "SURVEY_POSES", "AmbiguousGoal", "CameraGoals", "GroundTruthGoals", "patch_spots"]
 
 #: Pinch-site positions (world, m) the camera looks from when a role is not in view, in order; the tool points
 #: down from each. Together they cover the table's reach band.
@@ -51,6 +57,26 @@ MAX_LEAD = 0.03
 #: Servoing ends early when the pinch site moved less than STALL_DISTANCE m over STALL_STEPS steps.
 STALL_STEPS = 8
 STALL_DISTANCE = 0.002
+#: Detections of one role in two views farther apart than this many footprint radii are two objects (m / m).
+OTHER_OBJECT_RADII = 2.0
+
+
+class AmbiguousGoal(SkillFailure):
+    """The camera saw more candidates of a role's colour than the scene has instances of it (in one view, or in
+    two views of one search at places apart): the role is not located. ``candidates``: their world positions."""
+
+    def __init__(self, message: str, candidates: list[NDArray]) -> None:
+        super().__init__(message)
+        self.candidates = candidates
+
+
+def patch_spots(spec, prefix: str) -> tuple[int, int] | None:
+    """(first index into the scene's dirt spots, count) of the patch ``prefix`` (``dirt`` for a single task's
+    patch, a patch instance such as ``dirt_left``); ``None`` if ``spec`` has no such patch."""
+    for patch in spec.dirt_sets():
+        if patch.role == prefix:
+            return patch.start, patch.count
+    return None
 
 
 def _within_patch(found: dict[str, NDArray], radius: float | None) -> dict[str, NDArray]:
@@ -111,10 +137,12 @@ class GroundTruthGoals(GoalResolver):
 
     def locate_group(self, ctx: ExecutionContext, prefix: str, count: int) -> list[ObjectEstimate]:
         env = ctx.env
-        if prefix != "dirt":
+        where = patch_spots(env.spec_task, prefix)
+        if where is None:
             raise SkillFailure(f"no group {prefix!r}")
-        pts = env.data.mocap_pos[env.index.dirt_mocap]
-        return [ObjectEstimate(f"dirt{i}", p.copy(), None, self.source) for i, p in enumerate(pts)]
+        start, n = where
+        pts = env.data.mocap_pos[env.index.dirt_mocap[start : start + n]]
+        return [ObjectEstimate(f"{prefix}{i}", p.copy(), None, self.source) for i, p in enumerate(pts)]
 
 
 class CameraGoals(GoalResolver):
@@ -167,7 +195,28 @@ class CameraGoals(GoalResolver):
 
     def _look(self, ctx: ExecutionContext, role: str) -> tuple[Detection | None, Frame]:
         frame = self.capture(ctx)
-        return self.detector.detect(frame, role, self._base_pose(ctx)), frame
+        try:
+            return self.detector.detect(frame, role, self._base_pose(ctx)), frame
+        except AmbiguousDetection as err:
+            raise AmbiguousGoal(str(err), [self._to_world(ctx, d.position) for d in err.candidates]) from err
+
+    def _check_same(
+        self, ctx: ExecutionContext, role: str, seen: list[NDArray], det: Detection | None
+    ) -> None:
+        """A scene naming instances: a role detected in two views of one search at places apart is two objects
+        of its colour (each view alone showing one): ambiguous."""
+        if det is None or self.source != "camera" or not self.detector.instances or role == "hand":
+            return  # (one hand: its views differ by its size, not by which hand)
+        point = self._to_world(ctx, det.position)
+        radius = ctx.env.spec_task.footprint(role) or SAME_SPOT
+        far = [p for p in seen if np.linalg.norm(p[:2] - point[:2]) > OTHER_OBJECT_RADII * radius]
+        if far:
+            raise AmbiguousGoal(
+                f"{role}: seen at ({far[0][0]:.3f}, {far[0][1]:.3f}) and at ({point[0]:.3f}, {point[1]:.3f}) "
+                f"from two survey views: two objects of its colour; refusing to guess",
+                [far[0], point],
+            )
+        seen.append(point)
 
     def _to_world(self, ctx: ExecutionContext, point: NDArray) -> NDArray[np.float64]:
         base_pos, base_rot = self._base_pose(ctx)
@@ -176,7 +225,9 @@ class CameraGoals(GoalResolver):
     def _find(self, ctx: ExecutionContext, role: str) -> Detection:
         """Look from the current pose, then from the survey poses, for a view of ``role`` clear of the image
         border; a view cut off by the border is the fallback (servoing then centres it)."""
+        seen: list[NDArray] = []
         det, _ = self._look(ctx, role)
+        self._check_same(ctx, role, seen, det)
         if det is not None and not det.touches_border:
             return det
         partial = None if det is None else (ctx.target_pos.copy(), det)
@@ -184,6 +235,7 @@ class CameraGoals(GoalResolver):
         for pose in SURVEY_POSES:
             transport_to(ctx, dmp, np.asarray(pose), ctx.ready_quat, speed=0.4, tolerance=0.02)
             det, _ = self._look(ctx, role)
+            self._check_same(ctx, role, seen, det)
             if det is not None and not det.touches_border:
                 return det
             if det is not None and (partial is None or det.n_pixels > partial[1].n_pixels):
@@ -194,6 +246,17 @@ class CameraGoals(GoalResolver):
         return partial[1]
 
     def locate(self, ctx: ExecutionContext, role: str) -> ObjectEstimate:
+        """Find ``role`` (a task role or an instance name), servo on it and deproject it; a dirt patch is the
+        mean of its spots (:meth:`locate_group`).
+
+        Raises:
+            AmbiguousGoal: (camera, a scene naming instances) two candidates of the role's colour.
+            SkillFailure: not found from any survey pose, lost while servoing, or servoing did not converge.
+        """
+        if role in ctx.env.spec_task.dirt_patches:
+            spots = self.locate_group(ctx, role, 0)
+            centre = np.mean([s.position for s in spots], axis=0)
+            return ObjectEstimate(role, centre, None, self.source)
         det = self._find(ctx, role)
         dt = ctx.env.control_dt
         velocity, lost = np.zeros(3), 0
@@ -225,10 +288,15 @@ class CameraGoals(GoalResolver):
         return ObjectEstimate(role, self._to_world(ctx, det.position), det.yaw, self.source)
 
     def locate_group(self, ctx: ExecutionContext, prefix: str, count: int) -> list[ObjectEstimate]:
-        """All ``prefix`` roles (the dirt spots) over several views. The oracle stops once it has ``count``;
-        the camera mode does not know the count: it stops after a view that has every spot it sees clear of
-        the image border and adds none to those found before (``count`` is ignored)."""
+        """All ``prefix`` roles (the dirt spots) over several views. The oracle stops once it has ``count`` (for
+        a patch instance such as ``dirt_left``: its own spot count, ``count`` ignored); the camera mode does not
+        know the count: it stops after a view that has every spot it sees clear of the image border and adds none
+        to those found before (``count`` is ignored). In a scene of several patches a spot seen by the camera
+        belongs to ``prefix`` only if it lies on that patch's side (its placement region grown by its radius)."""
         found: dict[str, NDArray] = {}
+        own = patch_spots(ctx.env.spec_task, prefix)
+        if own is not None and len(ctx.env.spec_task.dirt_patches) > 1:
+            count = own[1]
         survey = ctx.memory.group_survey
         poses = [None, *(SURVEY_POSES if survey is None else survey)]
         for pose in poses:
@@ -242,6 +310,7 @@ class CameraGoals(GoalResolver):
                 dets = [d for d in dets if d is not None and d.role not in found]
             else:
                 dets = self.detector.detect_group(frame, prefix, self._base_pose(ctx))
+                dets = [d for d in dets if self._on_patch(ctx, prefix, d)]
             new = 0
             for det in dets:
                 if det.touches_border:
@@ -259,6 +328,12 @@ class CameraGoals(GoalResolver):
         if not found:
             raise SkillFailure(f"no {prefix} detected by the wrist camera")
         return [ObjectEstimate(r, p, None, self.source) for r, p in found.items()]
+
+    def _on_patch(self, ctx: ExecutionContext, prefix: str, det: Detection) -> bool:
+        """A spot is the patch ``prefix``'s in a one-patch scene, else where its side says (see
+        :meth:`~skills.detector_classes.SceneClasses.patch_of`)."""
+        scene = self.detector.scene
+        return not scene.patches or scene.patch_of(self._to_world(ctx, det.position)[:2]) == prefix
 
     @staticmethod
     def _group_complete(dets: list[Detection], new: int, pose) -> bool:
