@@ -116,6 +116,9 @@ class SceneClasses:
     hand: bool = False
     hand_elevation: float = HAND_ELEVATION
     instances: bool = False
+    #: Kinds that are colour variants of one family, grouped (the green and the teal bottle), each group of two
+    #: or more.
+    families: list[list[KindAppearance]] = field(default_factory=list)
 
     @staticmethod
     def of(spec: TaskSpec, instances: bool | None = None) -> SceneClasses:
@@ -139,6 +142,10 @@ class SceneClasses:
                 out.kinds.append(KindAppearance.of(kind, held=role == spec.start_holding))
             if role != spec.start_holding:
                 tallest = max(tallest, entry.height + (CAP_ALLOWANCE if entry.colour_top else 0.0))
+        by_family: dict[str, list[KindAppearance]] = {}
+        for k in out.kinds:
+            by_family.setdefault(get_kind(k.kind).base_kind, []).append(k)
+        out.families = [group for group in by_family.values() if len(group) > 1]
         for marker, radius in spec.markers.items():
             if marker in patch_roles or marker == "dirt":
                 continue

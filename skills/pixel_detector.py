@@ -90,6 +90,11 @@ DIRT_RGB = (0.35, 0.22, 0.1)
 #: radii (world x-y) are parts of one object (a mop head cut in two by its handle, a bottle by a finger);
 #: distinct objects stand at least two radii plus the layout clearance apart.
 SAME_OBJECT_RADII = 1.0
+#: The liquid particles' colour (RGB; :func:`robosubtask_env.parts.add_particles`): seen through a bottle's
+#: wall it shifts the bottle's hue towards its own (the green bottle holding liquid reads teal).
+LIQUID_RGB = (0.2, 0.5, 0.95)
+#: The part of a component's pixels, farthest in hue from the liquid's, whose median hue is the bottle's own.
+OWN_HUE_FRACTION = 0.25
 #: A scene naming instances (many objects standing near the patches): a dirt component within this many pixels
 #: of raised pixels is an object's shadow or dark edge, not a spot.
 DIRT_CLEAR_PX = 2
@@ -133,6 +138,8 @@ class ColourDepthDetector:
         self._dirt_hue, _ = hsv_of(DIRT_RGB)
         self._rays: tuple | None = None  # per-pixel ray directions of the last intrinsics
         self._elev: NDArray = np.zeros((0, 0))
+        self._variants = {k.kind for group in self.scene.families for k in group}
+        self._liquid_hue, _ = hsv_of(LIQUID_RGB)
 
     @property
     def classes(self) -> list[str]:
@@ -187,6 +194,8 @@ class ColourDepthDetector:
             dist = np.stack([hue_distance(hue, k.hue) for k in self.kinds])
             nearest = np.argmin(dist, axis=0)
             for i, kind in enumerate(self.kinds):
+                if self.instances and kind.kind in self._variants:
+                    continue  # found with its family below
                 # A scene naming instances does not split pixels by the nearest hue (a brightly lit orange syrup
                 # bottle reads nearly as yellow as the bowl): components of every kind near in hue are kept, and
                 # the nominal height, then the median hue decide between overlapping ones.
@@ -208,6 +217,10 @@ class ColourDepthDetector:
                 else:
                     blobs += found[: self.counts[kind.kind]]
             if self.instances:
+                for group in self.scene.families:
+                    kept += self._variant_candidates(
+                        group, raised & ~above_hand, hue, sat, elev, wx, wy, frame
+                    )
                 blobs += self._one_per_family(self._by_hue(kept, hue, elev), wx, wy)
         if self.markers and flat.any():
             table_s, table_v = float(np.median(sat[flat])), float(np.median(val[flat]))
@@ -297,6 +310,30 @@ class ColourDepthDetector:
         cls = self.class_of(role)
         found = [b for b in self.detect_all(frame) if b.cls == cls]
         return max(found, key=lambda b: b.n_pixels) if found else None
+
+    def _variant_candidates(
+        self, group: list[KindAppearance], allowed, hue, sat, elev, wx, wy, frame
+    ) -> list[tuple[Blob, KindAppearance]]:
+        """Candidates of colour variants of one family (the green and the teal bottle): components of pixels near
+        any variant's hue, each given the variant nearest its own hue, the median hue of its pixels farthest in
+        hue from the liquid's (the wall above the liquid, or the whole bottle once poured), then checked against
+        that variant's height and size."""
+        mask = allowed & np.any(
+            [(hue_distance(hue, k.hue) <= HUE_TOL) & (sat >= k.min_sat) for k in group], axis=0
+        )
+        out = []
+        for blob in self._merge_parts(
+            self._components(mask, group[0].kind, MIN_PIXELS), wx, wy, group[0].radius
+        ):
+            hues = hue[blob.mask]
+            away = hue_distance(hues, self._liquid_hue)
+            own = hues[away >= np.quantile(away, 1.0 - OWN_HUE_FRACTION)]
+            own_hue = float(np.median(own))
+            kind = min(group, key=lambda k: float(hue_distance(np.array([own_hue]), k.hue)[0]))
+            blob = Blob(kind.kind, blob.mask, blob.bbox, blob.n_pixels)
+            if self._fits(blob, elev, kind, frame.intrinsics) and self._big_enough(blob, frame, kind.radius):
+                out.append((blob, kind))
+        return out
 
     @staticmethod
     def _by_hue(

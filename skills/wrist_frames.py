@@ -20,7 +20,7 @@ from robosubtask_env.ik import ArmIK
 from skills.camera_pose import WristCameraPose
 from skills.perception import Frame, SegmentationDetector, WristCamera
 
-__all__ = ["LabelledFrame", "wrist_frames"]
+__all__ = ["LabelledFrame", "pose_tool_down", "wrist_frames"]
 
 #: Pinch-site heights above the viewed role (m), lateral offsets (m) and tool yaws (rad) of the viewpoints.
 HEIGHT_RANGE = (0.18, 0.45)
@@ -83,6 +83,14 @@ def _pose_arm(env, ik: ArmIK, pos: NDArray, quat: NDArray) -> bool:
         env.data.qpos[adr + 3 : adr + 7] = quat_new
     mujoco.mj_forward(env.model, env.data)
     return True
+
+
+def pose_tool_down(env, pos: NDArray, ik: ArmIK | None = None) -> bool:
+    """Put the arm (set, without physics) with the pinch site at ``pos`` (world, m) and the tool pointing down
+    as at the ``ready`` pose (the survey views' orientation); ``False`` if the IK does not get there."""
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, env.index.ready_pinch_mat.flatten())
+    return _pose_arm(env, ik or ArmIK(env.control_dt), np.asarray(pos, dtype=float), quat)
 
 
 def wrist_frames(
