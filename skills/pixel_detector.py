@@ -191,8 +191,8 @@ class ColourDepthDetector:
         blobs: list[Blob] = []
         kept: list[tuple[Blob, KindAppearance]] = []
         if self.kinds:
-            dist = np.stack([hue_distance(hue, k.hue) for k in self.kinds])
-            nearest = np.argmin(dist, axis=0)
+            dist = [hue_distance(hue, k.hue) for k in self.kinds]
+            nearest = None if self.instances else np.argmin(np.stack(dist), axis=0)
             for i, kind in enumerate(self.kinds):
                 if self.instances and kind.kind in self._variants:
                     continue  # found with its family below
@@ -237,10 +237,16 @@ class ColourDepthDetector:
             # disc's among the discs' and the objects' hues (the mop's blue head lies 15 hue units from the blue
             # coaster's).
             hues = [d.hue for d in self.scene.discs] + [k.hue for k in self.kinds]
-            dist = np.stack([hue_distance(hue, h) for h in hues])
-            nearest = np.argmin(dist, axis=0)
             for i, disc in enumerate(self.scene.discs):
-                mask = flat & (nearest == i) & (dist[i] <= HUE_TOL) & (sat >= disc.min_sat)
+                mask = flat & (sat >= disc.min_sat)
+                mask &= hue_distance(hue, disc.hue) <= HUE_TOL
+                vs, us = np.nonzero(mask)
+                own = hue_distance(hue[vs, us], disc.hue)
+                for j, h in enumerate(hues):  # ties go to the first hue, as an argmin would
+                    if j != i:
+                        other = hue_distance(hue[vs, us], h)
+                        lose = (other < own) | ((other == own) & (j < i))
+                        mask[vs[lose], us[lose]] = False
                 found = self._components(mask, disc.cls, MIN_PIXELS)
                 blobs += [
                     b for b in found if self._on_table(b, elev) and self._big_enough(b, frame, disc.radius)
