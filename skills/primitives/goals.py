@@ -57,13 +57,11 @@ MAX_LEAD = 0.03
 #: Servoing ends early when the pinch site moved less than STALL_DISTANCE m over STALL_STEPS steps.
 STALL_STEPS = 8
 STALL_DISTANCE = 0.002
-#: Detections of one role in two views farther apart than this many footprint radii are two objects (m / m).
-OTHER_OBJECT_RADII = 2.0
 
 
 class AmbiguousGoal(SkillFailure):
-    """The camera saw more candidates of a role's colour than the scene has instances of it (in one view, or in
-    two views of one search at places apart): the role is not located. ``candidates``: their world positions."""
+    """The camera saw more whole candidates of a role's colour than the scene has instances of it in one view (of
+    the search or of the servoing on it): the role is not located. ``candidates``: their world positions."""
 
     def __init__(self, message: str, candidates: list[NDArray]) -> None:
         super().__init__(message)
@@ -200,24 +198,6 @@ class CameraGoals(GoalResolver):
         except AmbiguousDetection as err:
             raise AmbiguousGoal(str(err), [self._to_world(ctx, d.position) for d in err.candidates]) from err
 
-    def _check_same(
-        self, ctx: ExecutionContext, role: str, seen: list[NDArray], det: Detection | None
-    ) -> None:
-        """A scene naming instances: a role detected in two views of one search at places apart is two objects
-        of its colour (each view alone showing one): ambiguous."""
-        if det is None or self.source != "camera" or not self.detector.instances or role == "hand":
-            return  # (one hand: its views differ by its size, not by which hand)
-        point = self._to_world(ctx, det.position)
-        radius = ctx.env.spec_task.footprint(role) or SAME_SPOT
-        far = [p for p in seen if np.linalg.norm(p[:2] - point[:2]) > OTHER_OBJECT_RADII * radius]
-        if far:
-            raise AmbiguousGoal(
-                f"{role}: seen at ({far[0][0]:.3f}, {far[0][1]:.3f}) and at ({point[0]:.3f}, {point[1]:.3f}) "
-                f"from two survey views: two objects of its colour; refusing to guess",
-                [far[0], point],
-            )
-        seen.append(point)
-
     def _to_world(self, ctx: ExecutionContext, point: NDArray) -> NDArray[np.float64]:
         base_pos, base_rot = self._base_pose(ctx)
         return base_rot @ point + base_pos
@@ -225,9 +205,7 @@ class CameraGoals(GoalResolver):
     def _find(self, ctx: ExecutionContext, role: str) -> Detection:
         """Look from the current pose, then from the survey poses, for a view of ``role`` clear of the image
         border; a view cut off by the border is the fallback (servoing then centres it)."""
-        seen: list[NDArray] = []
         det, _ = self._look(ctx, role)
-        self._check_same(ctx, role, seen, det)
         if det is not None and not det.touches_border:
             return det
         partial = None if det is None else (ctx.target_pos.copy(), det)
@@ -235,7 +213,6 @@ class CameraGoals(GoalResolver):
         for pose in SURVEY_POSES:
             transport_to(ctx, dmp, np.asarray(pose), ctx.ready_quat, speed=0.4, tolerance=0.02)
             det, _ = self._look(ctx, role)
-            self._check_same(ctx, role, seen, det)
             if det is not None and not det.touches_border:
                 return det
             if det is not None and (partial is None or det.n_pixels > partial[1].n_pixels):
