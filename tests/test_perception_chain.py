@@ -25,6 +25,8 @@ from skills.primitives.goals import SURVEY_POSES, AmbiguousGoal
 from skills.wrist_frames import pose_tool_down
 
 SEEDS = (0, 1, 2, 3)
+#: (seed, scene variation): each seed as built and under the variation's lights, table finish and clutter.
+CONDITIONS = [*((s, False) for s in SEEDS), *((s, True) for s in SEEDS)]
 #: Seed and survey view in which both bottles stand whole in the image (found by looking, fixed here).
 BOTH_BOTTLES = (2, 2)
 #: A survey view sees an object obliquely, before servoing: its located base centre is within this (m).
@@ -42,10 +44,11 @@ def world():
     env.close()
 
 
-def _views(world, seed: int):
-    """(survey index, frame) of each survey view after ``reset(seed)``, with a fresh detector of the episode."""
+def _views(world, seed: int, variation: bool = False):
+    """(survey index, frame) of each survey view after ``reset(seed)`` (with the scene variation: lights, table
+    finish, clutter), with a fresh detector of the episode."""
     env, camera, kinematics = world
-    env.reset(seed=seed)
+    env.reset(seed=seed, options={"variation": variation})
     out = []
     for i, pose in enumerate(SURVEY_POSES):
         assert pose_tool_down(env, pose)
@@ -88,10 +91,10 @@ def test_the_chain_scene_names_instances_and_the_single_tasks_do_not():
         chain.class_of("purple_bottle")
 
 
-@pytest.mark.parametrize("seed", SEEDS)
-def test_bottles_are_located_by_colour_and_never_swapped(world, seed):
+@pytest.mark.parametrize(("seed", "variation"), CONDITIONS)
+def test_bottles_are_located_by_colour_and_never_swapped(world, seed, variation):
     env = world[0]
-    detector, views = _views(world, seed)
+    detector, views = _views(world, seed, variation)
     found = set()
     for _, frame in views:
         truth = {r: _truth(env, r) for r in ("green_bottle", "teal_bottle")}
@@ -109,8 +112,8 @@ def test_bottles_are_located_by_colour_and_never_swapped(world, seed):
 def test_coasters_are_located_by_colour(world):
     env = world[0]
     coasters = ("white_coaster", "pink_coaster", "blue_coaster")
-    for seed in SEEDS:
-        detector, views = _views(world, seed)
+    for seed, variation in CONDITIONS:
+        detector, views = _views(world, seed, variation)
         found = set()
         for _, frame in views:
             for role in coasters:
