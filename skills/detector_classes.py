@@ -29,7 +29,16 @@ from robosubtask_env.catalog import get_kind
 from robosubtask_env.scene import PLACE_RGBA
 from robosubtask_env.task import Region, TaskSpec
 
-__all__ = ["AmbiguousDetection", "DiscAppearance", "KindAppearance", "SceneClasses", "hsv_of"]
+__all__ = ["AmbiguousDetection", "Blob", "DiscAppearance", "KindAppearance", "SceneClasses", "hsv_of"]
+
+#: Hue tolerance (OpenCV hue units, 0-180).
+HUE_TOL = 18.0
+#: An object's measured top must be within this of its nominal height (m).
+TOP_TOL = 0.02
+#: Percentile of a component's heights taken as its top (robust to a few stray pixels).
+TOP_PERCENTILE = 95.0
+#: The smallest component kept (pixels).
+MIN_PIXELS = 12
 
 #: The part of a catalogue colour's saturation a pixel needs (washed-out clutter does not count).
 SAT_FRACTION = 0.4
@@ -68,6 +77,17 @@ class KindAppearance:
         return KindAppearance(
             kind, hue, SAT_FRACTION * sat, None if held else entry.seen_top, entry.footprint_radius
         )
+
+
+@dataclass(frozen=True)
+class Blob:
+    """One detected component: its class (a kind, ``place``, a disc colour, ``dirt`` or ``hand``), mask and
+    box."""
+
+    cls: str
+    mask: NDArray[np.bool_]
+    bbox: tuple[int, int, int, int]
+    n_pixels: int
 
 
 @dataclass(frozen=True)

@@ -29,21 +29,24 @@ It never reads the simulator's segmentation. Its cost on a 128 x 128 frame is a 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from robosubtask_env.catalog import get_kind
 from robosubtask_env.task import TaskSpec
 from skills.detector_classes import (
+    HUE_TOL,
+    MIN_PIXELS,
+    TOP_PERCENTILE,
+    TOP_TOL,
     AmbiguousDetection,
+    Blob,
     KindAppearance,
     SceneClasses,
     hsv_of,
     hue_distance,
 )
+from skills.instance_candidates import by_hue, merge_parts, one_per_family, top_matches, variant_candidates
 from skills.perception import Detection, Frame, locate_in_frame
 
 __all__ = ["AmbiguousDetection", "Blob", "ColourDepthDetector", "KindAppearance"]
@@ -53,10 +56,6 @@ TABLE_Z = 0.0
 #: Pixels higher than this above the table are raised (m), lower than ON_TABLE on it (markers are 1.6 mm).
 RAISED = 0.008
 ON_TABLE = 0.005
-#: Hue tolerance (OpenCV hue units, 0-180).
-HUE_TOL = 18.0
-#: An object's measured top must be within this of its nominal height (m).
-TOP_TOL = 0.02
 #: A component clear of the image border must cover at least this part of the area its kind's footprint
 #: (the place disc's radius) would cover at its distance.
 MIN_AREA_FRACTION = 0.15
@@ -64,8 +63,6 @@ MIN_AREA_FRACTION = 0.15
 #: hide (a fraction of the image height), may be cut off: its top may be out of view, its area smaller.
 BORDER = 1
 FINGER_ROWS = 0.08
-#: Percentile of a component's heights taken as its top (robust to a few stray pixels).
-TOP_PERCENTILE = 95.0
 #: The place disc: saturation below WHITE_SAT and below WHITE_SAT_RATIO times the table's median
 #: saturation, brightness at least the table's median minus WHITE_BELOW_TABLE (0-255).
 WHITE_SAT = 7
@@ -78,37 +75,16 @@ DIRT_DARK = 18
 DIRT_KERNEL_SPOTS = 2.5
 DIRT_SAT_ABOVE = 22
 DIRT_HUE_TOL = 14.0
-#: Nominal dirt spot radius (m) and the smallest component kept (pixels).
+#: Nominal dirt spot radius (m).
 DIRT_RADIUS = 0.012
-MIN_PIXELS = 12
 #: Spots of the patch stand apart; a component covering more than this many spots' area is not dirt.
 MAX_MERGED_SPOTS = 2
 DIRT_MIN_PIXELS = 5
 #: Catalogue colours of what is not a catalogue object: the place disc, dirt (RGB).
 DIRT_RGB = (0.35, 0.22, 0.1)
-#: A scene naming instances: components of one class whose median points lie closer than this many footprint
-#: radii (world x-y) are parts of one object (a mop head cut in two by its handle, a bottle by a finger);
-#: distinct objects stand at least two radii plus the layout clearance apart.
-SAME_OBJECT_RADII = 1.0
-#: The liquid particles' colour (RGB; :func:`robosubtask_env.parts.add_particles`): seen through a bottle's
-#: wall it shifts the bottle's hue towards its own (the green bottle holding liquid reads teal).
-LIQUID_RGB = (0.2, 0.5, 0.95)
-#: The part of a component's pixels, farthest in hue from the liquid's, whose median hue is the bottle's own.
-OWN_HUE_FRACTION = 0.25
 #: A scene naming instances (many objects standing near the patches): a dirt component within this many pixels
 #: of raised pixels is an object's shadow or dark edge, not a spot.
 DIRT_CLEAR_PX = 2
-
-
-@dataclass(frozen=True)
-class Blob:
-    """One detected component: its class (a kind, ``place``, a disc colour, ``dirt`` or ``hand``), mask and
-    box."""
-
-    cls: str
-    mask: NDArray[np.bool_]
-    bbox: tuple[int, int, int, int]
-    n_pixels: int
 
 
 class ColourDepthDetector:
@@ -139,7 +115,6 @@ class ColourDepthDetector:
         self._rays: tuple | None = None  # per-pixel ray directions of the last intrinsics
         self._elev: NDArray = np.zeros((0, 0))
         self._variants = {k.kind for group in self.scene.families for k in group}
-        self._liquid_hue, _ = hsv_of(LIQUID_RGB)
 
     @property
     def classes(self) -> list[str]:
@@ -206,7 +181,7 @@ class ColourDepthDetector:
                     mask &= ~above_hand
                 found = self._components(mask, kind.kind, MIN_PIXELS)
                 if self.instances:
-                    found = self._merge_parts(found, wx, wy, kind.radius)
+                    found = merge_parts(found, wx, wy, kind.radius)
                 found = [
                     b
                     for b in found
@@ -218,10 +193,10 @@ class ColourDepthDetector:
                     blobs += found[: self.counts[kind.kind]]
             if self.instances:
                 for group in self.scene.families:
-                    kept += self._variant_candidates(
-                        group, raised & ~above_hand, hue, sat, elev, wx, wy, frame
+                    kept += variant_candidates(
+                        self, group, raised & ~above_hand, hue, sat, elev, wx, wy, frame
                     )
-                blobs += self._one_per_family(self._by_hue(kept, hue, elev), wx, wy)
+                blobs += one_per_family(by_hue(kept, hue, elev), wx, wy)
         if self.markers and flat.any():
             table_s, table_v = float(np.median(sat[flat])), float(np.median(val[flat]))
             white = (
@@ -291,7 +266,7 @@ class ColourDepthDetector:
                 b
                 for b in found
                 if not self._cut_off(b, frame.intrinsics)
-                and (kind is None or _top_matches(b, self._elev, kind))
+                and (kind is None or top_matches(b, self._elev, kind))
             ]
             if cls != "dirt" and len(whole) > self.counts[cls]:
                 located = [locate_in_frame(frame, b.mask, role, base_pose, height) for b in whole]
@@ -316,100 +291,6 @@ class ColourDepthDetector:
         cls = self.class_of(role)
         found = [b for b in self.detect_all(frame) if b.cls == cls]
         return max(found, key=lambda b: b.n_pixels) if found else None
-
-    def _variant_candidates(
-        self, group: list[KindAppearance], allowed, hue, sat, elev, wx, wy, frame
-    ) -> list[tuple[Blob, KindAppearance]]:
-        """Candidates of colour variants of one family (the green and the teal bottle): components of pixels near
-        any variant's hue, each given the variant nearest its own hue, the median hue of its pixels farthest in
-        hue from the liquid's (the wall above the liquid, or the whole bottle once poured), then checked against
-        that variant's height and size."""
-        mask = allowed & np.any(
-            [(hue_distance(hue, k.hue) <= HUE_TOL) & (sat >= k.min_sat) for k in group], axis=0
-        )
-        out = []
-        for blob in self._merge_parts(
-            self._components(mask, group[0].kind, MIN_PIXELS), wx, wy, group[0].radius
-        ):
-            hues = hue[blob.mask]
-            away = hue_distance(hues, self._liquid_hue)
-            own = hues[away >= np.quantile(away, 1.0 - OWN_HUE_FRACTION)]
-            own_hue = float(np.median(own))
-            kind = min(group, key=lambda k: float(hue_distance(np.array([own_hue]), k.hue)[0]))
-            blob = Blob(kind.kind, blob.mask, blob.bbox, blob.n_pixels)
-            if self._fits(blob, elev, kind, frame.intrinsics) and self._big_enough(blob, frame, kind.radius):
-                out.append((blob, kind))
-        return out
-
-    @staticmethod
-    def _by_hue(
-        found: list[tuple[Blob, KindAppearance]], hue: NDArray, elev: NDArray
-    ) -> list[tuple[Blob, KindAppearance]]:
-        """Of components of different kinds that share pixels, the one whose top matches its kind's height (not
-        only as a cut-off view may), then whose kind's hue is nearest the median hue of its pixels, stays."""
-        score = [
-            (not _top_matches(b, elev, k), float(np.median(hue_distance(hue[b.mask], k.hue))))
-            for b, k in found
-        ]
-        return [
-            (b, k)
-            for i, (b, k) in enumerate(found)
-            if not any(
-                j != i and o.cls != b.cls and (score[j], j) < (score[i], i) and np.any(o.mask & b.mask)
-                for j, (o, _) in enumerate(found)
-            )
-        ]
-
-    def _one_per_family(
-        self, found: list[tuple[Blob, KindAppearance]], wx: NDArray, wy: NDArray
-    ) -> list[Blob]:
-        """Candidates of two colour variants of one family (green and teal bottle) within SAME_OBJECT_RADII
-        footprint radii of each other are one object (a green bottle's shaded inside, blue particles behind its
-        wall, looks teal): the larger component keeps it."""
-        family = {k.kind: get_kind(k.kind).base_kind for _, k in found}
-        centres = []
-        for blob, _ in found:
-            xs, ys = wx[blob.mask], wy[blob.mask]
-            ok = np.isfinite(xs)
-            centres.append(np.array([np.median(xs[ok]), np.median(ys[ok])]) if ok.any() else None)
-        out = []
-        for i, (blob, kind) in enumerate(found):
-            beaten = any(
-                j != i
-                and other.cls != blob.cls
-                and family[okind.kind] == family[kind.kind]
-                and centres[i] is not None
-                and centres[j] is not None
-                and np.linalg.norm(centres[i] - centres[j]) <= SAME_OBJECT_RADII * kind.radius
-                and (other.n_pixels, j) > (blob.n_pixels, i)
-                for j, (other, okind) in enumerate(found)
-            )
-            if not beaten:
-                out.append(blob)
-        return out
-
-    @staticmethod
-    def _merge_parts(blobs: list[Blob], wx: NDArray, wy: NDArray, radius: float) -> list[Blob]:
-        """Join components whose median world points (x, y) lie within SAME_OBJECT_RADII footprint radii: parts
-        of one object (largest first; a part joins the first kept blob near it)."""
-        kept: list[tuple[Blob, NDArray]] = []
-        for blob in blobs:
-            xs, ys = wx[blob.mask], wy[blob.mask]
-            ok = np.isfinite(xs)
-            if not ok.any():
-                kept.append((blob, np.array([np.nan, np.nan])))
-                continue
-            centre = np.array([np.median(xs[ok]), np.median(ys[ok])])
-            for j, (other, where) in enumerate(kept):
-                if np.linalg.norm(where - centre) <= SAME_OBJECT_RADII * radius:
-                    mask = other.mask | blob.mask
-                    b0, b1 = other.bbox, blob.bbox
-                    box = (min(b0[0], b1[0]), min(b0[1], b1[1]), max(b0[2], b1[2]), max(b0[3], b1[3]))
-                    kept[j] = (Blob(other.cls, mask, box, other.n_pixels + blob.n_pixels), where)
-                    break
-            else:
-                kept.append((blob, centre))
-        return [b for b, _ in kept]
 
     # --------------------------------------------------------------------------------------------- parts
     @staticmethod
@@ -488,12 +369,3 @@ class ColourDepthDetector:
             box = (int(us[sel].min()), int(vs[sel].min()), int(us[sel].max()), int(vs[sel].max()))
             out.append(Blob("dirt", mask, box, int(sel.sum())))
         return out
-
-
-def _top_matches(blob: Blob, elev: NDArray, kind: KindAppearance) -> bool:
-    """The component's top lies within TOP_TOL of its kind's nominal seen top (always, for a kind with none)."""
-    if kind.top is None:
-        return True
-    tops = elev[blob.mask]
-    tops = tops[np.isfinite(tops)]
-    return tops.size > 0 and abs(float(np.percentile(tops, TOP_PERCENTILE)) - kind.top) <= TOP_TOL

@@ -1,0 +1,138 @@
+"""How the pixel detector tells instances apart in a scene that names them (the chain scene): colour variants of
+one family, overlapping candidates of different kinds, parts of one object.
+
+:class:`~skills.pixel_detector.ColourDepthDetector` calls these in its ``instances`` mode only; the single-task
+scenes keep the per-pixel nearest-hue split and the largest components of each class.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from robosubtask_env.catalog import get_kind
+from skills.detector_classes import (
+    HUE_TOL,
+    MIN_PIXELS,
+    TOP_PERCENTILE,
+    TOP_TOL,
+    Blob,
+    KindAppearance,
+    hsv_of,
+    hue_distance,
+)
+
+__all__ = ["by_hue", "merge_parts", "one_per_family", "top_matches", "variant_candidates"]
+
+#: A scene naming instances: components of one class whose median points lie closer than this many footprint
+#: radii (world x-y) are parts of one object (a mop head cut in two by its handle, a bottle by a finger);
+#: distinct objects stand at least two radii plus the layout clearance apart.
+SAME_OBJECT_RADII = 1.0
+#: The liquid particles' colour (RGB; :func:`robosubtask_env.parts.add_particles`): seen through a bottle's
+#: wall it shifts the bottle's hue towards its own (the green bottle holding liquid reads teal).
+LIQUID_RGB = (0.2, 0.5, 0.95)
+#: The part of a component's pixels, farthest in hue from the liquid's, whose median hue is the bottle's own.
+OWN_HUE_FRACTION = 0.25
+LIQUID_HUE, _ = hsv_of(LIQUID_RGB)
+
+
+def variant_candidates(
+    detector, group: list[KindAppearance], allowed, hue, sat, elev, wx, wy, frame
+) -> list[tuple[Blob, KindAppearance]]:
+    """Candidates of colour variants of one family (the green and the teal bottle): components of pixels near
+    any variant's hue, each given the variant nearest its own hue, the median hue of its pixels farthest in
+    hue from the liquid's (the wall above the liquid, or the whole bottle once poured), then checked against
+    that variant's height and size."""
+    mask = allowed & np.any(
+        [(hue_distance(hue, k.hue) <= HUE_TOL) & (sat >= k.min_sat) for k in group], axis=0
+    )
+    out = []
+    for blob in merge_parts(detector._components(mask, group[0].kind, MIN_PIXELS), wx, wy, group[0].radius):
+        hues = hue[blob.mask]
+        away = hue_distance(hues, LIQUID_HUE)
+        own = hues[away >= np.quantile(away, 1.0 - OWN_HUE_FRACTION)]
+        own_hue = float(np.median(own))
+        kind = min(group, key=lambda k: float(hue_distance(np.array([own_hue]), k.hue)[0]))
+        blob = Blob(kind.kind, blob.mask, blob.bbox, blob.n_pixels)
+        if detector._fits(blob, elev, kind, frame.intrinsics) and detector._big_enough(
+            blob, frame, kind.radius
+        ):
+            out.append((blob, kind))
+    return out
+
+
+def by_hue(
+    found: list[tuple[Blob, KindAppearance]], hue: NDArray, elev: NDArray
+) -> list[tuple[Blob, KindAppearance]]:
+    """Of components of different kinds that share pixels, the one whose top matches its kind's height (not
+    only as a cut-off view may), then whose kind's hue is nearest the median hue of its pixels, stays."""
+    score = [
+        (not top_matches(b, elev, k), float(np.median(hue_distance(hue[b.mask], k.hue)))) for b, k in found
+    ]
+    return [
+        (b, k)
+        for i, (b, k) in enumerate(found)
+        if not any(
+            j != i and o.cls != b.cls and (score[j], j) < (score[i], i) and np.any(o.mask & b.mask)
+            for j, (o, _) in enumerate(found)
+        )
+    ]
+
+
+def one_per_family(found: list[tuple[Blob, KindAppearance]], wx: NDArray, wy: NDArray) -> list[Blob]:
+    """Candidates of two colour variants of one family (green and teal bottle) within SAME_OBJECT_RADII
+    footprint radii of each other are one object (a green bottle's shaded inside, blue particles behind its
+    wall, looks teal): the larger component keeps it."""
+    family = {k.kind: get_kind(k.kind).base_kind for _, k in found}
+    centres = []
+    for blob, _ in found:
+        xs, ys = wx[blob.mask], wy[blob.mask]
+        ok = np.isfinite(xs)
+        centres.append(np.array([np.median(xs[ok]), np.median(ys[ok])]) if ok.any() else None)
+    out = []
+    for i, (blob, kind) in enumerate(found):
+        beaten = any(
+            j != i
+            and other.cls != blob.cls
+            and family[okind.kind] == family[kind.kind]
+            and centres[i] is not None
+            and centres[j] is not None
+            and np.linalg.norm(centres[i] - centres[j]) <= SAME_OBJECT_RADII * kind.radius
+            and (other.n_pixels, j) > (blob.n_pixels, i)
+            for j, (other, okind) in enumerate(found)
+        )
+        if not beaten:
+            out.append(blob)
+    return out
+
+
+def merge_parts(blobs: list[Blob], wx: NDArray, wy: NDArray, radius: float) -> list[Blob]:
+    """Join components whose median world points (x, y) lie within SAME_OBJECT_RADII footprint radii: parts
+    of one object (largest first; a part joins the first kept blob near it)."""
+    kept: list[tuple[Blob, NDArray]] = []
+    for blob in blobs:
+        xs, ys = wx[blob.mask], wy[blob.mask]
+        ok = np.isfinite(xs)
+        if not ok.any():
+            kept.append((blob, np.array([np.nan, np.nan])))
+            continue
+        centre = np.array([np.median(xs[ok]), np.median(ys[ok])])
+        for j, (other, where) in enumerate(kept):
+            if np.linalg.norm(where - centre) <= SAME_OBJECT_RADII * radius:
+                mask = other.mask | blob.mask
+                b0, b1 = other.bbox, blob.bbox
+                box = (min(b0[0], b1[0]), min(b0[1], b1[1]), max(b0[2], b1[2]), max(b0[3], b1[3]))
+                kept[j] = (Blob(other.cls, mask, box, other.n_pixels + blob.n_pixels), where)
+                break
+        else:
+            kept.append((blob, centre))
+    return [b for b, _ in kept]
+
+
+def top_matches(blob: Blob, elev: NDArray, kind: KindAppearance) -> bool:
+    """The component's top lies within TOP_TOL of its kind's nominal seen top (always, for a kind with none)."""
+    if kind.top is None:
+        return True
+    tops = elev[blob.mask]
+    tops = tops[np.isfinite(tops)]
+    return tops.size > 0 and abs(float(np.percentile(tops, TOP_PERCENTILE)) - kind.top) <= TOP_TOL
