@@ -116,20 +116,48 @@ def vfr_times(n: int, fps: float, seed: int = 0) -> tuple[list[int], list[float]
     return keep, [i / fps for i in keep]
 
 
+#: Runs the CLI in the child and writes that process's own peak resident memory (``VmHWM``, kB) to the file
+#: named first: ``wait4``'s ``ru_maxrss`` would not do, as Linux carries the forking parent's resident size
+#: over exec into the child's high-water mark (a 2 GB test process made a 30-frame ``segment`` read 2.3 GB).
+_PEAK_WRAPPER = """
+import sys
+from pathlib import Path
+
+from robosubtask_cli.main import main
+
+peak_file = Path(sys.argv[1])
+try:
+    code = main(sys.argv[2:])
+finally:
+    status = Path("/proc/self/status").read_text().splitlines()
+    peak_file.write_text(next(line.split()[1] for line in status if line.startswith("VmHWM:")))
+sys.exit(code)
+"""
+
+
 def measure_command(argv: list[str]) -> dict[str, Any]:
-    """Run ``python -m robosubtask_cli.main ARGV`` in a fresh process: exit code, its peak resident memory (MB)
-    and CPU seconds (``os.wait4``'s usage of that one process), wall seconds, stdout and stderr."""
-    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+    """Run the ``robosubtask`` command ARGV in a fresh process: exit code, its peak resident memory (MB, the
+    child's own ``VmHWM``), CPU seconds (``os.wait4``'s usage of that one process), wall seconds, stdout and
+    stderr."""
+    with (
+        tempfile.TemporaryDirectory() as tmp,
+        tempfile.TemporaryFile() as out,
+        tempfile.TemporaryFile() as err,
+    ):
+        peak_file = Path(tmp) / "vmhwm_kb"
         start = time.perf_counter()
-        proc = subprocess.Popen([sys.executable, "-m", "robosubtask_cli.main", *argv], stdout=out, stderr=err)
+        proc = subprocess.Popen(
+            [sys.executable, "-c", _PEAK_WRAPPER, str(peak_file), *argv], stdout=out, stderr=err
+        )
         _, status, usage = os.wait4(proc.pid, 0)
         proc.returncode = os.waitstatus_to_exitcode(status)  # reaped here: Popen must not wait for it again
         wall = time.perf_counter() - start
         out.seek(0)
         err.seek(0)
+        peak_kb = float(peak_file.read_text()) if peak_file.is_file() else float("nan")
         return {
             "rc": proc.returncode,
-            "peak_rss_mb": round(usage.ru_maxrss / 1024.0, 1),
+            "peak_rss_mb": round(peak_kb / 1024.0, 1),
             "cpu_s": round(usage.ru_utime + usage.ru_stime, 2),
             "wall_s": round(wall, 2),
             "stdout": out.read().decode(errors="replace"),
