@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from robosubtask_cli.progress import add_quiet_option
+from robosubtask_cli.skill_cache import cached_library as _library
 from robosubtask_io import check_parent_folder, write_json
 
 TASK_CHOICES = ("pick_place", "pick_pour", "pick_give", "cleaning", "all")
@@ -38,7 +39,14 @@ def register(subparsers: Any) -> None:
             "and wall time."
         ),
     )
-    parser.add_argument("--task", required=True, choices=TASK_CHOICES, help="task to run, or all four")
+    parser.add_argument("--task", default=None, choices=TASK_CHOICES, help="task to run, or all four")
+    parser.add_argument(
+        "--chain",
+        type=int,
+        default=None,
+        metavar="LEN",
+        help="instead of --task: chains of LEN tasks (1-4) drawn from each episode's seed in the chain env",
+    )
     parser.add_argument("--episodes", type=int, default=10, help="episodes per task (default 10)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the first episode (default 0)")
     parser.add_argument(
@@ -100,18 +108,6 @@ def register(subparsers: Any) -> None:
 
 def _video_path(base: Path, task: str, several: bool) -> Path:
     return base.with_name(f"{base.stem}_{task}{base.suffix or '.mp4'}") if several else base
-
-
-#: Per worker process: skill libraries by folder (None = the built-in one).
-_LIBRARIES: dict[str | None, Any] = {}
-
-
-def _library(folder: str | None) -> Any:
-    from skills.library import SkillLibrary, default_library
-
-    if folder not in _LIBRARIES:
-        _LIBRARIES[folder] = SkillLibrary.load(folder) if folder else default_library()
-    return _LIBRARIES[folder]
 
 
 def rollout_episode(job: tuple[str, int, str, str | None, str | None, bool]) -> dict[str, Any]:
@@ -202,23 +198,25 @@ def run_rollout(args: argparse.Namespace) -> int:
     from robosubtask_cli.parallel import check_backend
 
     check_backend(args.backend, args.workers)  # ValueError: exit 2 before anything runs
+    if (args.task is None) == (args.chain is None):
+        print("error: give either --task or --chain LEN", file=sys.stderr)
+        return 2
+    if args.chain is not None and not 1 <= args.chain <= 4:
+        print(f"error: --chain must be 1 to 4 tasks, got {args.chain}", file=sys.stderr)
+        return 2
+    if args.chain is not None and args.video is not None:
+        print("error: --video is for --task rollouts", file=sys.stderr)
+        return 2
     try:
         _library(args.library)  # a bad library folder fails here, before any episode
     except (ValueError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    if args.chain is not None:
+        return _rollout_chains(args)
     tasks = [t for t in TASK_CHOICES if t != "all"] if args.task == "all" else [args.task]
     t0 = time.perf_counter()
-    report: dict[str, Any] = {
-        "command": f"robosubtask rollout --task {args.task} --episodes {args.episodes} --seed {args.seed} "
-        f"--perception {args.perception}" + (" --variation" if args.variation else ""),
-        "perception": args.perception,
-        "variation": args.variation,
-        "seed": args.seed,
-        "machine": f"{platform.machine()} {os.cpu_count()} cores, {platform.python_implementation()} "
-        f"{platform.python_version()}",
-        "tasks": {},
-    }
+    report: dict[str, Any] = {**_report_head(args, f"--task {args.task}"), "tasks": {}}
     print(
         f"{'task':<11} {'episodes':>8} {'success':>8} {'rate':>6} {'wall s/ep':>9} {'sim s/ep':>8}  failures"
     )
@@ -232,6 +230,33 @@ def run_rollout(args: argparse.Namespace) -> int:
             f"{row['mean_wall_s']:>9.2f} {row['mean_sim_s']:>8.1f}  {fails}",
             flush=True,
         )
+    report["total_wall_s"] = time.perf_counter() - t0
+    if args.json:
+        write_json(args.json, report, make_parents=False, indent=1)
+    return 0
+
+
+def _report_head(args: argparse.Namespace, selector: str) -> dict[str, Any]:
+    """The report's command line, settings and machine (``selector``: ``--task T`` or ``--chain LEN``)."""
+    return {
+        "command": f"robosubtask rollout {selector} --episodes {args.episodes} --seed {args.seed} "
+        f"--perception {args.perception}" + (" --variation" if args.variation else ""),
+        "perception": args.perception,
+        "variation": args.variation,
+        "seed": args.seed,
+        "machine": f"{platform.machine()} {os.cpu_count()} cores, {platform.python_implementation()} "
+        f"{platform.python_version()}",
+    }
+
+
+def _rollout_chains(args: argparse.Namespace) -> int:
+    from robosubtask_cli.chain_rollout import run_chain_rollout
+
+    t0 = time.perf_counter()
+    report = {
+        **_report_head(args, f"--chain {args.chain}"),
+        "chains": {str(args.chain): run_chain_rollout(args)},
+    }
     report["total_wall_s"] = time.perf_counter() - t0
     if args.json:
         write_json(args.json, report, make_parents=False, indent=1)

@@ -56,8 +56,10 @@ def register(subparsers: Any) -> None:
         "execute",
         help="execute a plan file (from `robosubtask plan`) with the skill library and judge it",
         description=(
-            "Read PLAN (the JSON `robosubtask plan` prints: task and steps), check it against the task "
-            "grammar, execute it with the skill library in the task's env on the layout drawn from --seed "
+            "Read PLAN (the JSON `robosubtask plan` prints: task and steps; or a task chain, "
+            '{"chain": [{"task": "pick_give", "object": "box"}, ...]} or {"chain": "pick_give(box); '
+            'cleaning(dirt_left)"}, run in the chain env), check it against the task grammar, execute it with '
+            "the skill library in the task's env on the layout drawn from --seed "
             "and print whether the env's predicates judge it a success. Exit 0 on success, 1 on a failed "
             "execution, 2 on bad input."
         ),
@@ -134,20 +136,33 @@ def run_plan(args: argparse.Namespace) -> int:
 
 
 def read_plan_file(path: str | Path) -> Any:
-    """The validated :class:`~skills.plan.Plan` of a plan JSON (``{"task", "steps", ...}``).
+    """The validated :class:`~skills.plan.Plan` of a plan JSON: one task's (``{"task", "steps", ...}``) or a
+    chain's (``{"chain": [...]}`` or ``{"chain": "pick_give(box); cleaning(dirt_left)"}``, optionally with the
+    ``steps`` they must spell out).
 
     Raises:
         FileNotFoundError: if the file is missing.
-        ValueError: for a file that is not such a JSON, or steps that do not make a valid plan of the task.
+        ValueError: for a file that is not such a JSON, steps that do not make a valid plan of the task, or an
+            invalid chain (an unknown instance, an argument of the wrong kind, ...).
     """
-    from skills.plan import make_plan
+    from skills.plan import chain_plan, make_plan
 
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"plan file not found: {path}")
     data = _read_json(path)
+    if isinstance(data, dict) and "chain" in data:
+        steps = data.get("steps")
+        if steps is not None and not isinstance(steps, list):
+            raise ValueError(f"{path}: 'steps' of a chain's plan must be a list of labels")
+        try:
+            return chain_plan(data["chain"], steps=steps)
+        except ValueError as exc:
+            raise ValueError(f"{path}: {exc}") from exc
     if not isinstance(data, dict) or not isinstance(data.get("steps"), list):
-        raise ValueError(f'{path} is not a plan (the JSON `robosubtask plan` writes: {{"task", "steps"}})')
+        raise ValueError(
+            f'{path} is not a plan (the JSON `robosubtask plan` writes: {{"task", "steps"}}, or {{"chain": ...}})'
+        )
     try:
         return make_plan(data["steps"], task=data.get("task"), from_frames=False)
     except ValueError as exc:
@@ -199,7 +214,8 @@ def run_execute(args: argparse.Namespace) -> int:
         write_video(args.video, frames, env.metadata["render_fps"])
     steps = ", ".join(f"{o.skill} {'ok' if o.ok else 'FAILED'}" for o in result.outcomes)
     cause = "" if result.success else f"  ({result.failure})"
-    print(f"{plan.task} seed {args.seed}: success={result.success}  {steps}  {result.wall_s:.1f} s{cause}")
+    name = plan.task if plan.chain is None else f"chain {plan.chain}"
+    print(f"{name} seed {args.seed}: success={result.success}  {steps}  {result.wall_s:.1f} s{cause}")
     if args.json:
         report = {
             "plan_file": str(args.plan_file),

@@ -1,7 +1,8 @@
 """The dispatcher's execution half: run a validated :class:`~skills.plan.Plan` in an env, skill by skill.
 
-Each step's skill comes from the library by its canonical label and acts on the roles bound to it for the
-task (``TaskSpec.bindings``, the task's data). Execution stops at the first failed step, and as soon as the env
+Each step's skill comes from the library by its canonical label and acts on the roles bound to it by the
+episode's spec after reset (``env.spec_task.bindings``: a single task's roles, or, in the chain env, the
+instances the chain's tasks name). Execution stops at the first failed step, and as soon as the env
 ends the episode (``terminated`` on success, or ``truncated``): nothing steps it past that. Success is the env's
 own predicate (``info["success"]``) after the last step; the result also carries every final predicate, each
 step's outcome and duration, the skill behind every control step, and a failure cause.
@@ -15,6 +16,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from robosubtask_env.catalog import get_kind
+from robosubtask_env.subtasks import TASK_SEQUENCES
 from skills.library import SkillLibrary, default_library
 from skills.monitor import check_postcondition
 from skills.plan import Plan, make_plan
@@ -28,6 +31,9 @@ from skills.primitives import (
 )
 
 __all__ = ["PERCEPTION_MODES", "ExecutionResult", "execute_plan"]
+
+#: In a free layout a carried object's base travels this far (m) above the tallest standing object.
+TRAVEL_MARGIN = 0.03
 
 #: Steps whose retry starts by replaying the plan's reach (their start pose and their goal come from it).
 RETRY_AFTER_REACH = ("pick", "wipe")
@@ -65,15 +71,24 @@ class ExecutionResult:
             "steps": [
                 {**o.to_dict(), "retries": r} for o, r in zip(self.outcomes, self.retries, strict=True)
             ],
-            "predicates": {
-                k: (v if isinstance(v, bool | str) else float(v)) for k, v in self.predicates.items()
-            },
+            "predicates": {k: _plain(v) for k, v in self.predicates.items()},
             "success": self.success,
             "failure": self.failure,
             "failed_step": self.failed_step,
             "control_steps": self.control_steps,
             "wall_s": round(self.wall_s, 3),
         }
+
+
+def _plain(value: Any) -> Any:
+    """A predicate value as plain JSON data (numbers as floats; a chain's per-task lists and dicts kept)."""
+    if isinstance(value, bool | str) or value is None:
+        return value
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    return float(value)
 
 
 def execute_plan(
@@ -86,12 +101,14 @@ def execute_plan(
     on_step: Callable[[Any], None] | None = None,
     max_steps: int | None = None,
     retry: bool = True,
+    options: dict[str, Any] | None = None,
 ) -> ExecutionResult:
     """Reset ``env`` with ``seed`` and execute ``plan`` in it.
 
     Args:
         env: a ``RoboSubtaskEnv`` with ``action_mode="ee_abs"`` whose task matches the plan.
-        plan: a validated plan, or labels (frame- or step-level) to validate first with :func:`make_plan`.
+        plan: a validated plan (a chain's from :func:`~skills.plan.chain_plan`), or labels (frame- or
+            step-level) to validate first with :func:`make_plan`.
         library: the skills (default: :func:`~skills.library.default_library`).
         perception: ``"camera"`` (wrist RGB-D detection from pixels and servoing), ``"oracle"`` (the same chain
             on exact simulator perception) or ``"ground_truth"`` (simulator poses).
@@ -99,24 +116,34 @@ def execute_plan(
         max_steps: episode budget in control steps (default: the task's ``max_episode_steps``).
         retry: when a step's skill fails or its post-condition (:mod:`skills.monitor`) does not hold,
             re-perceive its roles and run it once more from the current state before giving up.
+        options: reset options; a chain's plan adds its chain (``{"chain": ...}``) for the chain env.
 
     Raises:
         PlanError: if ``plan`` is labels that do not validate; nothing is executed then.
         ValueError: a plan for another task than the env's, a bad perception mode or a missing skill.
     """
     if not isinstance(plan, Plan):
+        if env.spec_task.start_episode is not None:
+            raise ValueError("the chain env needs a chain's plan (skills.plan.chain_plan), not bare labels")
         plan = make_plan(list(plan), task=env.spec_task.name, from_frames=False)
     if plan.task != env.spec_task.name:
         raise ValueError(f"plan is for task {plan.task!r} but the env runs {env.spec_task.name!r}")
+    reset_options = dict(options or {})
+    if plan.chain is not None:
+        reset_options["chain"] = plan.chain.as_data()
     if perception not in PERCEPTION_MODES:
         raise ValueError(f"unknown perception {perception!r}; expected one of {PERCEPTION_MODES}")
     library = library or default_library()
     missing = [s for s in plan.steps if s not in library]
     if missing:
         raise ValueError(f"the skill library has no skill for {', '.join(sorted(set(missing)))}")
-    bindings = env.spec_task.bindings
     t0 = time.perf_counter()
-    obs, info = env.reset(seed=seed)
+    obs, info = env.reset(seed=seed, options=reset_options or None)
+    bindings = env.spec_task.bindings  # the episode's: a chain env's name the chain's instances
+    if len(bindings) != len(plan.steps) or (plan.chain is not None and env.spec_task.subtasks != plan.steps):
+        raise ValueError(
+            f"the episode runs {list(env.spec_task.subtasks)} but the plan has {list(plan.steps)}"
+        )
     goals = GroundTruthGoals() if perception == "ground_truth" else CameraGoals(env, perception=perception)
     ctx = ExecutionContext(
         env=env,
@@ -127,10 +154,20 @@ def execute_plan(
         on_step=on_step,
     )
     ctx.memory.survey_dmp = library.get("reach").dmps["transport"]
+    if plan.chain is not None:  # objects anywhere on the table, among the others
+        ctx.memory.free_layout = True
+        ctx.memory.travel_height = TRAVEL_MARGIN + max(
+            get_kind(k).height for k in env.spec_task.objects.values()
+        )
     result = ExecutionResult(task=plan.task, plan=plan.steps, perception=perception)
+    owner = (
+        [k for k, t in enumerate(plan.chain.tasks) for _ in TASK_SEQUENCES[t.task]]
+        if plan.chain is not None
+        else [None] * len(plan.steps)
+    )
     try:
         for i, (step, binding) in enumerate(zip(plan.steps, bindings, strict=True)):
-            ctx.plan_step = step
+            ctx.plan_step, ctx.chain_task = step, owner[i]
             outcome = _monitored(library, step, ctx, binding)
             retried = 0
             if not outcome.ok and retry and ctx.steps < ctx.max_steps and not ctx.episode_over:

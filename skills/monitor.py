@@ -51,9 +51,12 @@ def _scene(
     key: str, want: Callable[[float], bool], what: str
 ) -> Callable[[ExecutionContext, Binding], str | None]:
     def test(ctx: ExecutionContext, binding: Binding) -> str | None:
-        if key not in ctx.info:
+        info = ctx.info
+        if ctx.chain_task is not None and "tasks" in info:  # a chain: the predicates of the step's own task
+            info = info["tasks"][ctx.chain_task]
+        if key not in info:
             return None  # the task has no such predicate (e.g. a user's task): nothing to check
-        value = ctx.info[key]
+        value = info[key]
         return None if want(value) else f"{what} ({key} = {value})"
 
     return test

@@ -32,6 +32,7 @@ __all__ = [
     "PlanError",
     "Segment",
     "canonical_labels",
+    "chain_plan",
     "canonical_task",
     "collapse",
     "make_plan",
@@ -66,19 +67,28 @@ class Segment:
 
 @dataclass(frozen=True)
 class Plan:
-    """A validated plan: the task name, its steps (canonical labels) and where each step came from."""
+    """A validated plan: the task name, its steps (canonical labels) and where each step came from.
+
+    A chain's plan (:func:`chain_plan`) has task ``"chain"`` and ``chain`` set: the validated
+    :class:`~robosubtask_env.chain.Chain` whose tasks' sequences the steps concatenate.
+    """
 
     task: str
     steps: tuple[str, ...]
     segments: tuple[Segment, ...]
+    chain: Any = None
 
     def to_dict(self) -> dict[str, Any]:
-        """``{"task": ..., "steps": [...], "segments": [{"label", "start", "end"}, ...]}`` (JSON-ready)."""
-        return {
+        """``{"task": ..., "steps": [...], "segments": [{"label", "start", "end"}, ...]}`` (JSON-ready), plus
+        ``"chain": [...]`` (the chain's data) for a chain's plan."""
+        out: dict[str, Any] = {
             "task": self.task,
             "steps": list(self.steps),
             "segments": [{"label": s.label, "start": s.start, "end": s.end} for s in self.segments],
         }
+        if self.chain is not None:
+            out["chain"] = self.chain.as_data()
+        return out
 
 
 def canonical_task(name: str) -> str:
@@ -255,3 +265,49 @@ def plan_from_file(path: str | os.PathLike[str], task: str | None = None, median
     if not labels:
         raise PlanError(f"{path}: the labels file is empty")
     return make_plan(labels, task=task, median=median, from_frames=True)
+
+
+def chain_plan(chain: Any, steps: Sequence[str] | None = None, scene: Any = None) -> Plan:
+    """The plan of a task chain: its tasks' sub-task sequences concatenated, each step bound to the chain's
+    instances when the chain env runs it.
+
+    Args:
+        chain: a :class:`~robosubtask_env.chain.Chain`, its data (a list of ``{"task": ..., <argument>:
+            <instance>}`` or ``"name(arg, ...)"`` strings) or one ``;``-separated string.
+        steps: labels (one per step, any case, aliases accepted) that must spell out the chain's sequence;
+            ``None``: the chain's own sequence.
+        scene: the scene spec whose instances the chain names (default: the chain scene).
+
+    Raises:
+        PlanError: an invalid chain (unknown task or instance, an argument of the wrong kind, 0 or 5 tasks:
+            the chain's own message) or steps that differ from the chain's sequence (the first such step and
+            the task it belongs to).
+    """
+    from robosubtask_env.chain import ChainError, parse_chain
+
+    if scene is None:
+        from robosubtask_env.tasks import CHAIN_SCENE as scene
+    try:
+        parsed = parse_chain(chain, scene)
+    except ChainError as exc:
+        raise PlanError(f"invalid chain: {exc}") from None
+    labels = parsed.labels
+    if steps is not None:
+        if isinstance(steps, str):
+            raise PlanError("steps must be a sequence of label strings, not one string")
+        given = canonical_labels(list(steps), from_frames=False)
+        owner = [i for i, t in enumerate(parsed.tasks) for _ in TASK_SEQUENCES[t.task]]
+        for i in range(max(len(given), len(labels))):
+            want = labels[i] if i < len(labels) else None
+            got = given[i] if i < len(given) else None
+            if want != got:
+                where = (
+                    f"task {owner[i]} ({parsed.tasks[owner[i]]})" if i < len(labels) else "the chain's end"
+                )
+                raise PlanError(
+                    f"step {i}: the chain's plan has {want or 'no further step'} here ({where}), "
+                    f"the steps give {got or 'nothing'}",
+                    label=got,
+                )
+    segments = tuple(Segment(label, i, i + 1) for i, label in enumerate(labels))
+    return Plan("chain", labels, segments, parsed)

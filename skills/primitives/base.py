@@ -85,6 +85,8 @@ class ExecutionContext:
         episode_over: the env returned ``terminated`` or ``truncated``; :meth:`act` refuses to step again.
         plan_step: the label of the plan step being executed (set by the executor; shown in videos).
         step_trace: ``plan_step`` at every control step, one entry per ``on_step`` call (frame labels).
+        chain_task: in a chain, the index of the task the running step belongs to (its predicates are
+            ``info["tasks"][chain_task]``); ``None`` for one task.
     """
 
     env: Any
@@ -102,6 +104,7 @@ class ExecutionContext:
     skill: str = ""
     labels: list[str] = field(default_factory=list)
     episode_over: bool = False
+    chain_task: int | None = None
 
     def __post_init__(self) -> None:
         if self.env.action_mode != "ee_abs":
@@ -168,6 +171,10 @@ class GoalResolver:
 
     def locate_group(self, ctx: ExecutionContext, prefix: str, count: int) -> list[ObjectEstimate]:
         raise NotImplementedError  # pragma: no cover - interface
+
+    def obstacles(self, ctx: ExecutionContext) -> list[ObjectEstimate]:
+        """The objects known to stand on the table (to keep clear of): those located so far."""
+        return list(ctx.memory.estimates.values())
 
 
 class Skill:

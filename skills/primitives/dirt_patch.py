@@ -11,6 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robosubtask_env.catalog import MOP_SHAPE, get_kind
+from robosubtask_env.task import SINGLE_DIRT_ROLE
 from skills.primitives.base import ExecutionContext, Skill
 from skills.primitives.memory import DirtPatch
 from skills.primitives.motion import transport_to, yaw_rotation
@@ -59,18 +60,22 @@ def patch_to_world(patch: DirtPatch, local: NDArray, head_reach: float) -> NDArr
     return patch.centre[:2] + np.column_stack([a, b]) @ patch.rot.T
 
 
-def reach_patch(ctx: ExecutionContext, skill: Skill) -> None:
-    """Cleaning's reach: find every dirt spot, fit the patch, bring the mop head above the sweep's start."""
-    count = ctx.env.spec_task.dirt_count
+def reach_patch(ctx: ExecutionContext, skill: Skill, role: str = SINGLE_DIRT_ROLE) -> None:
+    """Cleaning's reach: find every spot of the dirt patch ``role``, fit the patch, bring the mop head above
+    the sweep's start (in a free layout first above it at the travel height, then down)."""
+    patch_set = next(p for p in ctx.env.spec_task.dirt_sets() if p.role == role)
     ctx.memory.group_survey = PATCH_SURVEY
-    spots = ctx.goals.locate_group(ctx, "dirt", count)
+    spots = ctx.goals.locate_group(ctx, patch_set.prefix, patch_set.count)
     patch = fit_patch(np.array([s.position for s in spots]))
     quat = yaw_rotation(ctx.ready_quat, patch.yaw)
     start_xy = patch_to_world(patch, np.array([[-1.0, -1.0]]), HEAD_REACH)[0]
     # The tool's calibration: the mop is held at its catalogue grasp height above the head's underside.
     if ctx.memory.head_offset is None:
-        ctx.memory.head_offset = get_kind(ctx.env.spec_task.objects["mop"]).grasp_height
+        ctx.memory.head_offset = get_kind("mop").grasp_height
     head = ctx.memory.head_offset
     above = np.array([start_xy[0], start_xy[1], head + skill.params["approach_height"]])
     ctx.memory.patch, ctx.memory.patch_spots = patch, len(spots)
+    if ctx.memory.free_layout and ctx.target_pos[2] > above[2]:
+        high = np.array([above[0], above[1], ctx.target_pos[2]])
+        transport_to(ctx, skill.dmps["transport"], high, quat, speed=skill.params["speed"], tolerance=0.01)
     transport_to(ctx, skill.dmps["transport"], above, quat, speed=skill.params["speed"])

@@ -101,20 +101,26 @@ class GroundTruthGoals(GoalResolver):
             raise SkillFailure(f"unknown role {role!r}")
         pose = ctx.obs["objects"][role]
         yaw = None
-        if env.spec_task.objects.get(role) == "box":  # the long axis of the box is its local y axis
+        # The long axis of the box is its local y axis, of the mop's head its local x axis.
+        turn = {"box": np.pi / 2, "mop": 0.0}.get(env.spec_task.objects.get(role, ""))
+        if turn is not None:
             q = pose[3:]
-            yaw = (
-                float(np.arctan2(2 * (q[0] * q[3] + q[1] * q[2]), 1 - 2 * (q[2] ** 2 + q[3] ** 2)))
-                + np.pi / 2
-            )
+            yaw = float(np.arctan2(2 * (q[0] * q[3] + q[1] * q[2]), 1 - 2 * (q[2] ** 2 + q[3] ** 2))) + turn
         return ObjectEstimate(role, pose[:3].copy(), yaw, self.source)
 
     def locate_group(self, ctx: ExecutionContext, prefix: str, count: int) -> list[ObjectEstimate]:
+        """The spots of the dirt patch whose spot names start with ``prefix`` (``dirt`` in the single task,
+        ``{patch}_spot`` in the chain scene)."""
         env = ctx.env
-        if prefix != "dirt":
+        patch = next((p for p in env.spec_task.dirt_sets() if p.prefix == prefix), None)
+        if patch is None:
             raise SkillFailure(f"no group {prefix!r}")
-        pts = env.data.mocap_pos[env.index.dirt_mocap]
-        return [ObjectEstimate(f"dirt{i}", p.copy(), None, self.source) for i, p in enumerate(pts)]
+        pts = env.data.mocap_pos[env.index.dirt_mocap[patch.start : patch.start + patch.count]]
+        return [ObjectEstimate(f"{prefix}{i}", p.copy(), None, self.source) for i, p in enumerate(pts)]
+
+    def obstacles(self, ctx: ExecutionContext) -> list[ObjectEstimate]:
+        """Every object of the scene (ground truth knows them all)."""
+        return [self.locate(ctx, role) for role in ctx.env.spec_task.objects]
 
 
 class CameraGoals(GoalResolver):

@@ -12,9 +12,18 @@ import numpy as np
 from robosubtask_env.catalog import get_kind
 from skills.primitives.base import Binding, ExecutionContext, Skill, SkillFailure
 from skills.primitives.dirt_patch import reach_patch
-from skills.primitives.motion import transport_to, yaw_rotation
+from skills.primitives.motion import reachable_lift, transport_to, yaw_rotation
 
-__all__ = ["Pick", "Place", "Reach", "grasp_height", "grasp_quat", "require_held"]
+__all__ = [
+    "Pick",
+    "Place",
+    "Reach",
+    "fetch_tool",
+    "grasp_height",
+    "grasp_quat",
+    "require_held",
+    "return_tool",
+]
 
 #: An opening below this (m) after closing means the fingers closed on nothing.
 EMPTY_GRASP = 0.012
@@ -23,6 +32,11 @@ EMPTY_GRASP = 0.012
 #: (13 mm particles) can leave a bottle's mouth when it is tilted (with 10 mm it only did while the bottle
 #: slipped 8 mm out of the grasp, which the gripper no longer does).
 TOP_CLEARANCE = 0.026
+#: Fetching and returning a tool: the pinch site's approach height above the grasp point (m), the gap (m) the
+#: tool's underside keeps above the travel height, and the tool's release height above the table (m).
+TOOL_APPROACH = 0.08
+TOOL_LIFT_MARGIN = 0.02
+TOOL_RELEASE = 0.006
 
 
 def grasp_height(kind) -> float:
@@ -62,8 +76,11 @@ class Reach(Skill):
     def run(self, ctx: ExecutionContext, binding: Binding) -> None:
         if binding.object is None:
             raise SkillFailure("reach needs an object")
-        if binding.object == "dirt":
-            reach_patch(ctx, self)
+        if binding.object in {p.role for p in ctx.env.spec_task.dirt_sets()}:
+            tool = _tool(ctx)
+            if ctx.memory.held != tool and ctx.env.spec_task.start_holding is None:
+                fetch_tool(ctx, tool, self.dmps["transport"], self.params["speed"])
+            reach_patch(ctx, self, binding.object)
             return
         kind = _kind(ctx, binding.object)
         estimates = ctx.memory.estimates
@@ -75,6 +92,69 @@ class Reach(Skill):
         ctx.memory.grasp_quat = quat
         above = est.position + np.array([0.0, 0.0, grasp_height(kind) + self.params["approach_height"]])
         transport_to(ctx, self.dmps["transport"], above, quat, speed=self.params["speed"], gripper=0.0)
+
+
+def _tool(ctx: ExecutionContext) -> str:
+    """The scene's mop (the tool of cleaning)."""
+    mops = [r for r, k in ctx.env.spec_task.objects.items() if get_kind(k).base_kind == "mop"]
+    if len(mops) != 1:
+        raise SkillFailure(f"cleaning needs one mop in the scene, it has {len(mops)}")
+    return mops[0]
+
+
+def _tool_quat(ctx: ExecutionContext, est) -> np.ndarray:
+    """The gripper turned with the tool's yaw, so the tool sits in it as the single task's mop does (held
+    unturned at the ready pose); the head is symmetric under a half turn."""
+    return grasp_quat(ctx, est.yaw)
+
+
+def _tool_lift(ctx: ExecutionContext, grasps: list, quat: np.ndarray) -> float:
+    """How far above its grasp point (m) the tool is carried: its underside above the travel height where
+    the arm reaches that over every grasp point in ``grasps`` (the check before the transport), else the
+    highest of a few lower lifts it reaches."""
+    top = (ctx.memory.travel_height or 0.0) + TOOL_LIFT_MARGIN
+    lift = reachable_lift([(g, quat) for g in grasps], [top, top - 0.04, top - 0.08])
+    return TOOL_APPROACH if lift is None else lift
+
+
+def fetch_tool(ctx: ExecutionContext, role: str, dmp, speed: float) -> None:
+    """Take the standing tool ``role`` from where it stands (grasped by friction) and lift it clear of the
+    table's objects; ``ctx.memory.tool_home`` remembers where it stood."""
+    kind = _kind(ctx, role)
+    est = ctx.goals.locate(ctx, role)
+    ctx.memory.estimates[role] = ctx.memory.tool_home = est
+    quat = _tool_quat(ctx, est)
+    grasp = est.position + np.array([0.0, 0.0, grasp_height(kind)])
+    transport_to(ctx, dmp, grasp + [0.0, 0.0, TOOL_APPROACH], quat, speed=speed, gripper=0.0)
+    transport_to(ctx, dmp, grasp, quat, speed=speed / 2, gripper=0.0)
+    ctx.wait(12, gripper=1.0)
+    if ctx.opening < EMPTY_GRASP:
+        raise SkillFailure(f"grasp missed {role}: the gripper closed to {ctx.opening * 1000:.1f} mm")
+    lift = _tool_lift(ctx, [grasp], quat)
+    transport_to(ctx, dmp, grasp + [0.0, 0.0, lift], quat, speed=speed / 2, gripper=1.0, tolerance=0.01)
+    require_held(ctx, role)
+    ctx.memory.held = role
+
+
+def return_tool(ctx: ExecutionContext, role: str, dmp, speed: float) -> None:
+    """Put the held tool back upright where :func:`fetch_tool` took it from, release it and rise."""
+    home = ctx.memory.tool_home
+    if home is None:
+        return
+    kind = _kind(ctx, role)
+    require_held(ctx, role)
+    quat = _tool_quat(ctx, home)
+    down = home.position + np.array([0.0, 0.0, grasp_height(kind) + TOOL_RELEASE])
+    here = np.array([ctx.target_pos[0], ctx.target_pos[1], down[2]])
+    up = here + [0.0, 0.0, _tool_lift(ctx, [here, down], quat)]
+    transport_to(ctx, dmp, up, quat, speed=speed, gripper=1.0, tolerance=0.01)
+    transport_to(ctx, dmp, [down[0], down[1], up[2]], quat, speed=speed, gripper=1.0, tolerance=0.01)
+    transport_to(ctx, dmp, down, quat, speed=speed / 2, gripper=1.0, tolerance=0.01)
+    ctx.wait(10, gripper=0.0)
+    ctx.memory.held = ctx.memory.tool_home = None
+    transport_to(
+        ctx, dmp, down + [0.0, 0.0, TOOL_APPROACH], quat, speed=speed / 2, gripper=0.0, tolerance=0.01
+    )
 
 
 class Pick(Skill):

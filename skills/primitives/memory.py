@@ -31,11 +31,12 @@ class ObjectEstimate:
 @dataclass(frozen=True)
 class PourStart:
     """Where ``move`` brought the bottle for the pour: the cup's estimate, the mouth's height above the pinch
-    site (m) and the side of the cup it pours from (+1: +y, -1: -y)."""
+    site (m) and the pour's ``yaw`` about the vertical (rad; 0: from the cup's +y side, pi: from its -y side;
+    :mod:`skills.primitives.pour_pose`)."""
 
     cup: ObjectEstimate
     mouth_offset: float
-    side: float
+    yaw: float
 
 
 @dataclass(frozen=True)
@@ -64,6 +65,11 @@ class SkillMemory:
         survey_dmp: the transport DMP perception uses for its survey moves (set by whoever runs the skills).
         group_survey: the camera views a group search (the dirt) tries after the current one; ``None``: the
             resolver's own survey poses.
+        free_layout: objects may stand anywhere, among others (the chain scene; set by the executor): the pour
+            searches its side, a carried object travels above ``travel_height`` and comes down vertically.
+        travel_height: the height (m) a carried object's base keeps between its pick and its goal in a free
+            layout (the tallest standing object plus a margin); ``None``: the move's own safe height.
+        tool_home: where a tool fetched from the table (the chain scene's mop) stood, to put it back there.
     """
 
     estimates: dict[str, ObjectEstimate] = field(default_factory=dict)
@@ -75,3 +81,6 @@ class SkillMemory:
     head_offset: float | None = None
     survey_dmp: CartesianDMP | None = None
     group_survey: tuple[tuple[float, float, float], ...] | None = None
+    free_layout: bool = False
+    travel_height: float | None = None
+    tool_home: ObjectEstimate | None = None

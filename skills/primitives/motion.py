@@ -28,6 +28,7 @@ __all__ = [
     "converge",
     "fit_transport_dmp",
     "follow",
+    "reachable_lift",
     "transport_path",
     "transport_to",
     "yaw_rotation",
@@ -138,3 +139,12 @@ def transport_to(
     err = converge(ctx, goal, q1, tolerance, settle_steps, gripper)
     if err > tolerance:
         raise SkillFailure(f"could not reach {np.round(goal, 3).tolist()} (still {err * 1000:.1f} mm away)")
+
+
+def reachable_lift(goals: list[tuple[NDArray, NDArray | None]], lifts: list[float]) -> float | None:
+    """The first of ``lifts`` (m) at which every (position, quaternion) of ``goals`` raised by it is within the
+    arm's reach (:mod:`skills.reachability`); ``None`` if none is."""
+    for lift in lifts:
+        if all(reachable(np.asarray(p, dtype=float) + [0.0, 0.0, lift], q).reachable for p, q in goals):
+            return lift
+    return None

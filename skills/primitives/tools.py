@@ -7,8 +7,8 @@ bottle lets them slide out fast enough to fly over the cup. The pinch position f
 tilt: the mouth is steered from a start point beside the cup (:func:`pour_start`) to a point slightly on
 the near side of the cup's centre (the particles leave the mouth moving away from the bottle) as the tilt
 grows, reaching it by half the tilt so nothing flows before it is over the cup, while the bottle body
-swings up and away from the rim. The bottle pours from the cup's +y or -y side (tilting about world +x or
--x, the closing axis staying along y), whichever start is clearer of the other located objects.
+swings up and away from the rim. Which side of the cup it pours from, and so about which horizontal axis it
+tilts, is :mod:`skills.primitives.pour_pose`'s choice.
 
 **Wipe.** ``reach`` locates the dirt spots and fits their patch (:mod:`skills.primitives.dirt_patch`);
 ``wipe`` lowers the head onto the table and runs a Cartesian DMP learnt from a U-shaped sweep (along the
@@ -33,9 +33,14 @@ from skills.dmp_orientation import (
 )
 from skills.primitives.base import Binding, ExecutionContext, Skill, SkillFailure
 from skills.primitives.dirt_patch import HEAD_REACH, patch_to_world
-from skills.primitives.grasping import grasp_height, require_held
-from skills.primitives.memory import ObjectEstimate, PourStart
+from skills.primitives.grasping import require_held, return_tool
 from skills.primitives.motion import converge, follow, transport_to
+from skills.primitives.pour_pose import (
+    POUR_END_OFFSET,
+    mouth_point,
+    start_offset,
+    tilt_turn,
+)
 
 __all__ = [
     "Pour",
@@ -43,14 +48,8 @@ __all__ = [
     "fit_tilt_dmp",
     "fit_wipe_dmp",
     "pour_demo",
-    "pour_start",
     "sweep_demo",
 ]
-
-#: Mouth start point relative to the cup (m): horizontal offset towards +y and height above the rim.
-POUR_START_OFFSET = (0.095, 0.09)
-#: Mouth end point at full tilt: horizontal offset towards +y and height above the rim.
-POUR_END_OFFSET = (0.03, 0.05)
 #: Fraction of the full tilt by which the mouth has arrived over the cup (before the liquid can flow).
 MOUTH_LEAD = 0.5
 
@@ -90,39 +89,6 @@ def fit_wipe_dmp(n_basis: int = 60) -> CartesianDMP:
     return CartesianDMP(n_basis=n_basis).fit(t, x)
 
 
-def _mouth_point(est: ObjectEstimate, cup_height: float, offset: tuple[float, float], side: float) -> NDArray:
-    return est.position + np.array([0.0, side * offset[0], cup_height + offset[1]])
-
-
-def _pour_side(ctx: ExecutionContext, role: str, cup: ObjectEstimate) -> float:
-    """+1 to pour from the cup's +y side, -1 from its -y side: whichever start is farther from the other
-    objects located so far (e.g. a distractor next to the cup)."""
-    bottle = get_kind(ctx.env.spec_task.objects[role])
-    clearance = {}
-    for side in (1.0, -1.0):
-        start = cup.position[:2] + [0.0, side * POUR_START_OFFSET[0]]
-        gaps = [np.inf]
-        for other, est in ctx.memory.estimates.items():
-            kind = ctx.env.spec_task.objects.get(other)
-            if other in (role, cup.role) or kind is None:
-                continue
-            radius = get_kind(kind).footprint_radius
-            gaps.append(float(np.linalg.norm(start - est.position[:2])) - radius - bottle.footprint_radius)
-        clearance[side] = min(gaps)
-    return 1.0 if clearance[1.0] >= min(clearance[-1.0], 0.02) else -1.0
-
-
-def pour_start(ctx: ExecutionContext, role: str, cup: ObjectEstimate) -> tuple[NDArray, NDArray]:
-    """Pinch pose (world position, quaternion) with the held bottle upright and its mouth beside the cup."""
-    bottle = get_kind(ctx.env.spec_task.objects[role])
-    cup_kind = get_kind(ctx.env.spec_task.objects[cup.role])
-    side = _pour_side(ctx, role, cup)
-    mouth = _mouth_point(cup, cup_kind.height, POUR_START_OFFSET, side)
-    ctx.memory.pour = PourStart(cup=cup, mouth_offset=bottle.height - grasp_height(bottle), side=side)
-    quat = ctx.ready_quat if ctx.memory.grasp_quat is None else ctx.memory.grasp_quat
-    return mouth - np.array([0.0, 0.0, bottle.height - grasp_height(bottle)]), quat
-
-
 class Pour(Skill):
     """Tilt the held bottle over the cup along the tilt DMP, hold, and bring it back upright.
 
@@ -143,16 +109,14 @@ class Pour(Skill):
         start_pos, q0 = ctx.target_pos.copy(), ctx.target_quat.copy()
         dmp: OrientationDMP = self.dmps["tilt"]
         _, quats, _, _ = dmp.rollout(start=q0, goal=q0, tau=self.params["duration"], dt=ctx.env.control_dt)
-        side = pour.side
-        mouth0 = _mouth_point(cup, cup_height, POUR_START_OFFSET, side)
-        mouth1 = _mouth_point(cup, cup_height, POUR_END_OFFSET, side)
+        mouth0 = mouth_point(cup, cup_height, start_offset(ctx, binding.object, cup.role), pour.yaw)
+        mouth1 = mouth_point(cup, cup_height, POUR_END_OFFSET, pour.yaw)
         positions, targets = np.empty((len(quats), 3)), np.empty((len(quats), 4))
         for i, q in enumerate(quats):
             rel = quat_to_rotvec(quat_multiply(q, quat_conjugate(q0)))
             frac = float(minimum_jerk(rel[0] / (MOUTH_LEAD * self.params["angle"])))
-            # The demonstration tilts about world +x (top towards -y); from the -y side the same tilt is
-            # mirrored by a half turn about z, i.e. about -x.
-            turn = quat_from_rotvec(rel * np.array([side, side, 1.0]))
+            # The demonstration tilts about world +x (top towards -y); another pour side turns it about z.
+            turn = tilt_turn(rel, pour.yaw)
             targets[i] = quat_multiply(turn, q0)
             up = _rotate(turn, np.array([0.0, 0.0, 1.0]))
             positions[i] = mouth0 + frac * (mouth1 - mouth0) - pour.mouth_offset * up
@@ -191,3 +155,5 @@ class Wipe(Skill):
         follow(ctx, path[1:], None)
         up = ctx.target_pos + np.array([0.0, 0.0, self.params["lift"]])
         transport_to(ctx, self.dmps["transport"], up, quat, speed=self.params["speed"], tolerance=0.01)
+        if ctx.memory.tool_home is not None and binding.object is not None:  # fetched from the table: back
+            return_tool(ctx, binding.object, self.dmps["transport"], 2 * self.params["speed"])

@@ -2,7 +2,7 @@
 
 ``move`` carries the held object along the arc-shaped transport DMP to the next step's start: above a place
 marker (object base a few centimetres over it) or, when the target is a container, to the pour start pose
-(see :func:`skills.primitives.tools.pour_start`). ``give`` presents the object at the human hand and opens
+(see :func:`skills.primitives.pour_pose.pour_start`). ``give`` presents the object at the human hand and opens
 once it is there, so the hand takes it; ``retract`` returns the tool to the ready pose and waits until the
 arm is still there.
 """
@@ -15,8 +15,8 @@ from robosubtask_env.catalog import get_kind
 from skills.dmp_orientation import quat_conjugate, quat_multiply, quat_to_rotvec
 from skills.primitives.base import Binding, ExecutionContext, Skill, SkillFailure
 from skills.primitives.grasping import grasp_height, require_held
-from skills.primitives.motion import transport_to
-from skills.primitives.tools import pour_start
+from skills.primitives.motion import reachable_lift, transport_to
+from skills.primitives.pour_pose import pour_start
 
 __all__ = ["Give", "Move", "Retract"]
 
@@ -50,22 +50,40 @@ class Move(Skill):
         target_kind = ctx.env.spec_task.objects.get(target)
         est = _located(ctx, target)
         require_held(ctx, role)
-        base_z = ctx.target_pos[2] - grasp_height(kind)
-        if base_z < self.params["safe_height"]:  # first straight up, clear of containers next to the object
-            up = ctx.target_pos + np.array([0.0, 0.0, self.params["safe_height"] - base_z])
-            transport_to(
-                ctx, self.dmps["transport"], up, None, speed=self.params["speed"], gripper=1.0, tolerance=0.01
-            )
-        if target_kind is not None and get_kind(target_kind).container is not None:
+        pours = target_kind is not None and get_kind(target_kind).container is not None
+        if pours:
             goal, quat = pour_start(ctx, role, est)
-            above = goal.copy()
-            above[2] = max(goal[2], self.params["safe_height"] + grasp_height(kind))
-            transport_to(ctx, self.dmps["transport"], above, quat, speed=self.params["speed"], gripper=1.0)
         else:
             goal = est.position + np.array([0.0, 0.0, grasp_height(kind) + self.params["clearance"]])
             quat = None
+        safe = self._safe_height(ctx, kind, goal, quat)
+        base_z = ctx.target_pos[2] - grasp_height(kind)
+        if base_z < safe:  # first straight up, clear of containers next to the object
+            up = ctx.target_pos + np.array([0.0, 0.0, safe - base_z])
+            transport_to(
+                ctx, self.dmps["transport"], up, None, speed=self.params["speed"], gripper=1.0, tolerance=0.01
+            )
+        if pours or ctx.memory.free_layout:  # from above, at the safe height, so nothing is swept aside
+            above = goal.copy()
+            above[2] = max(goal[2], safe + grasp_height(kind))
+            transport_to(ctx, self.dmps["transport"], above, quat, speed=self.params["speed"], gripper=1.0)
         transport_to(ctx, self.dmps["transport"], goal, quat, speed=self.params["speed"], gripper=1.0)
         require_held(ctx, role)
+
+    def _safe_height(self, ctx: ExecutionContext, kind, goal: np.ndarray, quat: np.ndarray | None) -> float:
+        """The carried object's base height on the way: the skill's safe height, or in a free layout the
+        travel height above every standing object where the arm reaches that over both ends (else a little
+        lower; the check before the transport)."""
+        safe = float(self.params["safe_height"])
+        if not ctx.memory.free_layout or ctx.memory.travel_height is None:
+            return safe
+        travel = max(safe, ctx.memory.travel_height)
+        here = np.array([ctx.target_pos[0], ctx.target_pos[1], grasp_height(kind)])
+        there = np.array([goal[0], goal[1], grasp_height(kind)])
+        lifts = [travel, travel - 0.03, travel - 0.06, safe, safe - 0.03]
+        there_quat = ctx.target_quat if quat is None else quat  # a transport without one keeps the current
+        lift = reachable_lift([(here, ctx.target_quat), (there, there_quat)], lifts)
+        return float(ctx.target_pos[2] - grasp_height(kind)) if lift is None else lift
 
 
 class Give(Skill):
