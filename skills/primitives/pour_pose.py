@@ -11,7 +11,7 @@ reach. In a free layout (the chain scene: containers anywhere on the table) the 
 :data:`YAW_CANDIDATES`: a candidate needs its start and its full-tilt pose within reach of the arm
 (:mod:`skills.reachability`, before any transport); among those the one whose bottle start is clearest of
 every known object (and whose gripper sweep over the container is) wins, less a penalty for pouring along the
-radial line from the arm's base (the single tasks pour across it; tilting towards the base folds the wrist).
+radial line from the arm's base (the single tasks pour across it), a heavy one for tilting towards the base.
 """
 
 from __future__ import annotations
@@ -55,9 +55,13 @@ YAW_CANDIDATES = tuple(np.deg2rad(np.arange(0.0, 360.0, 15.0)))
 SIDE_GAP = 0.02
 #: Gaps to other objects (m) count up to this much in a free layout's score: beyond it a start is clear.
 ENOUGH_GAP = 0.05
-#: Score lost per unit of the pour side's radial component (towards or away from the arm's base): the single
-#: tasks pour sideways (along y, across the radial line); tilting towards the base folds the wrist into the arm.
-RADIAL_PENALTY = 0.03
+#: Score lost per unit of the pour side's radial component: the single tasks pour sideways (along y, across the
+#: radial line from the arm's base); a bottle started outside the container tilts towards the base, which swings
+#: the gripper back into the arm (knocked cups in trials), so that costs far more than one started inside it.
+OUTWARD_PENALTY = 0.1
+INWARD_PENALTY = 0.02
+#: A free layout's candidate whose gap is below this (m) is taken only when no candidate has this much.
+MIN_GAP = 0.01
 #: Besides the bottle's start, the points of the pour's sweep that must be clear in a free layout: (distance
 #: from the container along the pour side (m), radius (m)): the gripper swings over the container and beyond.
 SWEEP = ((-0.08, 0.05), (-0.16, 0.05))
@@ -160,18 +164,19 @@ def choose_pour_yaw(ctx: ExecutionContext, role: str, cup: ObjectEstimate) -> fl
         yaw = 0.0 if plus >= min(minus, SIDE_GAP) else float(np.pi)
         if _reachable(ctx, role, cup, yaw):
             return yaw
-    outward = cup.position[:2] / max(
-        float(np.linalg.norm(cup.position[:2])), 1e-6
-    )  # the base is at the origin
-    best: tuple[float, float] | None = None
+    # The arm's base is at the origin.
+    outward = cup.position[:2] / max(float(np.linalg.norm(cup.position[:2])), 1e-6)
+    best: tuple[bool, float, float] | None = None
     for yaw in YAW_CANDIDATES:
-        score = min(_sweep_gap(ctx, role, cup, yaw), ENOUGH_GAP)
-        score -= RADIAL_PENALTY * abs(float(pour_direction(yaw)[:2] @ outward))
-        if (best is None or score > best[0]) and _reachable(ctx, role, cup, yaw):
-            best = (score, float(yaw))
+        gap = _sweep_gap(ctx, role, cup, yaw)
+        radial = float(pour_direction(yaw)[:2] @ outward)
+        score = min(gap, ENOUGH_GAP) - OUTWARD_PENALTY * max(radial, 0.0) - INWARD_PENALTY * max(-radial, 0.0)
+        key = (gap >= MIN_GAP, score, float(yaw))
+        if (best is None or key[:2] > best[:2]) and _reachable(ctx, role, cup, yaw):
+            best = key
     if best is None:
         raise SkillFailure(f"no pour pose beside {cup.role} is within the arm's reach")
-    return best[1]
+    return best[2]
 
 
 def pour_start(ctx: ExecutionContext, role: str, cup: ObjectEstimate) -> tuple[NDArray, NDArray]:

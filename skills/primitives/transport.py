@@ -17,6 +17,7 @@ from skills.primitives.base import Binding, ExecutionContext, Skill, SkillFailur
 from skills.primitives.grasping import grasp_height, require_held
 from skills.primitives.motion import reachable_lift, transport_to
 from skills.primitives.pour_pose import pour_start
+from skills.reachability import reachable
 
 __all__ = ["Give", "Move", "Retract"]
 
@@ -104,8 +105,11 @@ class Give(Skill):
         transport_to(ctx, self.dmps["transport"], goal, None, speed=self.params["speed"], gripper=1.0)
         ctx.wait(int(self.params["open_steps"]), gripper=0.0)
         ctx.memory.held = None
-        # Back away from the hand (it lies on the -y side) towards the robot and up.
+        # Back away from the hand (it lies on the -y side) towards the robot and up; where that is out of reach
+        # (a tall object handed over high), level (the check before the transport).
         away = ctx.target_pos + self.params["back_off"] * np.array([0.0, 0.8, 0.6])
+        if not reachable(away, ctx.target_quat).reachable:
+            away = ctx.target_pos + self.params["back_off"] * np.array([0.0, 1.0, 0.0])
         transport_to(
             ctx, self.dmps["transport"], away, None, speed=self.params["speed"], gripper=0.0, tolerance=0.03
         )
