@@ -88,3 +88,25 @@ def test_rollout_needs_one_of_task_or_chain_and_a_chain_length_of_1_to_4(capsys)
     assert main(["rollout", "--episodes", "1"]) == 2
     assert main(["rollout", "--task", "pick_place", "--chain", "1"]) == 2
     assert "either --task or --chain" in capsys.readouterr().err
+
+
+def test_a_free_layouts_pour_yaw_is_reachable_clear_and_does_not_tilt_towards_the_base() -> None:
+    from skills.primitives import ExecutionContext, GroundTruthGoals
+    from skills.primitives.pour_pose import MIN_GAP, _poses, _sweep_gap, choose_pour_yaw
+    from skills.reachability import reachable
+
+    env = RoboSubtaskEnv("chain", action_mode="ee_abs")
+    try:
+        for seed in range(3):
+            obs, info = env.reset(seed=seed)
+            ctx = ExecutionContext(env=env, goals=GroundTruthGoals(), obs=obs, info=info, max_steps=10)
+            ctx.memory.free_layout = True
+            for cup_role in ("red_cup", "yellow_bowl"):
+                cup = ctx.goals.locate(ctx, cup_role)
+                yaw = choose_pour_yaw(ctx, "green_bottle", cup)
+                assert all(reachable(p, q).reachable for p, q in _poses(ctx, "green_bottle", cup, yaw))
+                assert _sweep_gap(ctx, "green_bottle", cup, yaw) >= MIN_GAP
+                outward = cup.position[:2] / np.linalg.norm(cup.position[:2])
+                assert pour_direction(yaw)[:2] @ outward < 0.5, (seed, cup_role, np.degrees(yaw))
+    finally:
+        env.close()
