@@ -21,6 +21,10 @@ from skills.reachability import reachable
 
 __all__ = ["Give", "Move", "Retract"]
 
+#: How much lower (m) than the hand's grasp point ``give`` may present an object whose usual pose is out of
+#: reach (the hand takes an object whose base is within 8 cm of that point).
+HAND_DROP = 0.06
+
 
 def _located(ctx: ExecutionContext, role: str):
     """The estimate of a static role made earlier in the episode (see ``Binding.scan``), else a new one."""
@@ -28,6 +32,23 @@ def _located(ctx: ExecutionContext, role: str):
     if role not in estimates:
         estimates[role] = ctx.goals.locate(ctx, role)
     return estimates[role]
+
+
+def carry_height(
+    ctx: ExecutionContext, kind, goal: np.ndarray, quat: np.ndarray | None, safe: float
+) -> float:
+    """The carried object's base height on the way: ``safe``, or in a free layout the
+    travel height above every standing object where the arm reaches that over both ends (else a little
+    lower; the check before the transport)."""
+    if not ctx.memory.free_layout or ctx.memory.travel_height is None:
+        return safe
+    travel = max(safe, ctx.memory.travel_height)
+    here = np.array([ctx.target_pos[0], ctx.target_pos[1], grasp_height(kind)])
+    there = np.array([goal[0], goal[1], grasp_height(kind)])
+    lifts = [travel, travel - 0.03, travel - 0.06, safe, safe - 0.03]
+    there_quat = ctx.target_quat if quat is None else quat  # a transport without one keeps the current
+    lift = reachable_lift([(here, ctx.target_quat), (there, there_quat)], lifts)
+    return float(ctx.target_pos[2] - grasp_height(kind)) if lift is None else lift
 
 
 class Move(Skill):
@@ -57,7 +78,7 @@ class Move(Skill):
         else:
             goal = est.position + np.array([0.0, 0.0, grasp_height(kind) + self.params["clearance"]])
             quat = None
-        safe = self._safe_height(ctx, kind, goal, quat)
+        safe = carry_height(ctx, kind, goal, quat, float(self.params["safe_height"]))
         base_z = ctx.target_pos[2] - grasp_height(kind)
         if base_z < safe:  # first straight up, clear of containers next to the object
             up = ctx.target_pos + np.array([0.0, 0.0, safe - base_z])
@@ -70,21 +91,6 @@ class Move(Skill):
             transport_to(ctx, self.dmps["transport"], above, quat, speed=self.params["speed"], gripper=1.0)
         transport_to(ctx, self.dmps["transport"], goal, quat, speed=self.params["speed"], gripper=1.0)
         require_held(ctx, role)
-
-    def _safe_height(self, ctx: ExecutionContext, kind, goal: np.ndarray, quat: np.ndarray | None) -> float:
-        """The carried object's base height on the way: the skill's safe height, or in a free layout the
-        travel height above every standing object where the arm reaches that over both ends (else a little
-        lower; the check before the transport)."""
-        safe = float(self.params["safe_height"])
-        if not ctx.memory.free_layout or ctx.memory.travel_height is None:
-            return safe
-        travel = max(safe, ctx.memory.travel_height)
-        here = np.array([ctx.target_pos[0], ctx.target_pos[1], grasp_height(kind)])
-        there = np.array([goal[0], goal[1], grasp_height(kind)])
-        lifts = [travel, travel - 0.03, travel - 0.06, safe, safe - 0.03]
-        there_quat = ctx.target_quat if quat is None else quat  # a transport without one keeps the current
-        lift = reachable_lift([(here, ctx.target_quat), (there, there_quat)], lifts)
-        return float(ctx.target_pos[2] - grasp_height(kind)) if lift is None else lift
 
 
 class Give(Skill):
@@ -102,6 +108,10 @@ class Give(Skill):
         require_held(ctx, role)
         kind = get_kind(ctx.env.spec_task.objects[role])
         goal = hand.position + np.array([0.0, 0.0, grasp_height(kind)])
+        # A tall object handed to a high hand may put the pinch out of reach: present it up to HAND_DROP lower
+        # (its base stays within the hand's take radius; the check before the transport).
+        lower = reachable_lift([(goal, ctx.target_quat)], [0.0, -0.02, -0.04, -HAND_DROP])
+        goal[2] += lower or 0.0
         transport_to(ctx, self.dmps["transport"], goal, None, speed=self.params["speed"], gripper=1.0)
         ctx.wait(int(self.params["open_steps"]), gripper=0.0)
         ctx.memory.held = None
