@@ -14,7 +14,7 @@ from robosubtask_env.catalog import MOP_SHAPE, get_kind
 from robosubtask_env.task import SINGLE_DIRT_ROLE
 from skills.primitives.base import ExecutionContext, Skill
 from skills.primitives.memory import DirtPatch
-from skills.primitives.motion import transport_to, yaw_rotation
+from skills.primitives.motion import reachable_lift, transport_to, yaw_rotation
 
 __all__ = ["HEAD_REACH", "PATCH_SURVEY", "fit_patch", "patch_to_world", "reach_patch"]
 
@@ -76,6 +76,12 @@ def reach_patch(ctx: ExecutionContext, skill: Skill, role: str = SINGLE_DIRT_ROL
     above = np.array([start_xy[0], start_xy[1], head + skill.params["approach_height"]])
     ctx.memory.patch, ctx.memory.patch_spots = patch, len(spots)
     if ctx.memory.free_layout and ctx.target_pos[2] > above[2]:
-        high = np.array([above[0], above[1], ctx.target_pos[2]])
-        transport_to(ctx, skill.dmps["transport"], high, quat, speed=skill.params["speed"], tolerance=0.01)
+        # over the patch at the carrying height where the arm reaches that there (else lower), then down
+        heights = [float(ctx.target_pos[2]) - above[2] - d for d in (0.0, 0.04, 0.08)]
+        lift = reachable_lift([(above, quat)], [h for h in heights if h > 0.0])
+        if lift is not None:
+            high = above + [0.0, 0.0, lift]
+            transport_to(
+                ctx, skill.dmps["transport"], high, quat, speed=skill.params["speed"], tolerance=0.01
+            )
     transport_to(ctx, skill.dmps["transport"], above, quat, speed=skill.params["speed"])

@@ -6,7 +6,7 @@ The pour is laid out in a frame turned by ``yaw`` about the vertical: the bottle
 symmetric) so that its closing axis stays perpendicular to the tilt axis.
 
 The single tasks keep their two sides and their rule (the side clearer of the other located objects, the +y
-side unless the -y side is clearly better), falling back to the search below only when that pose is out of
+side unless the -y side is clearly better), falling back to the search below only when that start is out of
 reach. In a free layout (the chain scene: containers anywhere on the table) the yaw is searched over
 :data:`YAW_CANDIDATES`: a candidate needs its start and its full-tilt pose within reach of the arm
 (:mod:`skills.reachability`, before any transport); among those the one whose bottle start is clearest of
@@ -69,9 +69,17 @@ SWEEP = ((-0.08, 0.05), (-0.16, 0.05))
 FULL_TILT = 1.65
 
 
+def _cos_sin(yaw: float) -> tuple[float, float]:
+    """cos and sin of ``yaw``, exact at multiples of a quarter turn (the single tasks' sides are 0 and pi: their
+    poses stay the numbers they were, to the last bit)."""
+    c, s = float(np.cos(yaw)), float(np.sin(yaw))
+    return (0.0 if abs(c) < 1e-12 else c), (0.0 if abs(s) < 1e-12 else s)
+
+
 def pour_direction(yaw: float) -> NDArray[np.float64]:
     """The horizontal unit vector from the container to the bottle's start for ``yaw``."""
-    return np.array([-np.sin(yaw), np.cos(yaw), 0.0])
+    c, s = _cos_sin(yaw)
+    return np.array([-s, c, 0.0])
 
 
 def mouth_point(cup: ObjectEstimate, cup_height: float, offset: tuple[float, float], yaw: float) -> NDArray:
@@ -93,7 +101,7 @@ def start_offset(ctx: ExecutionContext, role: str, cup_role: str) -> tuple[float
 
 def tilt_turn(rel: NDArray, yaw: float) -> NDArray[np.float64]:
     """The tilt ``rel`` (a rotation vector of the demonstration, about world x) laid out for ``yaw``."""
-    c, s = np.cos(yaw), np.sin(yaw)
+    c, s = _cos_sin(yaw)
     return quat_from_rotvec(np.array([c * rel[0] - s * rel[1], s * rel[0] + c * rel[1], rel[2]]))
 
 
@@ -118,8 +126,10 @@ def _poses(ctx: ExecutionContext, role: str, cup: ObjectEstimate, yaw: float) ->
     return (start, q0), (end, quat_multiply(turn, q0))
 
 
-def _reachable(ctx: ExecutionContext, role: str, cup: ObjectEstimate, yaw: float) -> bool:
-    return all(reachable(p, q).reachable for p, q in _poses(ctx, role, cup, yaw))
+def _reachable(ctx: ExecutionContext, role: str, cup: ObjectEstimate, yaw: float, tilt: bool = True) -> bool:
+    """The start pose (and with ``tilt`` the full-tilt pose) within reach."""
+    poses = _poses(ctx, role, cup, yaw)
+    return all(reachable(p, q).reachable for p, q in (poses if tilt else poses[:1]))
 
 
 def _gap(ctx: ExecutionContext, role: str, cup: ObjectEstimate, yaw: float) -> float:
@@ -162,7 +172,7 @@ def choose_pour_yaw(ctx: ExecutionContext, role: str, cup: ObjectEstimate) -> fl
     if not ctx.memory.free_layout:
         plus, minus = _gap(ctx, role, cup, 0.0), _gap(ctx, role, cup, np.pi)
         yaw = 0.0 if plus >= min(minus, SIDE_GAP) else float(np.pi)
-        if _reachable(ctx, role, cup, yaw):
+        if _reachable(ctx, role, cup, yaw, tilt=False):  # what the transport checks: the single tasks' rule
             return yaw
     # The arm's base is at the origin.
     outward = cup.position[:2] / max(float(np.linalg.norm(cup.position[:2])), 1e-6)
