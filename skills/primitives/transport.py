@@ -2,7 +2,7 @@
 
 ``move`` carries the held object along the arc-shaped transport DMP to the next step's start: above a place
 marker (object base a few centimetres over it) or, when the target is a container, to the pour start pose
-(see :func:`skills.primitives.tools.pour_start`). ``give`` presents the object at the human hand and opens
+(see :func:`skills.primitives.pour_pose.pour_start`). ``give`` presents the object at the human hand and opens
 once it is there, so the hand takes it; ``retract`` returns the tool to the ready pose and waits until the
 arm is still there.
 """
@@ -15,10 +15,15 @@ from robosubtask_env.catalog import get_kind
 from skills.dmp_orientation import quat_conjugate, quat_multiply, quat_to_rotvec
 from skills.primitives.base import Binding, ExecutionContext, Skill, SkillFailure
 from skills.primitives.grasping import grasp_height, require_held
-from skills.primitives.motion import transport_to
-from skills.primitives.tools import pour_start
+from skills.primitives.motion import reachable_lift, transport_to
+from skills.primitives.pour_pose import pour_start
+from skills.reachability import reachable
 
 __all__ = ["Give", "Move", "Retract"]
+
+#: How much lower (m) than the hand's grasp point ``give`` may present an object whose usual pose is out of
+#: reach (the hand takes an object whose base is within 8 cm of that point).
+HAND_DROP = 0.06
 
 
 def _located(ctx: ExecutionContext, role: str):
@@ -27,6 +32,23 @@ def _located(ctx: ExecutionContext, role: str):
     if role not in estimates:
         estimates[role] = ctx.goals.locate(ctx, role)
     return estimates[role]
+
+
+def carry_height(
+    ctx: ExecutionContext, kind, goal: np.ndarray, quat: np.ndarray | None, safe: float
+) -> float:
+    """The carried object's base height on the way: ``safe``, or in a free layout the
+    travel height above every standing object where the arm reaches that over both ends (else a little
+    lower; the check before the transport)."""
+    if not ctx.memory.free_layout or ctx.memory.travel_height is None:
+        return safe
+    travel = max(safe, ctx.memory.travel_height)
+    here = np.array([ctx.target_pos[0], ctx.target_pos[1], grasp_height(kind)])
+    there = np.array([goal[0], goal[1], grasp_height(kind)])
+    lifts = [travel, travel - 0.03, travel - 0.06, safe, safe - 0.03]
+    there_quat = ctx.target_quat if quat is None else quat  # a transport without one keeps the current
+    lift = reachable_lift([(here, ctx.target_quat), (there, there_quat)], lifts)
+    return float(ctx.target_pos[2] - grasp_height(kind)) if lift is None else lift
 
 
 class Move(Skill):
@@ -50,20 +72,23 @@ class Move(Skill):
         target_kind = ctx.env.spec_task.objects.get(target)
         est = _located(ctx, target)
         require_held(ctx, role)
-        base_z = ctx.target_pos[2] - grasp_height(kind)
-        if base_z < self.params["safe_height"]:  # first straight up, clear of containers next to the object
-            up = ctx.target_pos + np.array([0.0, 0.0, self.params["safe_height"] - base_z])
-            transport_to(
-                ctx, self.dmps["transport"], up, None, speed=self.params["speed"], gripper=1.0, tolerance=0.01
-            )
-        if target_kind is not None and get_kind(target_kind).container is not None:
+        pours = target_kind is not None and get_kind(target_kind).container is not None
+        if pours:
             goal, quat = pour_start(ctx, role, est)
-            above = goal.copy()
-            above[2] = max(goal[2], self.params["safe_height"] + grasp_height(kind))
-            transport_to(ctx, self.dmps["transport"], above, quat, speed=self.params["speed"], gripper=1.0)
         else:
             goal = est.position + np.array([0.0, 0.0, grasp_height(kind) + self.params["clearance"]])
             quat = None
+        safe = carry_height(ctx, kind, goal, quat, float(self.params["safe_height"]))
+        base_z = ctx.target_pos[2] - grasp_height(kind)
+        if base_z < safe:  # first straight up, clear of containers next to the object
+            up = ctx.target_pos + np.array([0.0, 0.0, safe - base_z])
+            transport_to(
+                ctx, self.dmps["transport"], up, None, speed=self.params["speed"], gripper=1.0, tolerance=0.01
+            )
+        if pours or ctx.memory.free_layout:  # from above, at the safe height, so nothing is swept aside
+            above = goal.copy()
+            above[2] = max(goal[2], safe + grasp_height(kind))
+            transport_to(ctx, self.dmps["transport"], above, quat, speed=self.params["speed"], gripper=1.0)
         transport_to(ctx, self.dmps["transport"], goal, quat, speed=self.params["speed"], gripper=1.0)
         require_held(ctx, role)
 
@@ -83,11 +108,18 @@ class Give(Skill):
         require_held(ctx, role)
         kind = get_kind(ctx.env.spec_task.objects[role])
         goal = hand.position + np.array([0.0, 0.0, grasp_height(kind)])
+        # A tall object handed to a high hand may put the pinch out of reach: present it up to HAND_DROP lower
+        # (its base stays within the hand's take radius; the check before the transport).
+        lower = reachable_lift([(goal, ctx.target_quat)], [0.0, -0.02, -0.04, -HAND_DROP])
+        goal[2] += lower or 0.0
         transport_to(ctx, self.dmps["transport"], goal, None, speed=self.params["speed"], gripper=1.0)
         ctx.wait(int(self.params["open_steps"]), gripper=0.0)
         ctx.memory.held = None
-        # Back away from the hand (it lies on the -y side) towards the robot and up.
+        # Back away from the hand (it lies on the -y side) towards the robot and up; where that is out of reach
+        # (a tall object handed over high), level (the check before the transport).
         away = ctx.target_pos + self.params["back_off"] * np.array([0.0, 0.8, 0.6])
+        if not reachable(away, ctx.target_quat).reachable:
+            away = ctx.target_pos + self.params["back_off"] * np.array([0.0, 1.0, 0.0])
         transport_to(
             ctx, self.dmps["transport"], away, None, speed=self.params["speed"], gripper=0.0, tolerance=0.03
         )
