@@ -196,11 +196,16 @@ def execute_plan(
     try:
         for i, (step, binding) in enumerate(zip(plan.steps, bindings, strict=True)):
             ctx.plan_step, ctx.chain_task = step, owner[i]
+            before = dict(ctx.memory.estimates)
             outcome = _monitored(library, step, ctx, binding)
             retried = 0
             if not outcome.ok and retry and ctx.steps < ctx.max_steps and not ctx.episode_over:
                 retried = 1
                 ctx.plan_step = f"{step} (retry)"
+                if (
+                    ctx.memory.free_layout
+                ):  # the first attempt's fresh estimates of the scan roles still serve
+                    binding = unscanned(binding, before, ctx.memory.estimates)
                 outcome = _retry(library, plan.steps[:i], bindings[:i], step, ctx, binding, outcome)
             result.outcomes.append(outcome)
             result.retries.append(retried)
@@ -225,6 +230,14 @@ def execute_plan(
     result.step_trace = ctx.step_trace
     result.wall_s = time.perf_counter() - t0
     return result
+
+
+def unscanned(binding: Binding, before: dict, estimates: dict) -> Binding:
+    """``binding`` less the scan roles whose estimate changed since ``before`` (a failed attempt located them
+    afresh: its retry need not survey them again)."""
+    return dataclasses.replace(
+        binding, scan=tuple(r for r in binding.scan if estimates.get(r) is before.get(r))
+    )
 
 
 def _monitored(library: SkillLibrary, step: str, ctx: ExecutionContext, binding: Binding) -> SkillOutcome:

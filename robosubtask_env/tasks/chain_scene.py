@@ -51,8 +51,11 @@ COASTER_REGION = replace(TABLE_REGION, yaw=(0.0, 0.0))
 DIRT_PATCH_RADIUS = 0.09
 DIRT_SPOTS = 8
 DEFAULT_CHAIN_LENGTH = 3
+#: A task in a chain gets this multiple of its single task's time limit: its instances stand anywhere on a
+#: crowded table, so the camera's survey of them costs more moves than in the single task's fixed regions.
+CHAIN_TIME_FACTOR = 1.5
 #: The longest chain's time limit: four of the longest single task (pick & pour).
-CHAIN_MAX_STEPS = 4 * PICK_POUR.max_episode_steps
+CHAIN_MAX_STEPS = int(CHAIN_TIME_FACTOR * 4 * PICK_POUR.max_episode_steps)
 #: Reach check: the pinch site's approach height above a grasp or place pose (m), the height at which a carried
 #: object is put down over a coaster (the tallest grasp point) and poured over a container's rim.
 APPROACH = 0.10
@@ -181,7 +184,9 @@ def start_chain_episode(
         sequence=chain.labels,
         bindings=chain_bindings(chain, spec, SINGLE_TASKS),
         evaluate=ChainJudge.start_of(chain, index, data),
-        max_episode_steps=sum(SINGLE_TASKS[t.task].max_episode_steps for t in chain.tasks),
+        max_episode_steps=int(
+            CHAIN_TIME_FACTOR * sum(SINGLE_TASKS[t.task].max_episode_steps for t in chain.tasks)
+        ),
         start_episode=None,
         rewards=chain_rewards(chain, index, model, SINGLE_TASKS),
     )

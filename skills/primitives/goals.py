@@ -95,6 +95,19 @@ def _survey_dmp(ctx: ExecutionContext) -> CartesianDMP:
     return ctx.memory.survey_dmp
 
 
+def _survey_order(ctx: ExecutionContext, poses) -> list:
+    """The survey poses in their order, or, in a free layout (the chain scene, whose instances stand anywhere),
+    each next the nearest one to the last: the survey then costs short moves, not crossings of the table."""
+    if not ctx.memory.free_layout:
+        return list(poses)
+    left, here, order = [np.asarray(p) for p in poses], ctx.target_pos.copy(), []
+    while left:
+        k = int(np.argmin([np.linalg.norm(p - here) for p in left]))
+        here = left.pop(k)
+        order.append(here)
+    return order
+
+
 def _anti_windup(target: NDArray, ee: NDArray) -> NDArray:
     lead = target - ee
     dist = float(np.linalg.norm(lead))
@@ -215,7 +228,7 @@ class CameraGoals(GoalResolver):
             return det
         partial = None if det is None else (ctx.target_pos.copy(), det)
         dmp = _survey_dmp(ctx)
-        for pose in SURVEY_POSES:
+        for pose in _survey_order(ctx, SURVEY_POSES):
             transport_to(ctx, dmp, np.asarray(pose), ctx.ready_quat, speed=0.4, tolerance=0.02)
             det, _ = self._look(ctx, role)
             if det is not None and not det.touches_border:

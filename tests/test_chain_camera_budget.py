@@ -1,0 +1,61 @@
+"""The camera's cost in the chain scene: survey order, a reach retry's scan, the chain episode's time limit."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+
+from robosubtask_env.env import RoboSubtaskEnv
+from robosubtask_env.task import Binding
+from robosubtask_env.tasks import get_task
+from robosubtask_env.tasks.chain_scene import CHAIN_MAX_STEPS, CHAIN_TIME_FACTOR, SINGLE_TASKS
+from skills.executor import unscanned
+from skills.plan import chain_plan
+from skills.primitives.goals import SURVEY_POSES, _survey_order
+from skills.primitives.memory import ObjectEstimate
+
+
+def _ctx(free: bool, at) -> SimpleNamespace:
+    return SimpleNamespace(memory=SimpleNamespace(free_layout=free), target_pos=np.asarray(at, dtype=float))
+
+
+def test_the_single_tasks_survey_in_the_fixed_order() -> None:
+    order = _survey_order(_ctx(False, SURVEY_POSES[-1]), SURVEY_POSES)
+    assert [tuple(p) for p in order] == list(SURVEY_POSES)
+
+
+def test_a_free_layout_surveys_nearest_first_and_visits_every_pose() -> None:
+    start = np.array([0.36, -0.35, 0.2])  # near the hand-over corner, far from the first fixed pose
+    order = [tuple(float(v) for v in p) for p in _survey_order(_ctx(True, start), SURVEY_POSES)]
+    assert sorted(order) == sorted(SURVEY_POSES)
+    assert order[0] == min(SURVEY_POSES, key=lambda p: np.linalg.norm(np.asarray(p) - start))
+    path = lambda seq: sum(np.linalg.norm(np.subtract(a, b)) for a, b in zip([start, *seq], seq))  # noqa: E731
+    assert path(order) < path(SURVEY_POSES)
+
+
+def test_a_reach_retry_skips_the_scan_roles_its_first_attempt_located() -> None:
+    old = ObjectEstimate("red_cup", np.zeros(3), None, "camera")
+    before = {"red_cup": old, "pink_coaster": old}
+    after = {**before, "pink_coaster": ObjectEstimate("pink_coaster", np.ones(3), None, "camera")}
+    binding = Binding("green_bottle", scan=("red_cup", "pink_coaster", "blue_coaster"))
+    assert unscanned(binding, before, after).scan == ("red_cup", "blue_coaster")
+    assert unscanned(binding, before, dict(before)).scan == binding.scan
+
+
+def test_a_chain_episode_gets_its_tasks_time_limits_times_the_factor_and_the_single_tasks_keep_theirs() -> (
+    None
+):
+    assert {n: get_task(n).max_episode_steps for n in SINGLE_TASKS} == {
+        n: s.max_episode_steps for n, s in SINGLE_TASKS.items()
+    }
+    assert get_task("pick_pour").max_episode_steps == 800 and get_task("cleaning").max_episode_steps == 500
+    env = RoboSubtaskEnv("chain", action_mode="ee_abs")
+    try:
+        _, info = env.reset(seed=3, options={"chain_length": 3})
+        tasks = chain_plan(info["chain"]).chain.tasks
+        limit = sum(SINGLE_TASKS[t.task].max_episode_steps for t in tasks)
+        assert env.spec_task.max_episode_steps == int(CHAIN_TIME_FACTOR * limit) > limit
+    finally:
+        env.close()
+    assert CHAIN_MAX_STEPS == int(CHAIN_TIME_FACTOR * 4 * SINGLE_TASKS["pick_pour"].max_episode_steps)
