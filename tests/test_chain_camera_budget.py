@@ -1,4 +1,5 @@
-"""The camera's cost in the chain scene: survey order, a reach retry's scan, the chain episode's time limit."""
+"""The camera in the chain scene: survey order, a reach retry's scan, the chain episode's time limit, the
+obstacles seen beside a located object, a patch between the survey views."""
 
 from __future__ import annotations
 
@@ -6,14 +7,21 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from robosubtask_env.catalog import get_kind
 from robosubtask_env.env import RoboSubtaskEnv
 from robosubtask_env.task import Binding
 from robosubtask_env.tasks import get_task
 from robosubtask_env.tasks.chain_scene import CHAIN_MAX_STEPS, CHAIN_TIME_FACTOR, SINGLE_TASKS
 from skills.executor import unscanned
+from skills.library import default_library
 from skills.plan import chain_plan
+from skills.primitives import CameraGoals, ExecutionContext, GroundTruthGoals
 from skills.primitives.goals import SURVEY_POSES, _survey_order
 from skills.primitives.memory import ObjectEstimate
+
+#: An object seen obliquely and cut off by the image border, not servoed on: its blob's base point is off by up to
+#: this beyond its footprint (m; as tests/test_perception_chain.py's SURVEY_TOL).
+OBLIQUE = 0.03
 
 
 def _ctx(free: bool, at) -> SimpleNamespace:
@@ -59,3 +67,43 @@ def test_a_chain_episode_gets_its_tasks_time_limits_times_the_factor_and_the_sin
     finally:
         env.close()
     assert CHAIN_MAX_STEPS == int(CHAIN_TIME_FACTOR * 4 * SINGLE_TASKS["pick_pour"].max_episode_steps)
+
+
+def _camera_context(seed: int, length: int):
+    env = RoboSubtaskEnv("chain", action_mode="ee_abs")
+    obs, info = env.reset(seed=seed, options={"chain_length": length})
+    goals = CameraGoals(env)
+    ctx = ExecutionContext(env=env, goals=goals, obs=obs, info=info, max_steps=10_000)
+    ctx.memory.survey_dmp = default_library().get("reach").dmps["transport"]
+    ctx.memory.free_layout = True
+    return env, goals, ctx
+
+
+def test_the_camera_keeps_the_objects_it_saw_beside_a_located_one_as_obstacles() -> None:
+    # Seed 19 (length 1): the mop stands 16 cm from the red cup; unknown to the pour, the bottle knocked it over.
+    env, goals, ctx = _camera_context(19, 1)
+    try:
+        ctx.memory.estimates["red_cup"] = goals.locate(ctx, "red_cup")
+        seen = {e.role: e for e in goals.obstacles(ctx)}
+    finally:
+        goals.close()
+        env.close()
+    assert "red_cup" in seen and "mop" in seen
+    # a neighbour (perhaps cut off by the image border, seen obliquely) is within its footprint
+    for role, est in seen.items():
+        radius = get_kind(env.spec_task.objects[role]).footprint_radius
+        assert np.linalg.norm(est.position[:2] - ctx.obs["objects"][role][:2]) < radius + OBLIQUE, role
+
+
+def test_a_free_layout_patch_between_survey_views_is_found_whole() -> None:
+    # Seed 7 (length 3): dirt_left lies between the survey views; without the centring views 4 of 8 spots.
+    env, goals, ctx = _camera_context(7, 3)
+    try:
+        spots = goals.locate_group(ctx, "dirt_left", 0)
+        truth = GroundTruthGoals().locate_group(ctx, "dirt_left", 0)
+    finally:
+        goals.close()
+        env.close()
+    assert len(spots) == len(truth) == 8
+    for s in spots:
+        assert min(np.linalg.norm(s.position[:2] - t.position[:2]) for t in truth) < 0.01

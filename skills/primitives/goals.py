@@ -28,6 +28,7 @@ from skills.pixel_detector import AmbiguousDetection, ColourDepthDetector
 from skills.primitives.base import ExecutionContext, GoalResolver, SkillFailure
 from skills.primitives.memory import ObjectEstimate
 from skills.primitives.motion import transport_to
+from skills.reachability import reachable
 from skills.servo import ServoGains, servo_velocity
 
 __all__ = ["HAND_OFFSET", "SURVEY_POSES", "AmbiguousGoal", "CameraGoals", "GroundTruthGoals", "patch_spots"]
@@ -48,6 +49,10 @@ HAND_OFFSET = np.array([0.0, 0.02, -0.06])
 SAME_SPOT = 0.015
 #: Dirt spots farther than the task's patch radius plus this from the spots' median are not in the patch (m).
 PATCH_MARGIN = 0.03
+#: Views from above the middle of a free layout's spots found so far (at most), at this pinch height (m): the
+#: survey views' height, from which a whole patch fits in the image.
+CENTRE_VIEWS = 2
+CENTRE_VIEW_HEIGHT = 0.42
 #: Give up servoing after this many control steps.
 SERVO_STEPS = 60
 #: Servoing fails after this many consecutive frames without the object.
@@ -276,11 +281,35 @@ class CameraGoals(GoalResolver):
         else:
             raise SkillFailure(f"servoing on {role} did not converge in {SERVO_STEPS} steps")
         self.last_detection = det
+        if ctx.memory.free_layout:
+            self._note_neighbours(ctx, role, frame)
         if role == "hand":
             return ObjectEstimate(
                 role, self._to_world(ctx, det.top_centroid) + HAND_OFFSET, None, self.source
             )
         return ObjectEstimate(role, self._to_world(ctx, det.position), det.yaw, self.source)
+
+    def _note_neighbours(self, ctx: ExecutionContext, role: str, frame: Frame) -> None:
+        """Record in ``ctx.memory.neighbours`` the other objects seen in ``frame`` (the view centred on
+        ``role``): a cut-off or ambiguous view of one is still where something stands."""
+        for other in ctx.env.spec_task.objects:
+            if other == role or other == ctx.memory.held:
+                continue
+            try:
+                seen = [self.detector.detect(frame, other, self._base_pose(ctx))]
+            except AmbiguousDetection as err:
+                seen = list(err.candidates)
+            for k, det in enumerate(d for d in seen if d is not None):
+                name = other if k == 0 else f"{other}#{k}"
+                ctx.memory.neighbours[name] = ObjectEstimate(
+                    other, self._to_world(ctx, det.position), None, self.source
+                )
+
+    def obstacles(self, ctx: ExecutionContext) -> list[ObjectEstimate]:
+        """The objects located so far and, in a free layout, the others seen beside them (not re-located
+        since: a neighbour located later counts once, as located)."""
+        located = ctx.memory.estimates
+        return [*located.values(), *(e for e in ctx.memory.neighbours.values() if e.role not in located)]
 
     def locate_group(self, ctx: ExecutionContext, prefix: str, count: int) -> list[ObjectEstimate]:
         """All ``prefix`` roles (the dirt spots) over several views. The oracle stops once it has ``count`` (for
@@ -297,32 +326,56 @@ class CameraGoals(GoalResolver):
         for pose in poses:
             if pose is not None:
                 transport_to(ctx, _survey_dmp(ctx), np.asarray(pose), None, speed=0.3, tolerance=0.02)
-            frame = self.capture(ctx)
-            if self.source == "oracle":
-                dets = [
-                    self.detector.detect(frame, f"{prefix}{i}", self._base_pose(ctx)) for i in range(count)
-                ]
-                dets = [d for d in dets if d is not None and d.role not in found]
-            else:
-                dets = self.detector.detect_group(frame, prefix, self._base_pose(ctx))
-                dets = [d for d in dets if self._on_patch(ctx, prefix, d)]
-            new = 0
-            for det in dets:
-                if det.touches_border:
-                    continue
-                point = self._to_world(ctx, det.position)
-                if self.source == "oracle":
-                    found[det.role] = point
-                elif all(np.linalg.norm(point[:2] - p[:2]) > SAME_SPOT for p in found.values()):
-                    found[f"{prefix}{len(found)}"] = point
-                    new += 1
+            dets, new = self._view_group(ctx, prefix, count, found)
             if len(found) == count if self.source == "oracle" else self._group_complete(dets, new, pose):
                 break
+        if self.source == "camera" and ctx.memory.free_layout:
+            self._centre_on_group(ctx, prefix, count, found)
         if self.source == "camera":
             found = _within_patch(found, ctx.env.spec_task.markers.get(prefix))
         if not found:
             raise SkillFailure(f"no {prefix} detected by the wrist camera")
         return [ObjectEstimate(r, p, None, self.source) for r, p in found.items()]
+
+    def _view_group(
+        self, ctx: ExecutionContext, prefix: str, count: int, found: dict[str, NDArray]
+    ) -> tuple[list[Detection], int]:
+        """Add the ``prefix`` spots of the current view clear of the image border to ``found``; returns the
+        view's detections and how many spots were new."""
+        frame = self.capture(ctx)
+        if self.source == "oracle":
+            dets = [self.detector.detect(frame, f"{prefix}{i}", self._base_pose(ctx)) for i in range(count)]
+            dets = [d for d in dets if d is not None and d.role not in found]
+        else:
+            dets = self.detector.detect_group(frame, prefix, self._base_pose(ctx))
+            dets = [d for d in dets if self._on_patch(ctx, prefix, d)]
+        new = 0
+        for det in dets:
+            if det.touches_border:
+                continue
+            point = self._to_world(ctx, det.position)
+            if self.source == "oracle":
+                found[det.role] = point
+            elif all(np.linalg.norm(point[:2] - p[:2]) > SAME_SPOT for p in found.values()):
+                found[f"{prefix}{len(found)}"] = point
+                new += 1
+        return dets, new
+
+    def _centre_on_group(
+        self, ctx: ExecutionContext, prefix: str, count: int, found: dict[str, NDArray]
+    ) -> None:
+        """A free layout's patch may lie between the survey views, each of which then sees part of it: look
+        again from above the middle of the spots found so far, until a view adds none (at most CENTRE_VIEWS)."""
+        for _ in range(CENTRE_VIEWS):
+            if not found:
+                return
+            middle = np.median(np.array(list(found.values())), axis=0)
+            pose = np.array([middle[0], middle[1], CENTRE_VIEW_HEIGHT])
+            if not reachable(pose, ctx.target_quat).reachable:
+                return
+            transport_to(ctx, _survey_dmp(ctx), pose, None, speed=0.3, tolerance=0.02)
+            if self._view_group(ctx, prefix, count, found)[1] == 0:
+                return
 
     def _on_patch(self, ctx: ExecutionContext, prefix: str, det: Detection) -> bool:
         """A spot is the patch ``prefix``'s in a one-patch scene, else where its side says (see

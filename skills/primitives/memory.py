@@ -70,6 +70,8 @@ class SkillMemory:
         travel_height: the height (m) a carried object's base keeps between its pick and its goal in a free
             layout (the tallest standing object plus a margin); ``None``: the move's own safe height.
         tool_home: where a tool fetched from the table (the chain scene's mop) stood, to put it back there.
+        neighbours: in a free layout, the other objects the camera saw in its final view of a located role
+            (obstacles the pour keeps clear of; never goals).
     """
 
     estimates: dict[str, ObjectEstimate] = field(default_factory=dict)
@@ -84,3 +86,4 @@ class SkillMemory:
     free_layout: bool = False
     travel_height: float | None = None
     tool_home: ObjectEstimate | None = None
+    neighbours: dict[str, ObjectEstimate] = field(default_factory=dict)
