@@ -16,6 +16,7 @@ from skills.executor import unscanned
 from skills.library import default_library
 from skills.plan import chain_plan
 from skills.primitives import CameraGoals, ExecutionContext, GroundTruthGoals
+from skills.primitives.dirt_patch import PATCH_SURVEY, patch_survey
 from skills.primitives.goals import SURVEY_POSES, _survey_order
 from skills.primitives.memory import ObjectEstimate
 
@@ -105,5 +106,21 @@ def test_a_free_layout_patch_between_survey_views_is_found_whole() -> None:
         goals.close()
         env.close()
     assert len(spots) == len(truth) == 8
+    for s in spots:
+        assert min(np.linalg.norm(s.position[:2] - t.position[:2]) for t in truth) < 0.01
+
+
+def test_a_free_layout_patch_far_from_the_single_tasks_views_is_found() -> None:
+    # Seed 1 (length 3): dirt_left lies at y 0.35-0.46, beyond every view of PATCH_SURVEY (none found).
+    env, goals, ctx = _camera_context(1, 3)
+    try:
+        assert patch_survey(_ctx(False, ctx.target_pos)) == PATCH_SURVEY
+        ctx.memory.group_survey = patch_survey(ctx)
+        spots = goals.locate_group(ctx, "dirt_left", 0)
+        truth = GroundTruthGoals().locate_group(ctx, "dirt_left", 0)
+    finally:
+        goals.close()
+        env.close()
+    assert len(spots) >= 5
     for s in spots:
         assert min(np.linalg.norm(s.position[:2] - t.position[:2]) for t in truth) < 0.01
