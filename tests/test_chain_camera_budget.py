@@ -6,6 +6,7 @@ from __future__ import annotations
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 
 from robosubtask_env.catalog import get_kind
 from robosubtask_env.env import RoboSubtaskEnv
@@ -15,8 +16,8 @@ from robosubtask_env.tasks.chain_scene import CHAIN_MAX_STEPS, CHAIN_TIME_FACTOR
 from skills.executor import unscanned
 from skills.library import default_library
 from skills.plan import chain_plan
-from skills.primitives import CameraGoals, ExecutionContext, GroundTruthGoals
-from skills.primitives.dirt_patch import PATCH_SURVEY, patch_survey
+from skills.primitives import CameraGoals, ExecutionContext, GroundTruthGoals, SkillFailure
+from skills.primitives.dirt_patch import PATCH_SURVEY, locate_patch
 from skills.primitives.goals import SURVEY_POSES, _survey_order
 from skills.primitives.memory import ObjectEstimate
 
@@ -114,9 +115,10 @@ def test_a_free_layout_patch_far_from_the_single_tasks_views_is_found() -> None:
     # Seed 1 (length 3): dirt_left lies at y 0.35-0.46, beyond every view of PATCH_SURVEY (none found).
     env, goals, ctx = _camera_context(1, 3)
     try:
-        assert patch_survey(_ctx(False, ctx.target_pos)) == PATCH_SURVEY
-        ctx.memory.group_survey = patch_survey(ctx)
-        spots = goals.locate_group(ctx, "dirt_left", 0)
+        ctx.memory.group_survey = PATCH_SURVEY
+        with pytest.raises(SkillFailure, match="no dirt_left detected"):
+            goals.locate_group(ctx, "dirt_left", 0)
+        spots = locate_patch(ctx, "dirt_left", 0)
         truth = GroundTruthGoals().locate_group(ctx, "dirt_left", 0)
     finally:
         goals.close()

@@ -12,12 +12,12 @@ from numpy.typing import NDArray
 
 from robosubtask_env.catalog import MOP_SHAPE, get_kind
 from robosubtask_env.task import SINGLE_DIRT_ROLE
-from skills.primitives.base import ExecutionContext, Skill
+from skills.primitives.base import ExecutionContext, Skill, SkillFailure, StepBudgetExceeded
 from skills.primitives.goals import SURVEY_POSES
 from skills.primitives.memory import DirtPatch
 from skills.primitives.motion import reachable_lift, transport_to, yaw_rotation
 
-__all__ = ["HEAD_REACH", "PATCH_SURVEY", "fit_patch", "patch_survey", "patch_to_world", "reach_patch"]
+__all__ = ["HEAD_REACH", "PATCH_SURVEY", "fit_patch", "locate_patch", "patch_to_world", "reach_patch"]
 
 #: Camera views (pinch positions, world m) that the dirt search tries after the current view.
 PATCH_SURVEY = ((0.36, 0.0, 0.42), (0.36, 0.14, 0.42), (0.36, -0.14, 0.42), (0.46, 0.0, 0.45))
@@ -61,18 +61,27 @@ def patch_to_world(patch: DirtPatch, local: NDArray, head_reach: float) -> NDArr
     return patch.centre[:2] + np.column_stack([a, b]) @ patch.rot.T
 
 
-def patch_survey(ctx: ExecutionContext) -> tuple[tuple[float, float, float], ...]:
-    """The dirt search's views: the single task's, and in a free layout (a patch anywhere on the table) then
-    the table-wide survey poses too."""
-    return PATCH_SURVEY + (SURVEY_POSES if ctx.memory.free_layout else ())
+def locate_patch(ctx: ExecutionContext, role: str, count: int) -> list:
+    """The spots of the patch ``role``, searched from the single task's views (:data:`PATCH_SURVEY`); in a free
+    layout (a patch anywhere on the table) a patch none of them sees is searched again from the table-wide
+    survey poses."""
+    ctx.memory.group_survey = PATCH_SURVEY
+    try:
+        return ctx.goals.locate_group(ctx, role, count)
+    except StepBudgetExceeded:
+        raise
+    except SkillFailure:
+        if not ctx.memory.free_layout:
+            raise
+    ctx.memory.group_survey = SURVEY_POSES
+    return ctx.goals.locate_group(ctx, role, count)
 
 
 def reach_patch(ctx: ExecutionContext, skill: Skill, role: str = SINGLE_DIRT_ROLE) -> None:
     """Cleaning's reach: find every spot of the dirt patch ``role``, fit the patch, bring the mop head above
     the sweep's start (in a free layout first above it at the travel height, then down)."""
     patch_set = next(p for p in ctx.env.spec_task.dirt_sets() if p.role == role)
-    ctx.memory.group_survey = patch_survey(ctx)
-    spots = ctx.goals.locate_group(ctx, patch_set.role, patch_set.count)
+    spots = locate_patch(ctx, patch_set.role, patch_set.count)
     patch = fit_patch(np.array([s.position for s in spots]))
     quat = yaw_rotation(ctx.ready_quat, patch.yaw)
     start_xy = patch_to_world(patch, np.array([[-1.0, -1.0]]), HEAD_REACH)[0]

@@ -322,7 +322,7 @@ class CameraGoals(GoalResolver):
         if own is not None and len(ctx.env.spec_task.dirt_patches) > 1:
             count = own[1]
         survey = ctx.memory.group_survey
-        poses = [None, *_survey_order(ctx, SURVEY_POSES if survey is None else survey)]
+        poses = [None, *(SURVEY_POSES if survey is None else survey)]
         for pose in poses:
             if pose is not None:
                 transport_to(ctx, _survey_dmp(ctx), np.asarray(pose), None, speed=0.3, tolerance=0.02)
