@@ -47,7 +47,7 @@ from robosubtask_env.demonstrator.variation import (
 )
 from robosubtask_env.demonstrator.world import DemoWorld, build_demo_model
 from robosubtask_env.task import sample_layout
-from robosubtask_env.tasks.chain_judge import ChainJudge, _fractions
+from robosubtask_env.tasks.chain_judge import ChainJudge, bottle_fractions
 from robosubtask_env.tasks.chain_scene import CHAIN_SCENE
 from robosubtask_env.tasks.cleaning import MIN_CLEARED
 from robosubtask_env.tasks.common import PLACE_RADIUS
@@ -113,7 +113,7 @@ def chain_outcome(world: DemoWorld, chain: Chain, judge: ChainJudge) -> dict[str
             )
             out["done"] = out["placed"]
             if t.task == "pick_pour":
-                f_in, f_src, f_spill = _fractions(world, data, obj, t.arg("target"))  # type: ignore[arg-type]
+                f_in, f_src, f_spill = bottle_fractions(world, data, obj, t.arg("target"))  # type: ignore[arg-type]
                 out.update(fraction_in_target=f_in, fraction_in_source=f_src, fraction_spilled=f_spill)
                 out["poured"] = f_in >= POUR_MIN_IN_TARGET and f_spill <= POUR_MAX_SPILLED
                 out["done"] = out["placed"] and out["poured"]

@@ -41,7 +41,7 @@ SIDE_EFFECT_DISTANCE = 0.02
 MAX_CLEARED_UNTOUCHED = 1.0 - MIN_CLEARED
 
 
-def _fractions(
+def bottle_fractions(
     index: SceneIndex, data: mujoco.MjData, bottle: str, target: str
 ) -> tuple[float, float, float]:
     """(in ``target``, in the bottle, elsewhere) of the bottle's own particles."""
@@ -121,7 +121,7 @@ class ChainJudge:
             out["done"] = out["placed"]
         elif t.task == "pick_pour":
             source = t.arg("source")
-            f_in, f_src, f_spill = _fractions(index, data, source, t.arg("target"))
+            f_in, f_src, f_spill = bottle_fractions(index, data, source, t.arg("target"))
             out["grasped"] = grasped(index, data, source)
             out.update(fraction_in_target=f_in, fraction_in_source=f_src, fraction_spilled=f_spill)
             out["poured"] = f_in >= POUR_MIN_IN_TARGET and f_spill <= POUR_MAX_SPILLED
