@@ -9,6 +9,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
+from .chain_decode import ChainDecoding, decode_chain
 from .data import Video, feature_layout, load_split, read_bundle, read_ground_truth, read_mapping
 from .grammar import transition_mask, transition_mask_from_sequences
 from .metrics import SegmentationScores, edit_score, evaluate, f_score, get_segments
@@ -40,6 +41,8 @@ def __getattr__(name: str) -> Any:
 
 
 __all__ = [
+    "ChainDecoding",
+    "decode_chain",
     "Video",
     "feature_layout",
     "load_split",

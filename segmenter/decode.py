@@ -76,9 +76,15 @@ def min_durations_from_labels(
     return out
 
 
-def _check(
+def check_grammar_inputs(
     log_probs: np.ndarray, tasks: Mapping[str, Sequence[int]], min_durations: np.ndarray | None
 ) -> tuple[np.ndarray, np.ndarray]:
+    """Validated (T, C) float64 log-probabilities and (C,) int64 minimum durations (default 1 per class).
+
+    Raises:
+        ValueError: on a wrong shape, NaN or +inf, an empty or out-of-range task sequence, or bad minimum
+            durations.
+    """
     lp = np.asarray(log_probs, dtype=np.float64)
     if lp.ndim != 2 or lp.shape[0] < 1 or lp.shape[1] < 1:
         raise ValueError(f"log_probs must have shape (T, C) with T, C >= 1, got {lp.shape}")
@@ -104,6 +110,16 @@ def _check(
                 f"min_durations must be {n_classes} integers >= 1 (one per class), got {min_durations!r}"
             )
     return lp, dur.astype(np.int64)
+
+
+def task_states(seq: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One task's chained states: each state's class, and whether it may repeat (a step's last state only).
+
+    Step j of minimum length ``d[j]`` becomes ``d[j]`` states in a row (module docstring).
+    """
+    stay = np.zeros(int(d.sum()), dtype=bool)
+    stay[np.cumsum(d) - 1] = True
+    return np.repeat(seq, d), stay
 
 
 def _step_durations(seq: np.ndarray, dur: np.ndarray, n_frames: int) -> np.ndarray | None:
@@ -134,7 +150,9 @@ def decode_grammar(
         ValueError: on a wrong shape, NaN or +inf, an empty or out-of-range task sequence, bad minimum
             durations, or when no task can be decoded.
     """
-    lp, dur = _check(log_probs, tasks, None if min_durations is None else np.asarray(min_durations))
+    lp, dur = check_grammar_inputs(
+        log_probs, tasks, None if min_durations is None else np.asarray(min_durations)
+    )
     n_frames = lp.shape[0]
     names = list(tasks)
     cls_parts, stay_parts, first, last = [], [], [], []
@@ -146,9 +164,8 @@ def decode_grammar(
             first.append(-1)
             last.append(-1)
             continue
-        cls_parts.append(np.repeat(seq, d))
-        stay = np.zeros(int(d.sum()), dtype=bool)
-        stay[np.cumsum(d) - 1] = True  # only a step's last state repeats
+        cls, stay = task_states(seq, d)
+        cls_parts.append(cls)
         stay_parts.append(stay)
         first.append(offset)
         offset += int(d.sum())

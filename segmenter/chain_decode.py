@@ -1,0 +1,236 @@
+"""Chain grammar decoding: one Viterbi over any concatenation of 1-4 task sequences, with minimum durations.
+
+A chain video shows several tasks in a row (pick & place, then cleaning, ...). The states of
+:func:`segmenter.decode.decode_grammar` (each task's steps, each step ``d_j`` chained states) are laid out
+once per task slot ``k = 1..max_tasks``; the last state of any task in slot ``k`` may hand over to the first
+state of any task in slot ``k + 1``, and a path may end in the last state of any task in a slot
+``>= min_tasks``. A path is then exactly a chain of tasks, each spelled by its steps at their minimum lengths,
+and its score is the sum of its frames' log-probabilities (no transition costs).
+
+Runner-up chain, exactly: every state keeps its two best partial paths whose chains so far (the task prefix,
+encoded as one integer) differ. That is enough: if the best path with a chain other than the winner's went
+through a state with a prefix outside that state's two best, swapping its past for either of the two kept
+ones (the future is the same, and appends the same tasks to either) scores at least as high and spells two
+different chains, one of which is not the winner's. At a hand-over the candidates are the two kept paths of
+every task's last state in the slot before, all of them with different prefixes (different last task, or the
+two kept of one state), so their two best are the two largest. The winner's path is the ordinary Viterbi
+path, traced back from rank-0 pointers; the runner-up only needs its score and prefix code.
+
+Pure NumPy: the grammar enters as data (``{task: [class index, ...]}``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .decode import check_grammar_inputs, task_states
+
+#: The most tasks in a chain (the chain scene's longest chain).
+MAX_CHAIN_TASKS = 4
+#: A chain reading whose margin over the runner-up chain is below this (log-likelihood per decoded frame) is
+#: low-confidence: right and wrong synthetic readings separate here (docs/benchmarks.md, "Chain parsing").
+LOW_CHAIN_MARGIN_PER_FRAME = 0.05
+
+
+@dataclass(frozen=True)
+class ChainDecoding:
+    """The decoded chain, its frame labels and how sure the reading is.
+
+    Attributes:
+        labels: (T,) class indices, one per input frame.
+        tasks: the decoded chain's tasks in order (1..max_tasks of them).
+        spans: each task's ``[start, end)`` in input frames; they tile ``[0, T)``.
+        log_likelihood: the best path's score (sum of its frames' log-probabilities).
+        runner_up: the best chain with a different task sequence (``None`` if none is feasible).
+        margin: best minus runner-up log-likelihood (``inf`` without a runner-up).
+        margin_per_frame: ``margin / T``.
+        low_confidence: ``margin_per_frame`` below :data:`LOW_CHAIN_MARGIN_PER_FRAME`.
+    """
+
+    labels: np.ndarray
+    tasks: tuple[str, ...]
+    spans: tuple[tuple[int, int], ...]
+    log_likelihood: float
+    runner_up: tuple[str, ...] | None
+    margin: float
+    margin_per_frame: float
+    low_confidence: bool
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """The states of one slot (every task's chained states in a row), repeated once per slot."""
+
+    cls: np.ndarray  # (B,) class of each state
+    stay: np.ndarray  # (B,) may repeat
+    first: np.ndarray  # (n,) each task's first state
+    last: np.ndarray  # (n,) each task's last state
+    task_of: np.ndarray  # (B,) task index of each state
+
+
+def _layout(tasks: Mapping[str, Sequence[int]], dur: np.ndarray) -> _Layout:
+    cls_parts, stay_parts, task_parts, first, last = [], [], [], [], []
+    offset = 0
+    for i, seq in enumerate(tasks.values()):
+        seq = np.asarray(seq, dtype=np.int64)
+        cls, stay = task_states(seq, dur[seq])
+        cls_parts.append(cls)
+        stay_parts.append(stay)
+        task_parts.append(np.full(cls.size, i))
+        first.append(offset)
+        offset += cls.size
+        last.append(offset - 1)
+    return _Layout(
+        np.concatenate(cls_parts),
+        np.concatenate(stay_parts),
+        np.asarray(first),
+        np.asarray(last),
+        np.concatenate(task_parts),
+    )
+
+
+def _check_counts(max_tasks: int, min_tasks: int) -> None:
+    if not 1 <= max_tasks <= MAX_CHAIN_TASKS:
+        raise ValueError(f"max_tasks must be in 1..{MAX_CHAIN_TASKS}, got {max_tasks}")
+    if not 1 <= min_tasks <= max_tasks:
+        raise ValueError(f"min_tasks must be in 1..max_tasks ({max_tasks}), got {min_tasks}")
+
+
+def _chain_of(code: int, names: list[str]) -> tuple[str, ...]:
+    """The task names a prefix code spells (code = sum of (task index + 1) x (n + 1)^position)."""
+    base = len(names) + 1
+    out: list[str] = []
+    while code > 0:
+        out.append(names[code % base - 1])
+        code //= base
+    return tuple(reversed(out))
+
+
+def _merge(a1, ia1, a2, ia2, b1, ib1, b2, ib2):
+    """The two best of two ranked pairs with distinct codes (each pair's own two differ already).
+
+    Returns (best, its code, second, its code, whether best came from ``a``).
+    """
+    win_a = a1 >= b1
+    top, itop = np.where(win_a, a1, b1), np.where(win_a, ia1, ib1)
+    x, ix = np.where(win_a, a2, b2), np.where(win_a, ia2, ib2)  # the winner's own second
+    o1, io1 = np.where(win_a, b1, a1), np.where(win_a, ib1, ia1)  # the loser's best ...
+    o2, io2 = np.where(win_a, b2, a2), np.where(win_a, ib2, ia2)
+    same = io1 == itop  # ... unless it spells the winner's chain: then the loser's second
+    y, iy = np.where(same, o2, o1), np.where(same, io2, io1)
+    take_x = x >= y
+    return top, itop, np.where(take_x, x, y), np.where(take_x, ix, iy), win_a
+
+
+def decode_chain(
+    log_probs: np.ndarray,
+    tasks: Mapping[str, Sequence[int]],
+    min_durations: np.ndarray | None = None,
+    max_tasks: int = MAX_CHAIN_TASKS,
+    min_tasks: int = 1,
+) -> ChainDecoding:
+    """Decode (T, C) frame log-probabilities as a chain of ``min_tasks..max_tasks`` tasks (module docstring).
+
+    Args:
+        log_probs: per-frame class log-probabilities (e.g. a log-softmax), ``-inf`` allowed.
+        tasks: task name -> its sequence of class indices; a chain may repeat a task.
+        min_durations: per-class minimum segment length in frames (default 1), never shrunk: a chain
+            whose steps do not fit in T frames is infeasible.
+        max_tasks, min_tasks: the longest and shortest chain considered (1 <= min <= max <= 4).
+
+    Raises:
+        ValueError: on a wrong shape, NaN or +inf, an empty or out-of-range task sequence, bad minimum
+            durations or task counts, a video too short for the shortest chain, or when no chain has a
+            path of finite log-likelihood.
+    """
+    _check_counts(max_tasks, min_tasks)
+    lp, dur = check_grammar_inputs(
+        log_probs, tasks, None if min_durations is None else np.asarray(min_durations)
+    )
+    n_frames, names = lp.shape[0], list(tasks)
+    lay = _layout(tasks, dur)
+    fewest = min_tasks * int(min(dur[np.asarray(s)].sum() for s in tasks.values()))
+    if n_frames < fewest:
+        raise ValueError(
+            f"{n_frames} frames are too few for a chain of {min_tasks} task(s): the shortest needs {fewest} "
+            "(minimum durations at the probabilities' rate)"
+        )
+    n_slots, width, base = max_tasks, lay.cls.size, len(names) + 1
+    entry = np.zeros(width, dtype=bool)
+    entry[lay.first] = True
+    keep_cost = np.where(lay.stay, 0.0, -np.inf)  # only a step's last state repeats
+    emit = lp[:, lay.cls]  # (T, B): every slot emits alike
+    task_code = np.arange(1, base, dtype=np.int64)  # a task's digit in the prefix code
+    # Two best partial paths per (slot, state): scores s1 >= s2 and their prefix codes c1 != c2.
+    s1 = np.full((n_slots, width), -np.inf)
+    s2 = np.full((n_slots, width), -np.inf)
+    c1 = np.zeros((n_slots, width), dtype=np.int64)
+    c1[0, lay.first] = task_code
+    c2 = c1.copy()
+    s1[0, lay.first] = emit[0, lay.first]
+    stayed = np.zeros((n_frames, n_slots, width), dtype=bool)
+    handed = np.zeros((n_frames, n_slots), dtype=np.int64)  # task whose end fed slot k's entries (rank 0)
+    m1, m2 = np.empty_like(s1), np.empty_like(s1)
+    n1, n2 = np.zeros_like(c1), np.zeros_like(c1)
+    for t in range(1, n_frames):
+        # Moves along a task's states; entries take the slot before's two best ends (the first slot's none).
+        m1[:, 1:], m2[:, 1:] = s1[:, :-1], s2[:, :-1]
+        n1[:, 1:], n2[:, 1:] = c1[:, :-1], c2[:, :-1]
+        m1[:, entry], m2[:, entry] = -np.inf, -np.inf
+        if n_slots > 1:
+            ends = np.concatenate([s1[:-1, lay.last], s2[:-1, lay.last]], axis=1)  # (K-1, 2n)
+            codes = np.concatenate([c1[:-1, lay.last], c2[:-1, lay.last]], axis=1)
+            rows = np.arange(n_slots - 1)
+            j1 = ends.argmax(axis=1)  # a rank-0 end (s1 >= s2 per state, argmax takes the first)
+            p1, q1 = ends[rows, j1], codes[rows, j1]
+            ends[rows, j1] = -np.inf
+            j2 = ends.argmax(axis=1)
+            p2, q2 = ends[rows, j2], codes[rows, j2]
+            handed[t, 1:] = j1 % len(names)
+            m1[1:, lay.first], m2[1:, lay.first] = p1[:, None], p2[:, None]
+            n1[1:, lay.first] = q1[:, None] * base + task_code
+            n2[1:, lay.first] = q2[:, None] * base + task_code
+        s1, c1, s2, c2, stayed[t] = _merge(s1 + keep_cost, c1, s2 + keep_cost, c2, m1, n1, m2, n2)
+        s1 += emit[t]
+        s2 += emit[t]
+    finals = np.arange(min_tasks - 1, n_slots)
+    cand = np.concatenate([s1[finals][:, lay.last].ravel(), s2[finals][:, lay.last].ravel()])
+    cand_code = np.concatenate([c1[finals][:, lay.last].ravel(), c2[finals][:, lay.last].ravel()])
+    best = int(cand.argmax())
+    if cand[best] == -np.inf:
+        raise ValueError(
+            "no chain of task sequences has a path of finite log-likelihood through these frames"
+        )
+    other = np.where(cand_code != cand_code[best], cand, -np.inf)
+    second = int(other.argmax())
+    runner_up = _chain_of(int(cand_code[second]), names) if other[second] > -np.inf else None
+    margin = float(cand[best] - other[second]) if runner_up is not None else float("inf")
+    # Trace the winner back (best < K' * n: a rank-0 end, as argmax takes the first of equal scores).
+    slot, state = int(finals[best // len(names)]), int(lay.last[best % len(names)])
+    slots, path = np.empty(n_frames, dtype=np.int64), np.empty(n_frames, dtype=np.int64)
+    for t in range(n_frames - 1, 0, -1):
+        slots[t], path[t] = slot, state
+        if stayed[t, slot, state]:
+            continue
+        if entry[state]:
+            slot, state = slot - 1, int(lay.last[handed[t, slot]])
+        else:
+            state -= 1
+    slots[0], path[0] = slot, state
+    cuts = np.flatnonzero(np.diff(slots)) + 1
+    bounds = [0, *cuts.tolist(), n_frames]
+    chain = tuple(names[int(lay.task_of[path[b]])] for b in bounds[:-1])
+    per_frame = margin / n_frames
+    return ChainDecoding(
+        labels=lay.cls[path],
+        tasks=chain,
+        spans=tuple(zip(bounds[:-1], bounds[1:])),
+        log_likelihood=float(cand[best]),
+        runner_up=runner_up,
+        margin=margin,
+        margin_per_frame=per_frame,
+        low_confidence=bool(per_frame < LOW_CHAIN_MARGIN_PER_FRAME),
+    )
