@@ -30,6 +30,8 @@ from .decode import check_grammar_inputs, task_states
 
 #: The most tasks in a chain (the chain scene's longest chain).
 MAX_CHAIN_TASKS = 4
+#: Fields of a partial-path hypothesis: its score and its chain prefix code (exact in float64 below 2**53).
+SCORE, CODE = 0, 1
 #: A chain reading whose margin over the runner-up chain is below this (log-likelihood per decoded frame) is
 #: low-confidence: right and wrong synthetic readings separate here (docs/benchmarks.md, "Chain parsing").
 LOW_CHAIN_MARGIN_PER_FRAME = 0.05
@@ -109,20 +111,15 @@ def _chain_of(code: int, names: list[str]) -> tuple[str, ...]:
     return tuple(reversed(out))
 
 
-def _merge(a1, ia1, a2, ia2, b1, ib1, b2, ib2):
-    """The two best of two ranked pairs with distinct codes (each pair's own two differ already).
-
-    Returns (best, its code, second, its code, whether best came from ``a``).
-    """
-    win_a = a1 >= b1
-    top, itop = np.where(win_a, a1, b1), np.where(win_a, ia1, ib1)
-    x, ix = np.where(win_a, a2, b2), np.where(win_a, ia2, ib2)  # the winner's own second
-    o1, io1 = np.where(win_a, b1, a1), np.where(win_a, ib1, ia1)  # the loser's best ...
-    o2, io2 = np.where(win_a, b2, a2), np.where(win_a, ib2, ia2)
-    same = io1 == itop  # ... unless it spells the winner's chain: then the loser's second
-    y, iy = np.where(same, o2, o1), np.where(same, io2, io1)
-    take_x = x >= y
-    return top, itop, np.where(take_x, x, y), np.where(take_x, ix, iy), win_a
+def _merge(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The two best, with different codes, of two ranked hypothesis pairs ``(rank, SCORE/CODE, ...)`` whose
+    own two differ already. Returns them ranked like the inputs, and whether the best came from ``a``."""
+    win_a = a[0, SCORE] >= b[0, SCORE]
+    top = np.where(win_a, a[0], b[0])
+    own = np.where(win_a, a[1], b[1])  # the winner's second ...
+    other = np.where(win_a, b[0], a[0])  # ... or the loser's best, unless it spells the winner's chain
+    other = np.where(other[CODE] == top[CODE], np.where(win_a, b[1], a[1]), other)
+    return np.stack([top, np.where(own[SCORE] >= other[SCORE], own, other)]), win_a
 
 
 def decode_chain(
@@ -161,44 +158,42 @@ def decode_chain(
     n_slots, width, base = max_tasks, lay.cls.size, len(names) + 1
     entry = np.zeros(width, dtype=bool)
     entry[lay.first] = True
-    keep_cost = np.where(lay.stay, 0.0, -np.inf)  # only a step's last state repeats
+    repeats = np.flatnonzero(lay.stay)  # only a step's last state repeats: only there do two paths meet
     emit = lp[:, lay.cls]  # (T, B): every slot emits alike
-    task_code = np.arange(1, base, dtype=np.int64)  # a task's digit in the prefix code
-    # Two best partial paths per (slot, state): scores s1 >= s2 and their prefix codes c1 != c2.
-    s1 = np.full((n_slots, width), -np.inf)
-    s2 = np.full((n_slots, width), -np.inf)
-    c1 = np.zeros((n_slots, width), dtype=np.int64)
-    c1[0, lay.first] = task_code
-    c2 = c1.copy()
-    s1[0, lay.first] = emit[0, lay.first]
-    stayed = np.zeros((n_frames, n_slots, width), dtype=bool)
+    task_code = np.arange(1, base, dtype=np.float64)  # a task's digit in the prefix code
+    # hyp[rank, SCORE/CODE, slot, position]: the two best partial paths of every (slot, state). Frame t's
+    # window starts T - 1 - t along the last axis, so that moving one state on costs nothing.
+    hyp = np.zeros((2, 2, n_slots, width + n_frames - 1))
+    hyp[:, SCORE] = -np.inf
+    at = n_frames - 1
+    hyp[0, SCORE, 0, at + lay.first] = emit[0, lay.first]
+    hyp[:, CODE, 0, at + lay.first] = task_code
+    stayed = np.zeros((n_frames, n_slots, repeats.size), dtype=bool)  # rank 0 repeated (at ``repeats``)
     handed = np.zeros((n_frames, n_slots), dtype=np.int64)  # task whose end fed slot k's entries (rank 0)
-    m1, m2 = np.empty_like(s1), np.empty_like(s1)
-    n1, n2 = np.zeros_like(c1), np.zeros_like(c1)
+    rows = np.arange(n_slots - 1)
     for t in range(1, n_frames):
-        # Moves along a task's states; entries take the slot before's two best ends (the first slot's none).
-        m1[:, 1:], m2[:, 1:] = s1[:, :-1], s2[:, :-1]
-        n1[:, 1:], n2[:, 1:] = c1[:, :-1], c2[:, :-1]
-        m1[:, entry], m2[:, entry] = -np.inf, -np.inf
-        if n_slots > 1:
-            ends = np.concatenate([s1[:-1, lay.last], s2[:-1, lay.last]], axis=1)  # (K-1, 2n)
-            codes = np.concatenate([c1[:-1, lay.last], c2[:-1, lay.last]], axis=1)
-            rows = np.arange(n_slots - 1)
-            j1 = ends.argmax(axis=1)  # a rank-0 end (s1 >= s2 per state, argmax takes the first)
-            p1, q1 = ends[rows, j1], codes[rows, j1]
-            ends[rows, j1] = -np.inf
-            j2 = ends.argmax(axis=1)
-            p2, q2 = ends[rows, j2], codes[rows, j2]
-            handed[t, 1:] = j1 % len(names)
-            m1[1:, lay.first], m2[1:, lay.first] = p1[:, None], p2[:, None]
-            n1[1:, lay.first] = q1[:, None] * base + task_code
-            n2[1:, lay.first] = q2[:, None] * base + task_code
-        s1, c1, s2, c2, stayed[t] = _merge(s1 + keep_cost, c1, s2 + keep_cost, c2, m1, n1, m2, n2)
-        s1 += emit[t]
-        s2 += emit[t]
+        before = hyp[..., at : at + width]
+        at -= 1
+        now = hyp[..., at : at + width]  # now[..., b] is before[..., b - 1]: every state moved on
+        scores = now[:, SCORE]
+        kept = before[..., repeats]  # read before the writes below overwrite it
+        if n_slots > 1:  # the two best ends of each slot but the last enter the next slot's tasks
+            ends = before[:, :, :-1, lay.last].transpose(1, 2, 0, 3).reshape(2, n_slots - 1, -1)
+            j1 = ends[SCORE].argmax(axis=1)  # a rank-0 end (rank 0 >= rank 1, argmax takes the first)
+            best_end = ends[:, rows, j1]
+            ends[SCORE, rows, j1] = -np.inf
+            second_end = ends[:, rows, ends[SCORE].argmax(axis=1)]
+            handed[t, 1:] = j1
+            pool = np.stack([best_end, second_end])[..., None]  # (rank, field, K-1, 1)
+            scores[:, 1:, lay.first] = pool[:, SCORE]
+            now[:, CODE][:, 1:, lay.first] = pool[:, CODE] * base + task_code
+        scores[:, 0, lay.first] = -np.inf  # the first slot is entered at frame 0 only
+        now[..., repeats], stayed[t] = _merge(kept, now[..., repeats])
+        scores += emit[t]
+    final = hyp[..., :width]
     finals = np.arange(min_tasks - 1, n_slots)
-    cand = np.concatenate([s1[finals][:, lay.last].ravel(), s2[finals][:, lay.last].ravel()])
-    cand_code = np.concatenate([c1[finals][:, lay.last].ravel(), c2[finals][:, lay.last].ravel()])
+    ends = final[:, :, finals][..., lay.last]  # (rank, field, slot, task)
+    cand, cand_code = ends[:, SCORE].ravel(), ends[:, CODE].ravel().astype(np.int64)
     best = int(cand.argmax())
     if cand[best] == -np.inf:
         raise ValueError(
@@ -211,9 +206,11 @@ def decode_chain(
     # Trace the winner back (best < K' * n: a rank-0 end, as argmax takes the first of equal scores).
     slot, state = int(finals[best // len(names)]), int(lay.last[best % len(names)])
     slots, path = np.empty(n_frames, dtype=np.int64), np.empty(n_frames, dtype=np.int64)
+    repeat_at = np.full(width, -1)
+    repeat_at[repeats] = np.arange(repeats.size)
     for t in range(n_frames - 1, 0, -1):
         slots[t], path[t] = slot, state
-        if stayed[t, slot, state]:
+        if repeat_at[state] >= 0 and stayed[t, slot, repeat_at[state]]:
             continue
         if entry[state]:
             slot, state = slot - 1, int(lay.last[handed[t, slot]])
