@@ -28,6 +28,7 @@ _LAZY = {
     "TrainConfig": "train",
     "train_segmenter": "train",
     "Segmenter": "inference",
+    "ChainSegmentation": "chain_segmentation",
     "save_checkpoint": "checkpoint",
     "load_checkpoint": "checkpoint",
     "write_synthetic_dataset": "synthetic",

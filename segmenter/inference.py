@@ -11,6 +11,8 @@ import numpy as np
 import torch
 
 from .batching import standardise
+from .chain_decode import MAX_CHAIN_TASKS, decode_chain
+from .chain_segmentation import ChainSegmentation, chain_segmentation
 from .checkpoint import load_checkpoint
 from .data import Video
 from .decode import DEFAULT_MIN_FRAMES, GrammarDecoding, decode_grammar
@@ -202,9 +204,12 @@ class Segmenter:
         pred = np.repeat(lp.argmax(axis=1), self.sample_rate)[:length]
         return median_filter_labels(pred, median_window) if median_window > 1 else pred
 
+    def _min_steps(self) -> np.ndarray:
+        """Minimum durations at the model's rate (frames divided by the sample rate, at least 1)."""
+        return np.maximum(1, self.min_durations // self.sample_rate)
+
     def _grammar(self, lp: np.ndarray, length: int) -> tuple[np.ndarray, GrammarDecoding]:
-        steps = np.maximum(1, self.min_durations // self.sample_rate)
-        found = decode_grammar(lp, self.task_sequences, steps)
+        found = decode_grammar(lp, self.task_sequences, self._min_steps())
         return np.repeat(found.labels, self.sample_rate)[:length], found
 
     def predict_indices(
@@ -237,6 +242,33 @@ class Segmenter:
             agreement=float(np.mean(idx == own)),
             input_check=checked,
         )
+
+    def segment_chain(
+        self,
+        features: np.ndarray,
+        median_window: int = 3,
+        name: str = "input",
+        max_tasks: int = MAX_CHAIN_TASKS,
+    ) -> ChainSegmentation:
+        """Read a video of 1..``max_tasks`` tasks in a row: the chain grammar's Viterbi over the task sequences
+        at the model's rate (:func:`segmenter.chain_decode.decode_chain`), labels and spans at the frame rate.
+
+        Raises:
+            ValueError: bad features (see :meth:`log_probs`), no task sequences, a bad ``max_tasks``, or a
+                video too short for one task at its minimum durations.
+        """
+        self._resolve("grammar")
+        lp = self.log_probs(features, name)
+        length = features.shape[1]
+        try:
+            found = decode_chain(lp, self.task_sequences, self._min_steps(), max_tasks=max_tasks)
+        except ValueError as exc:
+            raise ValueError(
+                f"{name}: {exc} (at the model's rate, 1 in {self.sample_rate} video frames)"
+            ) from exc
+        own = self._median(lp, length, median_window)
+        checked = check_input(features, self.mean, self.std, self.input_bounds)
+        return chain_segmentation(found, self.classes, self.sample_rate, length, own, checked)
 
     def predict_videos(
         self, videos: list[Video], median_window: int = 3, decoding: str | None = None

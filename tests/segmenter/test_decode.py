@@ -7,15 +7,12 @@ import json
 
 import numpy as np
 import pytest
-import torch
-from segtest_helpers import LABELS, TASKS
+from segtest_helpers import LABELS, TASKS, tiny_payload
 
 from robosubtask_cli import segmenter_bench_commands, segmenter_commands
 from segmenter.checkpoint import load_checkpoint, save_checkpoint
 from segmenter.decode import decode_grammar, min_durations_from_labels
-from segmenter.grammar import transition_mask_from_sequences
 from segmenter.inference import LOW_MARGIN_PER_FRAME, Segmentation, Segmenter
-from segmenter.models import ModelConfig, build_model
 from segmenter.postprocess import collapse_repetitions, median_filter_labels
 
 SEQS = {task: [LABELS.index(s) for s in seq] for task, seq in TASKS.items()}
@@ -161,27 +158,9 @@ def test_min_durations_from_labels_takes_a_fraction_of_a_low_percentile():
     assert dur.tolist() == [10, 5, 4]
 
 
-def payload(with_grammar):
-    mc = ModelConfig.defaults("mstcn", 6, C, stages=2, layers=2, channels=8)
-    torch.manual_seed(0)
-    model = build_model(mc)
-    out = {
-        "model_config": mc.to_dict(),
-        "state_dict": model.state_dict(),
-        "classes": list(LABELS),
-        "mean": torch.zeros(6),
-        "std": torch.ones(6),
-        "transition_mask": torch.from_numpy(transition_mask_from_sequences(LABELS, TASKS.values())),
-        "sample_rate": 2,
-    }
-    if with_grammar:
-        out.update(task_sequences=SEQS, min_durations=[4] * C)
-    return out
-
-
 def test_segmenter_grammar_decoding_and_median_fallback(tmp_path):
     feats = np.random.default_rng(0).normal(size=(6, 81)).astype(np.float32)
-    path = save_checkpoint(tmp_path / "g.pt", payload(True))
+    path = save_checkpoint(tmp_path / "g.pt", tiny_payload(True))
     seg = Segmenter(load_checkpoint(path))
     assert seg.default_decoding == "grammar" and seg.task_sequences == SEQS
     res = seg.segment(feats)
@@ -199,7 +178,7 @@ def test_segmenter_grammar_decoding_and_median_fallback(tmp_path):
     assert seg.predict_indices(feats, decoding="median").tolist() == [
         LABELS.index(x) for x in med.frame_labels
     ]
-    old = Segmenter(payload(False))
+    old = Segmenter(tiny_payload(False))
     assert old.default_decoding == "median" and old.segment(feats).task is None
     with pytest.raises(ValueError, match="stores no task sequences"):
         old.segment(feats, decoding="grammar")
