@@ -1,0 +1,358 @@
+"""Ground a decoded chain in its demonstration's pixels: which instance each task's arguments name.
+
+Per task (its frame span [start, end) and per-frame sub-task labels), from a handful of frames:
+
+- the **object** the hand took (``pick_place.object``, ``pick_pour.source``, ``pick_give.object``): of the
+  candidates the argument allows (colour components standing on the table at the task's start), the one whose
+  pixels are gone from its place at the task's end (the hand is back at rest then); it must be the only one
+  gone, and its colour must be one instance's in the catalogue and one component's in the first frame;
+- the **coaster** it was released on (``pick_place.target``, ``pick_pour.place``): the disc (first frame's
+  components) covered between the task's start and end, checked against the disc nearest where the object
+  now stands;
+- the **container** poured into (``pick_pour.target``): the one whose region gained the liquid's colour, else
+  the one nearest the bottle during the pour;
+- the **patch** wiped (``cleaning.patch``): of the first frame's dirt spots, grouped into the catalogue's
+  patches from the image's left, the group that lost its spots.
+
+What the frames do not settle is returned as unsettled with the reason, never guessed.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from skills.grounding.catalogue import Catalogue, default_catalogue
+from skills.grounding.colours import ColourClasses, hue_distance
+from skills.grounding.frames import FrameSource, check_frame
+from skills.grounding.inventory import Candidate, components, dirt_patches, scaled_pixels, spot_mask, whole
+from skills.grounding.relations import carried_blob, grow, kept_fraction, region_of, spots_in
+from skills.grounding.result import ChainGrounding, Evidence, TaskGrounding
+from skills.grounding.table import Table, find_table
+
+__all__ = ["ground_chain"]
+
+#: A candidate has left its place when less than this part of its pixels keep its colour at the task's end.
+GONE = 0.5
+#: A patch was wiped when it lost at least this part of its dirt pixels, and the other patches at most
+#: SECOND_LOST of that part (a patch's region also holds dark marks no wipe removes: a hand's edge nearby).
+WIPED = 0.25
+SECOND_LOST = 0.5
+#: A coaster was covered when its visible part dropped by at least this much.
+COVERED = 0.25
+#: A container received the liquid when this many of its pixels (at the reference size) turned its colour.
+LIQUID_PIXELS = 3
+#: Another component of a candidate's class is a second candidate of its colour when its median hue and
+#: saturation lie this close to the candidate's (OpenCV units): two bottles of one colour do, a resting hand
+#: whose skin falls in the class's range does not.
+SAME_HUE, SAME_SAT = 6.0, 30.0
+#: Components of two colour variants of one family this close (pixels at the reference size) are one object.
+TOUCH_PIXELS = 2
+#: The argument naming the carried object, per task; the coaster it is released on; the pour target.
+OBJECT_ARG = {"pick_place": "object", "pick_pour": "source", "pick_give": "object"}
+COASTER_ARG = {"pick_place": "target", "pick_pour": "place"}
+#: The labels whose middle frame is a task's pick / pour evidence.
+PICK_LABEL, POUR_LABEL = "pick", "pour"
+
+
+class _Reader:
+    """The frames looked at, their label images and the table (from the first frame)."""
+
+    def __init__(self, frames: FrameSource, catalogue: Catalogue) -> None:
+        self.frames = frames
+        self.classes = ColourClasses(catalogue)
+        self.catalogue = catalogue
+        first = check_frame(frames[0], 0)
+        self.shape = first.shape[:2]
+        self.table: Table = find_table(first)
+        self._labels: dict[int, NDArray[np.int8]] = {}
+        self._spots: dict[int, NDArray[np.bool_]] = {}
+        self._first: dict[int, list[Candidate]] = {}
+
+    def frame(self, k: int) -> NDArray[np.uint8]:
+        f = check_frame(self.frames[k], k)
+        if f.shape[:2] != self.shape:
+            raise ValueError(
+                f"frame {k} is {f.shape[1]} x {f.shape[0]}, frame 0 {self.shape[1]} x {self.shape[0]}"
+            )
+        return f
+
+    def labels(self, k: int) -> NDArray[np.int8]:
+        if k not in self._labels:
+            self._labels[k] = self.classes.labels(self.frame(k), self.table, self.spots(k))
+        return self._labels[k]
+
+    def spots(self, k: int) -> NDArray[np.bool_]:
+        if k not in self._spots:
+            self._spots[k] = spot_mask(self.frame(k), self.classes, self.table)
+        return self._spots[k]
+
+    def candidates(self, k: int, names: Sequence[str]) -> list[Candidate]:
+        """Components of the classes of ``names`` in frame ``k``; of touching components of colour variants of
+        one family (a green bottle whose liquid tints its lower part teal), the larger one."""
+        classes = sorted({self.classes.class_of[n] for n in names if n in self.classes.class_of})
+        found = [c for cls in classes for c in components(self.labels(k), cls, self.table)]
+        grown = [grow(c.mask, scaled_pixels(TOUCH_PIXELS, self.shape)) for c in found]
+        family = [self.catalogue.of(self.classes.classes[c.cls].instances[0]).family for c in found]
+        return [
+            c
+            for i, c in enumerate(found)
+            if not any(
+                j != i
+                and family[j] == family[i]
+                and o.cls != c.cls
+                and (o.n_pixels, -j) > (c.n_pixels, -i)
+                and np.any(grown[j] & c.mask)
+                for j, o in enumerate(found)
+            )
+        ]
+
+    def first_of(self, cls: int) -> list[Candidate]:
+        """The class's components in the first frame."""
+        if cls not in self._first:
+            self._first[cls] = components(self.labels(0), cls, self.table)
+        return self._first[cls]
+
+    def colour(self, k: int, mask: NDArray[np.bool_]) -> tuple[float, float]:
+        """Median hue and saturation of a mask's pixels in frame ``k``."""
+        frame = self.frame(k)
+        hsv = cv2.cvtColor(frame, cv2.COLOR_RGB2HSV)[mask].astype(np.float32)
+        return float(np.median(hsv[:, 0])), float(np.median(hsv[:, 1]))
+
+    def evidence(self, k: int, xy: tuple[float, float]) -> Evidence:
+        return Evidence(int(k), (float(xy[0]), float(xy[1])), self.table.table_xy(xy))
+
+
+def _run(labels: Sequence[str], start: int, end: int, name: str) -> tuple[int, int] | None:
+    """The first run of ``name`` in labels[start:end]."""
+    idx = [k for k in range(start, end) if labels[k] == name]
+    if not idx:
+        return None
+    a = idx[0]
+    b = a
+    while b + 1 < end and labels[b + 1] == name:
+        b += 1
+    return a, b + 1
+
+
+def _name(reader: _Reader, cand: Candidate, allowed: Sequence[str], frame: int) -> tuple[str | None, str]:
+    """The instance a candidate (a component of ``frame``) is, or (None, why not)."""
+    cls = reader.classes.classes[cand.cls]
+    names = [n for n in cls.instances if n in allowed]
+    colour = "/".join(cls.instances)
+    if len(names) != 1:
+        return None, f"{len(names)} instances of the colour of {colour} may be meant: {', '.join(names)}"
+    own = reader.colour(frame, cand.mask)
+    seen = 0
+    for other in whole(reader.first_of(cand.cls)):
+        hue, sat = reader.colour(0, other.mask)
+        seen += bool(hue_distance(np.array(hue), own[0]) <= SAME_HUE and abs(sat - own[1]) <= SAME_SAT)
+    if seen > len(cls.instances):
+        return None, (
+            f"{seen} candidates of the colour of {colour} on the table where the scene has {len(cls.instances)}: "
+            "which one the hand took is not told by colour"
+        )
+    return names[0], ""
+
+
+def _ground_object(
+    reader: _Reader, task: str, arg: str, start: int, end: int, labels: Sequence[str], out: TaskGrounding
+):
+    allowed = reader.catalogue.options(task, arg)
+    cands = reader.candidates(start, allowed)
+    if not cands:
+        out.unsettled[arg] = f"no candidate ({', '.join(allowed)}) seen on the table at frame {start}"
+        return None
+    last = reader.labels(end - 1)
+    gone = sorted(((1.0 - kept_fraction(c, last), i) for i, c in enumerate(cands)), reverse=True)
+    if gone[0][0] < GONE:
+        out.unsettled[arg] = f"no candidate left its place between frames {start} and {end - 1}"
+        return None
+    if len(gone) > 1 and gone[1][0] >= GONE:
+        a, b = (reader.classes.classes[cands[gone[j][1]].cls].instances[0] for j in (0, 1))
+        out.unsettled[arg] = f"several candidates left their places ({a}, {b}, ...)"
+        return None
+    cand = cands[gone[0][1]]
+    name, why = _name(reader, cand, allowed, start)
+    pick = _run(labels, start, end, PICK_LABEL)
+    frame = (pick[0] + pick[1]) // 2 if pick else start
+    if name is None:
+        out.unsettled[arg] = why
+    else:
+        out.args[arg] = name
+        out.evidence[arg] = reader.evidence(frame, cand.centre)
+    return cand
+
+
+def _ground_coaster(
+    reader: _Reader, task: str, arg: str, start: int, end: int, carried: Candidate | None, out: TaskGrounding
+):
+    allowed = reader.catalogue.options(task, arg)
+    discs = reader.candidates(0, allowed)
+    if not discs:
+        out.unsettled[arg] = "no coaster seen on the table"
+        return
+    first, last = reader.labels(start), reader.labels(end - 1)
+    drop = [kept_fraction(d, first) - kept_fraction(d, last) for d in discs]
+    order = np.argsort(drop)[::-1]
+    best = int(order[0])
+    put = carried_blob(carried, last) if carried is not None else None
+    near = None
+    if put is not None:
+        near = int(
+            np.argmin([np.hypot(d.centre[0] - put.bottom[0], d.centre[1] - put.bottom[1]) for d in discs])
+        )
+    if drop[best] < COVERED:
+        if near is None:
+            out.unsettled[arg] = "no coaster was covered and the object is not seen where it was put"
+            return
+        best = near
+    elif len(order) > 1 and drop[int(order[1])] >= COVERED and near is not None:
+        best = near
+    name, why = _name(reader, discs[best], allowed, 0)
+    if name is None:
+        out.unsettled[arg] = why
+        return
+    out.args[arg] = name
+    out.evidence[arg] = reader.evidence(end - 1, discs[best].centre)
+
+
+def _ground_container(
+    reader: _Reader,
+    start: int,
+    end: int,
+    labels: Sequence[str],
+    carried: Candidate | None,
+    out: TaskGrounding,
+):
+    arg = "target"
+    allowed = reader.catalogue.options("pick_pour", arg)
+    cups = reader.candidates(start, allowed)
+    if not cups:
+        out.unsettled[arg] = "no container seen on the table"
+        return
+    pour = _run(labels, start, end, POUR_LABEL)
+    mid = (pour[0] + pour[1]) // 2 if pour else (start + end) // 2
+    best = None
+    liquid = reader.classes.liquid
+    if liquid is not None:
+        first, last = reader.labels(start), reader.labels(end - 1)
+        boxes = [_box(c.mask) for c in cups]
+        gain = [
+            int(np.count_nonzero(last[b] == liquid)) - int(np.count_nonzero(first[b] == liquid))
+            for b in boxes
+        ]
+        order = np.argsort(gain)[::-1]
+        least = scaled_pixels(LIQUID_PIXELS, reader.shape)
+        if gain[int(order[0])] >= least and (len(order) == 1 or gain[int(order[1])] < least):
+            best = int(order[0])
+    if best is None and carried is not None:
+        held = carried_blob(carried, reader.labels(mid))
+        if held is not None:
+            best = int(
+                np.argmin(
+                    [np.hypot(c.centre[0] - held.centre[0], c.centre[1] - held.centre[1]) for c in cups]
+                )
+            )
+    if best is None:
+        out.unsettled[arg] = "no container received the liquid and the bottle is not seen during the pour"
+        return
+    name, why = _name(reader, cups[best], allowed, start)
+    if name is None:
+        out.unsettled[arg] = why
+        return
+    out.args[arg] = name
+    out.evidence[arg] = reader.evidence(mid, cups[best].centre)
+
+
+def _box(mask: NDArray[np.bool_]) -> tuple[slice, slice]:
+    ys, xs = np.nonzero(mask)
+    return slice(int(ys.min()), int(ys.max()) + 1), slice(int(xs.min()), int(xs.max()) + 1)
+
+
+def _ground_patch(reader: _Reader, start: int, end: int, out: TaskGrounding):
+    arg = "patch"
+    allowed = reader.catalogue.options("cleaning", arg)
+    patches = sorted((reader.catalogue.of(n) for n in allowed), key=lambda a: a.side or 0)
+    groups = dirt_patches(reader.spots(0), len(patches))
+    if len(groups) != len(patches):
+        out.unsettled[arg] = (
+            f"{len(groups)} groups of dirt spots seen where the scene has {len(patches)} patches"
+        )
+        return
+    regions = [region_of(g, reader.shape) for g in groups]
+    before = [spots_in(r, reader.spots(start)) for r in regions]
+    after = [spots_in(r, reader.spots(end - 1)) for r in regions]
+    lost = [(b - a) / max(b, 1) for b, a in zip(before, after, strict=True)]
+    order = np.argsort(lost)[::-1]
+    if lost[int(order[0])] < WIPED:
+        out.unsettled[arg] = f"no patch lost its spots between frames {start} and {end - 1}"
+        return
+    if len(order) > 1 and lost[int(order[1])] > SECOND_LOST * lost[int(order[0])]:
+        out.unsettled[arg] = "several patches lost their spots"
+        return
+    k = int(order[0])
+    out.args[arg] = patches[k].name
+    centre = groups[k].mean(axis=0)
+    out.evidence[arg] = reader.evidence(end - 1, (float(centre[0]), float(centre[1])))
+
+
+def ground_chain(
+    frames: FrameSource,
+    tasks: Sequence[str],
+    spans: Sequence[tuple[int, int]],
+    labels: Sequence[str],
+    catalogue: Catalogue | None = None,
+) -> ChainGrounding:
+    """Ground each task of a decoded chain in the demonstration's frames (see the module docstring).
+
+    Args:
+        frames: the video's frames by index (:class:`~skills.grounding.frames.FrameSource`).
+        tasks: the decoded tasks, in order; ``spans`` their frame spans [start, end); ``labels`` the decoded
+            per-frame sub-task labels.
+        catalogue: the scene's instances (default: the chain scene's).
+
+    Raises:
+        ValueError: tasks and spans of different lengths, a span outside the labels or frames, an unknown task,
+            or a frame that is not an RGB image.
+    """
+    t0 = time.process_time()
+    catalogue = catalogue or default_catalogue()
+    if len(tasks) != len(spans):
+        raise ValueError(f"{len(tasks)} tasks but {len(spans)} spans")
+    n = len(frames)
+    if len(labels) != n:
+        raise ValueError(f"{len(labels)} labels for {n} frames")
+    for i, (s, e) in enumerate(spans):
+        if not 0 <= s < e <= n:
+            raise ValueError(f"task {i}: span [{s}, {e}) outside the video's {n} frames")
+    for t in tasks:
+        catalogue.args_of(t)
+    if hasattr(frames, "prefetch"):
+        wanted = {0}
+        for s, e in spans:
+            wanted |= {s, e - 1}
+            for name in (PICK_LABEL, POUR_LABEL):
+                run = _run(labels, s, e, name)
+                if run:
+                    wanted.add((run[0] + run[1]) // 2)
+        frames.prefetch(sorted(wanted))
+    reader = _Reader(frames, catalogue)
+    out = []
+    for task, (s, e) in zip(tasks, spans, strict=True):
+        g = TaskGrounding(task, dict.fromkeys(catalogue.args_of(task)))
+        carried = None
+        if task in OBJECT_ARG:
+            carried = _ground_object(reader, task, OBJECT_ARG[task], s, e, labels, g)
+        if task in COASTER_ARG:
+            _ground_coaster(reader, task, COASTER_ARG[task], s, e, carried, g)
+        if task == "pick_pour":
+            _ground_container(reader, s, e, labels, carried, g)
+        if task == "cleaning":
+            _ground_patch(reader, s, e, g)
+        out.append(g)
+    return ChainGrounding(out, time.process_time() - t0)
