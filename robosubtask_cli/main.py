@@ -34,6 +34,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "robosubtask_cli.scale_out_commands",
     "robosubtask_cli.collect_commands",
     "robosubtask_cli.video_bench_commands",
+    "robosubtask_cli.chain_decode_bench",
 )
 
 

@@ -22,17 +22,19 @@ def chain_truth(
     tasks: Mapping[str, Sequence[int]],
     chain: Sequence[str],
     rng: np.random.Generator,
-    step_frames: tuple[int, int],
+    step_frames: tuple[int | np.ndarray, int | np.ndarray],
 ) -> tuple[np.ndarray, list[tuple[int, int]]]:
-    """Frame labels of ``chain`` with each step's length drawn uniformly in ``step_frames`` (inclusive).
+    """Frame labels of ``chain`` with each step's length drawn uniformly in ``step_frames = (lo, hi)``
+    (inclusive; numbers, or one per class).
 
     Returns the (T,) labels and each task's ``[start, end)`` span.
     """
     parts, spans, start = [], [], 0
-    lo, hi = step_frames
+    lo, hi = (np.asarray(x, dtype=np.int64) for x in step_frames)
     for task in chain:
         seq = np.asarray(tasks[task], dtype=np.int64)
-        part = np.repeat(seq, rng.integers(lo, hi + 1, size=seq.size))
+        low, high = (x[seq] if x.ndim else np.full(seq.size, x) for x in (lo, hi))
+        part = np.repeat(seq, rng.integers(low, high + 1))
         parts.append(part)
         spans.append((start, start + part.size))
         start += part.size
