@@ -63,6 +63,7 @@ def cmd_bench_chain_decode(args: argparse.Namespace) -> int:
     print("\nLow-confidence threshold sweep over all synthetic readings")
     print(_table(sweep, list(sweep[0])))
     report = {"timing": timing, "synthetic": accuracy, "sweep": sweep, "checkpoint": seg.source}
+    report |= {"machine": platform.processor() or platform.machine(), "cpus": os.cpu_count()}
     if args.data:
         data = Path(args.data)
         real = real_readings(seg, data, Path(args.chains_dir) if args.chains_dir else data.parent / "chains")
@@ -81,8 +82,7 @@ def cmd_bench_chain_decode(args: argparse.Namespace) -> int:
         print(f"\n{summarise(real)}")
         report |= {"real": real, "real_summary": summarise(real)}
     if args.json:
-        machine = {"machine": platform.processor() or platform.machine(), "cpus": os.cpu_count()}
-        write_json(args.json, {**report, **machine})
+        write_json(args.json, report)
     return 0
 
 
