@@ -11,7 +11,7 @@ from robosubtask_cli.segmenter_commands import with_grammar
 from robosubtask_io import write_json
 
 #: Low-confidence thresholds (margin per decoded frame) the sweep tries.
-SWEEP = (0.0025, 0.005, 0.01, 0.02, 0.03, 0.05, 0.1)
+SWEEP = (0.01, 0.02, 0.03, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5)
 
 
 def _table(rows: list[dict], keys: list[str]) -> str:
@@ -36,8 +36,13 @@ def cmd_bench_chain_decode(args: argparse.Namespace) -> int:
     from segmenter.chain_decode import LOW_CHAIN_MARGIN_PER_FRAME
     from segmenter.inference import Segmenter
 
-    if min(args.frames) < 1 or min(args.repeats, args.chains, args.burst_frames) < 1 or args.bursts < 0:
-        raise ValueError("--frames, --repeats, --chains and --burst-frames must be >= 1, --bursts >= 0")
+    if min([*args.frames, args.repeats, args.chains, args.burst_frames, args.threads]) < 1 or args.bursts < 0:
+        raise ValueError(
+            "--frames, --repeats, --chains, --burst-frames and --threads must be >= 1, --bursts >= 0"
+        )
+    import torch
+
+    torch.set_num_threads(args.threads)
     seg = with_grammar(Segmenter.from_checkpoint(args.checkpoint))
     tasks, durations = seg.task_sequences, np.maximum(1, seg.min_durations // seg.sample_rate)
     timing = [
@@ -45,8 +50,11 @@ def cmd_bench_chain_decode(args: argparse.Namespace) -> int:
         for frames in args.frames
         for k in range(1, 5)
     ]
-    print(f"CPU seconds of decode_chain ({seg.source}'s grammar, minimum durations / {seg.sample_rate})")
-    print(_table(timing, list(timing[0])))
+    report: dict = {"checkpoint": seg.source, "timing": timing, "threads": args.threads}
+    report |= {"machine": platform.processor() or platform.machine(), "cpus": os.cpu_count()}
+    if timing:
+        print(f"CPU seconds of decode_chain ({seg.source}'s grammar, minimum durations / {seg.sample_rate})")
+        print(_table(timing, list(timing[0])))
     readings, accuracy = [], []
     for noise in args.noise:
         rows = synthetic_readings(
@@ -54,16 +62,16 @@ def cmd_bench_chain_decode(args: argparse.Namespace) -> int:
         )
         readings += rows
         accuracy.append({"noise": noise, **summarise(rows)})
-    print(
-        f"\nSynthetic chains of 1-4 tasks, {args.bursts} burst(s) of {args.burst_frames} frames per task "
-        f"(low confidence below {LOW_CHAIN_MARGIN_PER_FRAME} per frame)"
-    )
-    print(_table(accuracy, list(accuracy[0])))
-    sweep = threshold_sweep(readings, SWEEP)
-    print("\nLow-confidence threshold sweep over all synthetic readings")
-    print(_table(sweep, list(sweep[0])))
-    report = {"timing": timing, "synthetic": accuracy, "sweep": sweep, "checkpoint": seg.source}
-    report |= {"machine": platform.processor() or platform.machine(), "cpus": os.cpu_count()}
+    if readings:
+        print(
+            f"\nSynthetic chains of 1-4 tasks, {args.bursts} burst(s) of {args.burst_frames} frames per task "
+            f"(low confidence below {LOW_CHAIN_MARGIN_PER_FRAME} per frame)"
+        )
+        print(_table(accuracy, list(accuracy[0])))
+        sweep = threshold_sweep(readings, SWEEP)
+        print("\nLow-confidence threshold sweep over all synthetic readings")
+        print(_table(sweep, list(sweep[0])))
+        report |= {"synthetic": accuracy, "sweep": sweep}
     if args.data:
         data = Path(args.data)
         real = real_readings(seg, data, Path(args.chains_dir) if args.chains_dir else data.parent / "chains")
@@ -80,7 +88,10 @@ def cmd_bench_chain_decode(args: argparse.Namespace) -> int:
         print(f"\nReal chain videos of {data}")
         print(_table(shown, list(shown[0])))
         print(f"\n{summarise(real)}")
-        report |= {"real": real, "real_summary": summarise(real)}
+        real_sweep = threshold_sweep(real, SWEEP)
+        print("\nLow-confidence threshold sweep over the real readings")
+        print(_table(real_sweep, list(real_sweep[0])))
+        report |= {"real": real, "real_summary": summarise(real), "real_sweep": real_sweep}
     if args.json:
         write_json(args.json, report)
     return 0
@@ -96,9 +107,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "checkpoint's readings of real chain videos; prints tables, --json writes them.",
     )
     p.add_argument("--checkpoint", default=None, help="default: the shipped checkpoint")
-    p.add_argument("--frames", type=int, nargs="+", default=[900, 1800], help="at the model's rate")
+    p.add_argument(
+        "--frames", type=int, nargs="*", default=[900, 1800], help="at the model's rate (none: no timing)"
+    )
     p.add_argument("--repeats", type=int, default=5)
-    p.add_argument("--noise", type=float, nargs="+", default=[1.0, 2.0, 3.0, 4.0, 5.0, 6.0])
+    p.add_argument(
+        "--noise",
+        type=float,
+        nargs="*",
+        default=[1.0, 2.0, 3.0, 4.0, 5.0, 6.0],
+        help="none: no synthetic rows",
+    )
     p.add_argument("--bursts", type=int, default=1, help="wrong-label bursts per task (default: 1)")
     p.add_argument("--burst-frames", type=int, default=30, help="frames per burst (default: 30)")
     p.add_argument("--chains", type=int, default=40, help="synthetic chains per noise level")
@@ -107,5 +126,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--data", default=None, help="dataset folder with features/ and groundTruth/ of chain videos"
     )
     p.add_argument("--chains-dir", default=None, help="the videos' chain files (default: DATA/../chains)")
+    p.add_argument(
+        "--threads", type=int, default=1, help="torch CPU threads for the real videos (default: 1)"
+    )
     p.add_argument("--json", default=None)
     p.set_defaults(func=cmd_bench_chain_decode)

@@ -21,6 +21,8 @@ if TYPE_CHECKING:
 #: Synthetic steps last from this many times their minimum duration (the minimum durations are 0.75 x a
 #: low percentile of the training segments, segmenter.decode) up to :data:`STEP_SPAN` times more.
 STEP_FROM, STEP_SPAN = 1.0 / 0.75, 2.0
+#: Frame rate of a chain video whose chain file does not say (the generator's).
+DEFAULT_FPS = 30.0
 
 
 def time_decoding(
@@ -118,7 +120,8 @@ def real_readings(
     segmenter: Segmenter, data: Path, chains_dir: Path, max_tasks: int = MAX_CHAIN_TASKS
 ) -> list[dict]:
     """Read every chain video of a dataset (``features/<id>.npy``, ``groundTruth/<id>.txt`` and its chain
-    file ``<chains_dir>/<id>.json``) with :meth:`Segmenter.segment_chain`; one dict per video.
+    file ``<chains_dir>/<id>.json``) with :meth:`Segmenter.segment_chain`; one dict per video, with the
+    CPU seconds of the reading (forward pass, decoding, input check; all threads).
 
     Raises:
         FileNotFoundError: if no video of ``data`` has a chain file.
@@ -128,9 +131,13 @@ def real_readings(
         feature = data / "features" / f"{chain_file.stem}.npy"
         if not feature.exists():
             continue
-        truth = [t["task"] for t in json.loads(chain_file.read_text())["tasks"]]
+        info = json.loads(chain_file.read_text())
+        truth, fps = [t["task"] for t in info["tasks"]], float(info.get("fps", DEFAULT_FPS))
         labels = (data / "groundTruth" / f"{chain_file.stem}.txt").read_text().split()
-        res = segmenter.segment_chain(np.load(feature), name=chain_file.stem, max_tasks=max_tasks)
+        features = np.load(feature)
+        start = time.process_time()
+        res = segmenter.segment_chain(features, name=chain_file.stem, max_tasks=max_tasks)
+        cpu_s = time.process_time() - start
         n = min(len(labels), len(res.frame_labels))
         out.append(
             {
@@ -143,6 +150,8 @@ def real_readings(
                 "margin_per_frame": res.margin_per_frame,
                 "low_confidence": res.low_confidence,
                 "agreement": res.agreement,
+                "seconds": round(features.shape[1] / fps, 1),
+                "cpu_s": round(cpu_s, 3),
             }
         )
     if not out:

@@ -77,6 +77,11 @@ def test_bench_chain_decode_prints_tables_and_writes_json(tmp_path, capsys):
     report = json.loads((tmp_path / "b.json").read_text())
     assert [r["max_tasks"] for r in report["timing"]] == [1, 2, 3, 4]
     assert report["synthetic"][0]["readings"] == 3 and len(report["real"]) == 2
-    with pytest.raises(ValueError, match="--burst-frames must be >= 1"):
+    assert "real_sweep" in report and report["threads"] == 1
+    args.frames, args.noise = [], []  # the real videos alone
+    assert args.func(args) == 0
+    report = json.loads((tmp_path / "b.json").read_text())
+    assert report["timing"] == [] and "synthetic" not in report and len(report["real"]) == 2
+    with pytest.raises(ValueError, match="--burst-frames and --threads must be >= 1"):
         args.burst_frames = 0
         args.func(args)
