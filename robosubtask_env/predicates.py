@@ -28,11 +28,13 @@ def in_contact(data: mujoco.MjData, geoms_a: np.ndarray, geoms_b: np.ndarray) ->
     n = data.ncon
     if n == 0:
         return False
-    g1 = data.contact.geom1[:n]
-    g2 = data.contact.geom2[:n]
-    active = data.contact.exclude[:n] == 0
-    hit = (np.isin(g1, geoms_a) & np.isin(g2, geoms_b)) | (np.isin(g2, geoms_a) & np.isin(g1, geoms_b))
-    return bool(np.any(hit & active))
+    contact = data.contact  # a new view at every attribute access: read it once
+    g1 = contact.geom1[:n, None]
+    g2 = contact.geom2[:n, None]
+    a, b = np.asarray(geoms_a).ravel(), np.asarray(geoms_b).ravel()
+    # Membership by broadcast comparison (a few geoms against tens of contacts; np.isin's setup costs more).
+    hit = ((g1 == a).any(1) & (g2 == b).any(1)) | ((g2 == a).any(1) & (g1 == b).any(1))
+    return bool(np.any(hit & (contact.exclude[:n] == 0)))
 
 
 def is_upright(data: mujoco.MjData, body_id: int, tolerance: float = UPRIGHT_TOLERANCE_RAD) -> bool:

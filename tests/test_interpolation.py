@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from robosubtask_env.interpolation import minimum_jerk, slerp
+from robosubtask_env.interpolation import Turn, minimum_jerk, slerp
 
 
 def _axis_angle(axis, angle: float) -> np.ndarray:
@@ -54,3 +54,27 @@ def test_slerp_gives_minks_so3_interpolation_to_the_last_bit():
         u = float(rng.uniform()) if i % 5 else float(i % 2)
         expected = SO3(wxyz=q0).interpolate(SO3(wxyz=q1), u).wxyz
         assert np.array_equal(slerp(q0, q1, u), expected), (q0, q1, u)
+        assert np.array_equal(Turn(q0, q1)(u), expected), (q0, q1, u)  # the prepared turn, too
+
+
+def test_minimum_jerk_of_one_number_is_numpys_scalar_arithmetic_to_the_last_bit():
+    def numpy_scalar(x: float) -> np.float64:  # what the function computed for one number before its fast path
+        u = np.clip(np.asarray(x, dtype=float), 0.0, 1.0)
+        return u**3 * (10.0 - 15.0 * u + 6.0 * u**2)
+
+    rng = np.random.default_rng(1)
+    u = np.concatenate([rng.uniform(-0.2, 1.2, 20000), 10.0 ** -rng.uniform(0, 12, 2000), [0.0, 1.0, 0.5]])
+    got = np.array([minimum_jerk(float(x)) for x in u])
+    assert np.array_equal(got, [numpy_scalar(float(x)) for x in u])
+    assert np.array_equal(minimum_jerk(np.float64(0.37)), numpy_scalar(0.37))
+    assert isinstance(minimum_jerk(0.3), np.floating) and minimum_jerk(-1.0) == 0.0 and minimum_jerk(3.0) == 1.0
+
+
+def test_a_prepared_turn_keeps_its_own_start_and_checks_its_fraction():
+    q0, q1 = _axis_angle([0.3, -0.2, 1.0], 0.4), _axis_angle([1.0, 0.5, 0.0], 2.0)
+    turn = Turn(q0, q1)
+    expected = slerp(q0, q1, 0.3)
+    q0[:] = 0.0  # the caller's array changes afterwards: the turn does not
+    assert np.array_equal(turn(0.3), expected) and np.allclose(turn(1.0), q1)
+    with pytest.raises(ValueError, match="fraction"):
+        turn(-0.1)

@@ -154,3 +154,26 @@ def test_at_joint_pose_wraps_angles() -> None:
     home = np.array([0.0, 0.47, 3.14, -1.33, 0.0, -1.34, 1.57])
     assert P.at_joint_pose(home + [2 * np.pi, 0, 0, 0, 0, 0, 0], np.zeros(7), home)
     assert not P.at_joint_pose(home + [0, 0.3, 0, 0, 0, 0, 0], np.zeros(7), home)
+
+
+def test_in_contact_matches_pairs_in_either_order_and_skips_excluded_contacts() -> None:
+    from types import SimpleNamespace
+
+    rng = np.random.default_rng(0)
+    for trial in range(2000):
+        n = int(rng.integers(1, 60))
+        g1, g2 = rng.integers(0, 80, n).astype(np.int32), rng.integers(0, 80, n).astype(np.int32)
+        exclude = rng.integers(0, 2, n).astype(np.int32)
+        extra = int(rng.integers(0, 5))  # the contact buffer holds more than ncon entries
+        contact = SimpleNamespace(
+            geom1=np.concatenate([g1, np.zeros(extra, np.int32)]),
+            geom2=np.concatenate([g2, np.zeros(extra, np.int32)]),
+            exclude=np.concatenate([exclude, np.zeros(extra, np.int32)]),
+        )
+        data = SimpleNamespace(ncon=n, contact=contact)
+        a = rng.choice(80, int(rng.integers(1, 15)), replace=False)
+        b = np.array([rng.integers(0, 80)]) if trial % 2 else rng.choice(80, int(rng.integers(1, 15)), replace=False)
+        pairs = {(int(x), int(y)) for x, y, e in zip(g1, g2, exclude) if e == 0}
+        expected = any((x in a and y in b) or (y in a and x in b) for x, y in pairs)
+        assert P.in_contact(data, a, b) == expected
+    assert not P.in_contact(SimpleNamespace(ncon=0, contact=None), np.array([1]), np.array([2]))

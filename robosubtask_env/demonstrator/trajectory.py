@@ -9,12 +9,13 @@ interpolated with the same profile. A segment whose start and end coincide is a 
 
 from __future__ import annotations
 
+from bisect import bisect_right
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from robosubtask_env.interpolation import minimum_jerk, slerp
+from robosubtask_env.interpolation import Turn, minimum_jerk
 from robosubtask_env.subtasks import SUBTASKS
 
 
@@ -38,9 +39,10 @@ class NaturalSpline:
             )
         self.m = np.linalg.solve(a, rhs)
         self.h = h
+        self._knots = self.knots.tolist()  # searched with bisect: the same index as np.searchsorted, faster
 
     def __call__(self, x: float) -> np.ndarray:
-        i = int(np.clip(np.searchsorted(self.knots, x, side="right") - 1, 0, len(self.h) - 1))
+        i = min(max(bisect_right(self._knots, x) - 1, 0), len(self.h) - 1)
         h, t0 = self.h[i], self.knots[i]
         a, b = (self.knots[i + 1] - x) / h, (x - t0) / h
         p0, p1, m0, m1 = self.points[i], self.points[i + 1], self.m[i], self.m[i + 1]
@@ -109,6 +111,7 @@ class Segment:
             knots = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
             self._length = float(knots[-1])
             self._spline = NaturalSpline(knots, points)
+        self._turn = Turn(self.start.quat, self.end.quat)
 
     @property
     def path_length(self) -> float:
@@ -121,7 +124,7 @@ class Segment:
             pos = self.start.pos + u * (self.end.pos - self.start.pos)
         else:
             pos = self._spline(u * self._length)
-        quat = slerp(self.start.quat, self.end.quat, u)
+        quat = self._turn(u)
         grip = self.start.grip + u * (self.end.grip - self.start.grip)
         return HandPose(pos=np.asarray(pos, dtype=float), quat=quat, grip=float(grip))
 
@@ -134,6 +137,7 @@ class Trajectory:
             raise ValueError("a trajectory needs at least one segment")
         self.segments = list(segments)
         self.starts = np.concatenate([[0.0], np.cumsum([s.duration for s in self.segments])])
+        self._starts = self.starts.tolist()  # searched with bisect at every physics step of a demonstration
 
     @property
     def duration(self) -> float:
@@ -141,7 +145,7 @@ class Trajectory:
 
     def segment_index(self, t: float) -> int:
         """Index of the segment active at time ``t`` (the last one after the end)."""
-        i = int(np.searchsorted(self.starts, t, side="right")) - 1
+        i = bisect_right(self._starts, t) - 1
         return min(max(i, 0), len(self.segments) - 1)
 
     def pose(self, t: float) -> HandPose:
