@@ -29,12 +29,15 @@ def in_contact(data: mujoco.MjData, geoms_a: np.ndarray, geoms_b: np.ndarray) ->
     if n == 0:
         return False
     contact = data.contact  # a new view at every attribute access: read it once
-    g1 = contact.geom1[:n, None]
-    g2 = contact.geom2[:n, None]
+    g1, g2 = contact.geom1[:n], contact.geom2[:n]
     a, b = np.asarray(geoms_a).ravel(), np.asarray(geoms_b).ravel()
-    # Membership by broadcast comparison (a few geoms against tens of contacts; np.isin's setup costs more).
-    hit = ((g1 == a).any(1) & (g2 == b).any(1)) | ((g2 == a).any(1) & (g1 == b).any(1))
-    return bool(np.any(hit & (contact.exclude[:n] == 0)))
+    hit = (_member(g1, a) & _member(g2, b)) | (_member(g2, a) & _member(g1, b))
+    return bool((hit & (contact.exclude[:n] == 0)).any())
+
+
+def _member(ids: np.ndarray, geoms: np.ndarray) -> np.ndarray:
+    """``np.isin(ids, geoms)`` for a few geoms against tens of contacts, without np.isin's setup cost."""
+    return ids == geoms[0] if geoms.size == 1 else (ids[:, None] == geoms).any(1)
 
 
 def is_upright(data: mujoco.MjData, body_id: int, tolerance: float = UPRIGHT_TOLERANCE_RAD) -> bool:
