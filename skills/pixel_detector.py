@@ -114,6 +114,9 @@ class ColourDepthDetector:
         self._dirt_hue, _ = hsv_of(DIRT_RGB)
         self._rays: tuple | None = None  # per-pixel ray directions of the last intrinsics
         self._elev: NDArray = np.zeros((0, 0))
+        #: The last frame detected and its components: a view is asked for role after role (the neighbours of
+        #: a located object), and the same capture gives the same components.
+        self._last: tuple[Frame, list[Blob]] | None = None
         self._variants = {k.kind for group in self.scene.families for k in group}
 
     @property
@@ -149,6 +152,13 @@ class ColourDepthDetector:
 
     def detect_all(self, frame) -> list[Blob]:
         """Every component of every class in ``frame`` (a :class:`~skills.perception.Frame` with ``rgb``)."""
+        if self._last is not None and self._last[0] is frame:  # the frame is held: its id is not reused
+            return list(self._last[1])
+        blobs = self._detect_all(frame)
+        self._last = (frame, blobs)
+        return list(blobs)
+
+    def _detect_all(self, frame) -> list[Blob]:
         if frame.rgb is None:
             raise ValueError("the colour detector needs a frame with an RGB image")
         hsv = cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2HSV)

@@ -160,3 +160,26 @@ def test_bench_perception_command_writes_its_tables(tmp_path, capsys):
         assert det["classes"]["all"]["ground_truth"] > 0
     assert "recall" in capsys.readouterr().out
     assert main(["bench-perception", "--frames", "-1"]) == 2
+
+
+def test_detector_asked_again_on_one_frame_gives_its_components_without_detecting_again(monkeypatch):
+    env = RoboSubtaskEnv("pick_pour", action_mode="ee_abs")
+    try:
+        frames = [item.frame for item in wrist_frames(env, 3, seed=500)]
+        detector = ColourDepthDetector(env.spec_task)
+    finally:
+        env.close()
+
+    def summary(blobs):
+        return [(b.cls, b.bbox, b.n_pixels, b.mask.tobytes()) for b in blobs]
+
+    fresh = [summary(ColourDepthDetector(env.spec_task).detect_all(f)) for f in frames]
+    runs = []
+    real = ColourDepthDetector._detect_all
+    monkeypatch.setattr(ColourDepthDetector, "_detect_all", lambda self, f: runs.append(f) or real(self, f))
+    for k in [0, 0, 1, 0, 2, 2]:
+        blobs = detector.detect_all(frames[k])
+        assert summary(blobs) == fresh[k]
+        blobs.clear()  # a caller's list is its own
+    order = [next(k for k, g in enumerate(frames) if g is f) for f in runs]
+    assert order == [0, 1, 0, 2]  # detected again only for another frame
