@@ -28,7 +28,8 @@ def minimum_jerk(u: ArrayLike) -> NDArray[np.float64]:
 
     It starts and ends at rest with a bell-shaped speed, as human reaching movements do.
     """
-    if isinstance(u, float):  # one number (the demonstrator, at every physics step): no array round trip, same bits
+    # One number (the demonstrator, at every physics step): no array round trip, numpy's scalar arithmetic's bits.
+    if isinstance(u, float):
         u = min(max(u, 0.0), 1.0)
         return np.float64(u**3 * (10.0 - 15.0 * u + 6.0 * u**2))
     u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)

@@ -58,7 +58,9 @@ def test_slerp_gives_minks_so3_interpolation_to_the_last_bit():
 
 
 def test_minimum_jerk_of_one_number_is_numpys_scalar_arithmetic_to_the_last_bit():
-    def numpy_scalar(x: float) -> np.float64:  # what the function computed for one number before its fast path
+    def numpy_scalar(
+        x: float,
+    ) -> np.float64:  # what the function computed for one number before its fast path
         u = np.clip(np.asarray(x, dtype=float), 0.0, 1.0)
         return u**3 * (10.0 - 15.0 * u + 6.0 * u**2)
 
@@ -67,7 +69,9 @@ def test_minimum_jerk_of_one_number_is_numpys_scalar_arithmetic_to_the_last_bit(
     got = np.array([minimum_jerk(float(x)) for x in u])
     assert np.array_equal(got, [numpy_scalar(float(x)) for x in u])
     assert np.array_equal(minimum_jerk(np.float64(0.37)), numpy_scalar(0.37))
-    assert isinstance(minimum_jerk(0.3), np.floating) and minimum_jerk(-1.0) == 0.0 and minimum_jerk(3.0) == 1.0
+    assert (
+        isinstance(minimum_jerk(0.3), np.floating) and minimum_jerk(-1.0) == 0.0 and minimum_jerk(3.0) == 1.0
+    )
 
 
 def test_a_prepared_turn_keeps_its_own_start_and_checks_its_fraction():

@@ -172,7 +172,11 @@ def test_in_contact_matches_pairs_in_either_order_and_skips_excluded_contacts() 
         )
         data = SimpleNamespace(ncon=n, contact=contact)
         a = rng.choice(80, int(rng.integers(1, 15)), replace=False)
-        b = np.array([rng.integers(0, 80)]) if trial % 2 else rng.choice(80, int(rng.integers(1, 15)), replace=False)
+        b = (
+            np.array([rng.integers(0, 80)])
+            if trial % 2
+            else rng.choice(80, int(rng.integers(1, 15)), replace=False)
+        )
         pairs = {(int(x), int(y)) for x, y, e in zip(g1, g2, exclude) if e == 0}
         expected = any((x in a and y in b) or (y in a and x in b) for x, y in pairs)
         assert P.in_contact(data, a, b) == expected
