@@ -30,7 +30,15 @@ from skills.grounding.catalogue import Catalogue, default_catalogue
 from skills.grounding.colours import ColourClasses, hue_distance
 from skills.grounding.frames import FrameSource, check_frame
 from skills.grounding.inventory import Candidate, components, dirt_patches, scaled_pixels, spot_mask, whole
-from skills.grounding.relations import carried_blob, grow, kept_fraction, region_of, spots_in
+from skills.grounding.relations import (
+    bottle_mouth,
+    carried_blob,
+    grow,
+    kept_fraction,
+    region_of,
+    rim,
+    spots_in,
+)
 from skills.grounding.result import ChainGrounding, Evidence, TaskGrounding
 from skills.grounding.table import Table, find_table
 
@@ -50,6 +58,9 @@ LIQUID_PIXELS = 3
 #: saturation lie this close to the candidate's (OpenCV units): two bottles of one colour do, a resting hand
 #: whose skin falls in the class's range does not.
 SAME_HUE, SAME_SAT = 6.0, 30.0
+#: The pour target is the container whose rim is nearest the tilted bottle's mouth by at least this many pixels more than
+#: the next one.
+MOUTH_MARGIN = 1.0
 #: Components of two colour variants of one family this close (pixels at the reference size) are one object.
 TOUCH_PIXELS = 2
 #: The argument naming the carried object, per task; the coaster it is released on; the pour target.
@@ -72,6 +83,7 @@ class _Reader:
         self._labels: dict[int, NDArray[np.int8]] = {}
         self._spots: dict[int, NDArray[np.bool_]] = {}
         self._first: dict[int, list[Candidate]] = {}
+        self._hsv: dict[int, NDArray[np.uint8]] = {}
 
     def frame(self, k: int) -> NDArray[np.uint8]:
         f = check_frame(self.frames[k], k)
@@ -119,8 +131,9 @@ class _Reader:
 
     def colour(self, k: int, mask: NDArray[np.bool_]) -> tuple[float, float]:
         """Median hue and saturation of a mask's pixels in frame ``k``."""
-        frame = self.frame(k)
-        hsv = cv2.cvtColor(frame, cv2.COLOR_RGB2HSV)[mask].astype(np.float32)
+        if k not in self._hsv:
+            self._hsv[k] = cv2.cvtColor(self.frame(k), cv2.COLOR_RGB2HSV)
+        hsv = self._hsv[k][mask].astype(np.float32)
         return float(np.median(hsv[:, 0])), float(np.median(hsv[:, 1]))
 
     def evidence(self, k: int, xy: tuple[float, float]) -> Evidence:
@@ -172,7 +185,17 @@ def _ground_object(
     if gone[0][0] < GONE:
         out.unsettled[arg] = f"no candidate left its place between frames {start} and {end - 1}"
         return None
-    if len(gone) > 1 and gone[1][0] >= GONE:
+    gone = [g for g in gone if g[0] >= GONE]
+    if len(gone) > 1:
+        # Of several gone, those whose saturation is far further from their colour's than the best fit's are no
+        # instance of it (a partner's hand that took the object, its skin near the syrup's hue).
+        miss = {
+            i: abs(reader.colour(start, cands[i].mask)[1] - reader.classes.classes[cands[i].cls].sat)
+            for _, i in gone
+        }
+        best_miss = min(miss.values())
+        gone = [g for g in gone if miss[g[1]] <= best_miss + SAME_SAT]
+    if len(gone) > 1:
         a, b = (reader.classes.classes[cands[gone[j][1]].cls].instances[0] for j in (0, 1))
         out.unsettled[arg] = f"several candidates left their places ({a}, {b}, ...)"
         return None
@@ -252,14 +275,16 @@ def _ground_container(
             best = int(order[0])
     if best is None and carried is not None:
         held = carried_blob(carried, reader.labels(mid))
-        if held is not None:
-            best = int(
-                np.argmin(
-                    [np.hypot(c.centre[0] - held.centre[0], c.centre[1] - held.centre[1]) for c in cups]
-                )
-            )
+        mouth = None if held is None else bottle_mouth(held, reader.frame(start), reader.frame(mid), carried)
+        if mouth is not None:
+            gap = [float(np.hypot(*(np.subtract(rim(c), mouth)))) for c in cups]
+            order = np.argsort(gap)
+            if len(order) == 1 or gap[int(order[1])] - gap[int(order[0])] >= MOUTH_MARGIN:
+                best = int(order[0])
     if best is None:
-        out.unsettled[arg] = "no container received the liquid and the bottle is not seen during the pour"
+        out.unsettled[arg] = (
+            "no container received the liquid, and the bottle's mouth is not seen nearer one container"
+        )
         return
     name, why = _name(reader, cups[best], allowed, start)
     if name is None:

@@ -13,10 +13,18 @@ from numpy.typing import NDArray
 
 from skills.grounding.inventory import Candidate, scaled_pixels
 
-__all__ = ["carried_blob", "grow", "kept_fraction", "region_of", "spots_in"]
+__all__ = ["bottle_mouth", "carried_blob", "grow", "kept_fraction", "region_of", "rim", "spots_in"]
 
 #: A carried object's new pixels lie this far (pixels at the reference size) outside where it stood.
 AWAY_PIXELS = 2
+#: The arm: pixels whose colour changed by more than this (0-255, any channel) since the task's start.
+ARM_CHANGE = 40
+#: A bottle's end: the mean of this share of its pixels farthest along its main axis.
+END_SHARE = 0.15
+#: Parts of a carried object within this many pixels (at the reference size) of its largest part are its own.
+JOIN_PIXELS = 3
+#: A container's rim as seen: the upper part of its mask.
+RIM_SHARE = 0.3
 #: A patch's region: its spots' convex hull grown by this many pixels (at the reference size).
 PATCH_GROW = 3
 
@@ -42,13 +50,19 @@ def carried_blob(cand: Candidate, labels: NDArray[np.int8]) -> Candidate | None:
     i = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
     if stats[i, cv2.CC_STAT_AREA] < scaled_pixels(4, labels.shape):
         return None
-    comp = lab == i
+    # Parts of the object cut apart by the hand holding it (or its liquid's tint) join the largest part.
+    comp = away & grow(lab == i, scaled_pixels(JOIN_PIXELS, labels.shape))
     ys, xs = np.nonzero(comp)
     low = ys.max()
     bottom = (float(np.median(xs[ys == low])), float(low))
-    return Candidate(
-        cand.cls, comp, int(stats[i, cv2.CC_STAT_AREA]), (float(cents[i][0]), float(cents[i][1])), bottom
-    )
+    return Candidate(cand.cls, comp, int(comp.sum()), (float(xs.mean()), float(ys.mean())), bottom)
+
+
+def rim(cand: Candidate) -> tuple[float, float]:
+    """The middle of a container's top as seen (its mask's upper RIM_SHARE of rows)."""
+    ys, xs = np.nonzero(cand.mask)
+    top = ys <= ys.min() + RIM_SHARE * (ys.max() - ys.min())
+    return float(xs[top].mean()), float(ys[top].mean())
 
 
 def region_of(points: NDArray[np.float64], shape: tuple[int, int]) -> NDArray[np.bool_]:
@@ -62,3 +76,26 @@ def region_of(points: NDArray[np.float64], shape: tuple[int, int]) -> NDArray[np
 def spots_in(region: NDArray[np.bool_], spots: NDArray[np.bool_]) -> int:
     """Dirt pixels inside a patch's region."""
     return int(np.count_nonzero(spots & region))
+
+
+def bottle_mouth(
+    bottle: Candidate, start: NDArray[np.uint8], now: NDArray[np.uint8], stood: Candidate
+) -> tuple[float, float] | None:
+    """The mouth of a bottle held tilted (its blob ``bottle`` in frame ``now``): of the two ends of its main axis,
+    the one farther from the arm (what changed since ``start`` besides the bottle and where it stood)."""
+    diff = np.max(cv2.absdiff(now, start), axis=2) > ARM_CHANGE
+    arm = diff & ~bottle.mask & ~grow(stood.mask, scaled_pixels(AWAY_PIXELS, diff.shape))
+    if not arm.any():
+        return None
+    ay, ax = np.nonzero(arm)
+    ys, xs = np.nonzero(bottle.mask)
+    pts = np.column_stack([xs, ys]).astype(np.float64)
+    centre = pts.mean(axis=0)
+    _, _, vt = np.linalg.svd(pts - centre, full_matrices=False)
+    along = (pts - centre) @ vt[0]
+    n = max(1, int(END_SHARE * len(pts)))
+    order = np.argsort(along)
+    ends = [pts[order[:n]].mean(axis=0), pts[order[-n:]].mean(axis=0)]
+    hand = np.array([ax.mean(), ay.mean()])
+    far = max(ends, key=lambda e: float(np.linalg.norm(e - hand)))
+    return float(far[0]), float(far[1])
