@@ -33,6 +33,8 @@ MIN_VALUE = 45
 WHITE_SAT_RATIO = 0.5
 WHITE_SAT = 40
 WHITE_BELOW_TABLE = 10
+#: ... and at least this bright (0-255): a dark table's grey walls are less saturated and brighter than it.
+WHITE_MIN_VALUE = 170
 #: A catalogue colour this unsaturated (0-255) is white.
 WHITE_MAX_SAT = 40.0
 #: Dirt: within DIRT_HUE_TOL of the dirt's hue, saturation DIRT_SAT_ABOVE over the table's, value at most
@@ -106,9 +108,8 @@ class ColourClasses:
                 out[lit & (nearest == j) & (dist[j] <= HUE_TOL) & (sat >= need)] = i
         for i, c in enumerate(self.classes):
             if c.white:
-                mask = (sat < min(WHITE_SAT, WHITE_SAT_RATIO * table_s)) & (
-                    val >= table_v - WHITE_BELOW_TABLE
-                )
+                bright = val >= max(table_v - WHITE_BELOW_TABLE, WHITE_MIN_VALUE)
+                mask = (sat < min(WHITE_SAT, WHITE_SAT_RATIO * table_s)) & bright
                 out[mask & (out == NONE)] = i
         if spots is not None:
             out[spots] = NONE

@@ -104,22 +104,25 @@ class _Reader:
         return self._spots[k]
 
     def candidates(self, k: int, names: Sequence[str]) -> list[Candidate]:
-        """Components of the classes of ``names`` in frame ``k``; of touching components of colour variants of
-        one family (a green bottle whose liquid tints its lower part teal), the larger one."""
+        """Components of the classes of ``names`` in frame ``k``."""
         classes = sorted({self.classes.class_of[n] for n in names if n in self.classes.class_of})
-        found = [c for cls in classes for c in components(self.labels(k), cls, self.table)]
-        grown = [grow(c.mask, scaled_pixels(TOUCH_PIXELS, self.shape)) for c in found]
-        family = [self.catalogue.of(self.classes.classes[c.cls].instances[0]).family for c in found]
+        return [c for cls in classes for c in components(self.labels(k), cls, self.table)]
+
+    def one_object(self, cands: list[Candidate]) -> list[Candidate]:
+        """Of touching candidates of colour variants of one family (a green bottle whose liquid tints its lower
+        part teal), the larger one."""
+        grown = [grow(c.mask, scaled_pixels(TOUCH_PIXELS, self.shape)) for c in cands]
+        family = [self.catalogue.of(self.classes.classes[c.cls].instances[0]).family for c in cands]
         return [
             c
-            for i, c in enumerate(found)
+            for i, c in enumerate(cands)
             if not any(
                 j != i
                 and family[j] == family[i]
                 and o.cls != c.cls
                 and (o.n_pixels, -j) > (c.n_pixels, -i)
                 and np.any(grown[j] & c.mask)
-                for j, o in enumerate(found)
+                for j, o in enumerate(cands)
             )
         ]
 
@@ -186,6 +189,10 @@ def _ground_object(
         out.unsettled[arg] = f"no candidate left its place between frames {start} and {end - 1}"
         return None
     gone = [g for g in gone if g[0] >= GONE]
+    if len(gone) > 1:
+        # Two touching colour variants both gone are one object moved (a bottle tinted by its liquid).
+        kept = {id(c) for c in reader.one_object([cands[i] for _, i in gone])}
+        gone = [g for g in gone if id(cands[g[1]]) in kept]
     if len(gone) > 1:
         # Of several gone, those whose saturation is far further from their colour's than the best fit's are no
         # instance of it (a partner's hand that took the object, its skin near the syrup's hue).
