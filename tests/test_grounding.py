@@ -12,8 +12,9 @@ import pytest
 
 import robosubtask_env.demonstrator.chain_demo as chain_demo
 from robosubtask_env.chain import parse_chain
+from robosubtask_env.demonstrator.video_writer import write_video
 from robosubtask_env.tasks.chain_scene import CHAIN_SCENE
-from skills.grounding import ChainGrounding, Evidence, TaskGrounding, ground_chain
+from skills.grounding import ChainGrounding, Evidence, TaskGrounding, VideoFrames, ground_chain
 
 #: Two chains covering every argument; the first moves the teal bottle while the green one stands by.
 CHAINS = {
@@ -108,3 +109,20 @@ def test_results_say_what_is_unsettled():
         chain.chain_data()
     assert ChainGrounding([ok], 0.0).chain_data() == [{"task": "cleaning", "patch": "dirt_left"}]
     assert chain.to_dict()["tasks"][1]["unsettled"] == {"object": "2 candidates"}
+
+
+def test_a_video_file_grounds_like_its_frames(demos, tmp_path):
+    # The H.264 file (lossy) decoded by VideoFrames, only the frames grounding asks for kept.
+    demo = demos["pour"]
+    path = tmp_path / "demo.mp4"
+    write_video(path, demo.frames)
+    frames = VideoFrames(path)
+    assert len(frames) == len(demo.frames)
+    got = ground_chain(frames, [t.task for t in demo.chain.tasks], demo.spans, demo.labels)
+    assert got.chain_data() == demo.chain.as_data()
+    assert len(frames._kept) < len(demo.frames) // 20  # a few frames per task, not the video
+    assert np.abs(frames[5].astype(int) - demo.frames[5]).mean() < 8
+    with pytest.raises(IndexError, match="frames"):
+        frames[len(demo.frames) + 3]
+    with pytest.raises(FileNotFoundError):
+        VideoFrames(tmp_path / "missing.mp4")

@@ -25,6 +25,8 @@ END_SHARE = 0.15
 JOIN_PIXELS = 3
 #: A container's rim as seen: the upper part of its mask.
 RIM_SHARE = 0.3
+#: A pour's mouth is held above the rim: about this part of the container's own image height above it.
+ABOVE_RIM = 0.7
 #: A patch's region: its spots' convex hull grown by this many pixels (at the reference size).
 PATCH_GROW = 3
 
@@ -59,10 +61,12 @@ def carried_blob(cand: Candidate, labels: NDArray[np.int8]) -> Candidate | None:
 
 
 def rim(cand: Candidate) -> tuple[float, float]:
-    """The middle of a container's top as seen (its mask's upper RIM_SHARE of rows)."""
+    """Where a pouring bottle's mouth is seen over a container: the middle of its top as seen (its mask's upper
+    RIM_SHARE of rows), raised by ABOVE_RIM of its image height (the mouth is held above the rim, and the
+    camera looks down at an angle, so a point above a near cup is seen over the one behind it)."""
     ys, xs = np.nonzero(cand.mask)
     top = ys <= ys.min() + RIM_SHARE * (ys.max() - ys.min())
-    return float(xs[top].mean()), float(ys[top].mean())
+    return float(xs[top].mean()), float(ys[top].mean()) - ABOVE_RIM * float(ys.max() - ys.min())
 
 
 def region_of(points: NDArray[np.float64], shape: tuple[int, int]) -> NDArray[np.bool_]:
