@@ -10,7 +10,8 @@ Per task (its frame span [start, end) and per-frame sub-task labels), from a han
   components) covered between the task's start and end, checked against the disc nearest where the object
   now stands;
 - the **container** poured into (``pick_pour.target``): the one whose region gained the liquid's colour, else
-  the one nearest the bottle during the pour;
+  the one whose rim (raised, :func:`~skills.grounding.relations.rim`) is nearest the tilted bottle's mouth in the
+  middle of the pour;
 - the **patch** wiped (``cleaning.patch``): of the first frame's dirt spots, grouped into the catalogue's
   patches from the image's left, the group that lost its spots.
 
