@@ -14,7 +14,15 @@ from collections.abc import Iterable
 from pathlib import Path
 
 #: The project's packages, whose modules are the graph's nodes.
-PACKAGES = ("robosubtask_env", "skills", "segmenter", "robosubtask", "robosubtask_cli", "robosubtask_io")
+PACKAGES = (
+    "robosubtask_env",
+    "skills",
+    "segmenter",
+    "robosubtask",
+    "robosubtask_cli",
+    "robosubtask_io",
+    "robosubtask_vision",
+)
 ROOT = Path(__file__).resolve().parent.parent
 
 

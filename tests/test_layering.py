@@ -37,6 +37,7 @@ FORBIDDEN = {
     "robosubtask_env": ("torch", "segmenter", "skills", "robosubtask_cli"),
     "skills": ("torch", "segmenter", "robosubtask_cli"),
     "robosubtask_io": ("mujoco", "torch", "robosubtask_env", "skills", "segmenter", "robosubtask_cli"),
+    "robosubtask_vision": ("mujoco", "torch", "robosubtask_env", "skills", "segmenter", "robosubtask_cli"),
     "robosubtask": ("robosubtask_cli",),
 }
 

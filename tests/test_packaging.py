@@ -25,6 +25,7 @@ def test_every_package_is_listed_in_pyproject() -> None:
                 "robosubtask.*",
                 "robosubtask_cli*",
                 "robosubtask_io*",
+                "robosubtask_vision*",
             ],
         )
     )

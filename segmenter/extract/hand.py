@@ -29,6 +29,7 @@ from collections.abc import Iterable
 import cv2
 import numpy as np
 
+from robosubtask_vision import table_surface
 from segmenter.extract.default import GridExtractor
 from segmenter.extract.flow import FlowEstimator
 
@@ -53,15 +54,8 @@ VEL_LAG = 4
 CHANGE_GREY = 30.0
 #: A pixel has moved recently when it moved in the last RECENT frames.
 RECENT = 30
-#: The table: flood fill (blur in pixels, seed at this fraction of the height) with these colour tolerances.
-TABLE_BLUR = 1.5
-TABLE_SEED_ROW = 0.8
-TABLE_TOLERANCES = (3, 2, 1)
 #: The table's extent: these percentiles of its pixels' coordinates (robust to stray table-coloured pixels).
 TABLE_PERCENTILES = (2.0, 98.0)
-#: A fill outside this share of the image is not the table (a stray patch, or a leak into the walls).
-TABLE_MIN_SHARE = 0.1
-TABLE_MAX_SHARE = 0.8
 #: Flows and velocities are reported in hundredths of a table width per frame.
 VELOCITY_UNIT = 100.0
 #: Regularises the affine flow fit (pixels^2 at half FLOW_WIDTH) when the moving region is a line or a point.
@@ -81,26 +75,17 @@ assert len(MOTION_CHANNELS) == STREAM_DIM
 
 
 def table_box(frame: np.ndarray) -> tuple[float, float, float, float]:
-    """(x0, y0, x1, y1) in pixels of the table's image extent in one RGB frame (the whole frame if not found).
-
-    The table is the region flood-filled from the image's lower centre through small colour steps, so the
-    spotlight's gradual fall-off stays inside and the wall's edge stops it; the tolerance shrinks until the
-    fill stops short of the whole image (a dark table against a dark wall leaks at the larger ones).
-    """
+    """(x0, y0, x1, y1) in pixels of the table's image extent in one RGB frame (the whole frame if not found):
+    percentiles of :func:`robosubtask_vision.table_surface`'s pixels."""
     h, w = frame.shape[:2]
-    blurred = cv2.GaussianBlur(frame, (0, 0), TABLE_BLUR)
-    seed = (w // 2, min(h - 1, int(TABLE_SEED_ROW * h)))
-    for tol in TABLE_TOLERANCES:
-        mask = np.zeros((h + 2, w + 2), np.uint8)
-        flags = 4 | cv2.FLOODFILL_MASK_ONLY | (255 << 8)
-        cv2.floodFill(blurred.copy(), mask, seed, (0, 0, 0), (tol,) * 3, (tol,) * 3, flags)
-        ys, xs = np.nonzero(mask[1:-1, 1:-1])
-        if TABLE_MIN_SHARE * h * w <= len(xs) <= TABLE_MAX_SHARE * h * w:
-            lo, hi = TABLE_PERCENTILES
-            x0, x1 = np.percentile(xs, [lo, hi])
-            y0, y1 = np.percentile(ys, [lo, hi])
-            return float(x0), float(y0), float(max(x1, x0 + 1)), float(max(y1, y0 + 1))
-    return 0.0, 0.0, float(w), float(h)  # no table-sized region at any tolerance: the image is the frame
+    surface = table_surface(frame)
+    if surface is None:
+        return 0.0, 0.0, float(w), float(h)  # no table-sized region at any tolerance: the image is the frame
+    ys, xs = np.nonzero(surface)
+    lo, hi = TABLE_PERCENTILES
+    x0, x1 = np.percentile(xs, [lo, hi])
+    y0, y1 = np.percentile(ys, [lo, hi])
+    return float(x0), float(y0), float(max(x1, x0 + 1)), float(max(y1, y0 + 1))
 
 
 def _check_frame(frame: np.ndarray) -> None:

@@ -1,10 +1,10 @@
 """The table in a demonstration's first frame, from pixels only: its region, its colour and the frame of
 reference grounding reports positions in.
 
-The table is the region flood-filled from the image's lower centre (the camera looks down at the table, which
-fills the bottom of the view; the same fill as the segmenter's ``table_box``, which this layer may not import);
-objects standing on it are holes in that region, so the region's convex hull is the table's outline. Positions are given in the outline's bounding box
-(0-1 across and down): a frame the video itself defines, not the simulator's camera.
+The table's surface is :func:`robosubtask_vision.table_surface` (the same fill the segmenter's hand features
+use); objects standing on it are holes in that region, so the region's convex hull is the table's outline.
+Positions are given in the outline's bounding box (0-1 across and down): a frame the video itself defines, not
+the simulator's camera.
 """
 
 from __future__ import annotations
@@ -15,17 +15,9 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Table", "find_table"]
+from robosubtask_vision import table_surface
 
-#: The table: the region flood-filled from the image's lower centre (SEED_ROW of the height) through small
-#: colour steps (so the spotlight's gradual fall-off stays inside and the wall's edge stops it), after a light
-#: blur; the tolerance shrinks until the fill stays within MAX_SHARE of the image (a dark table against a dark
-#: wall leaks at the larger ones).
-SEED_ROW = 0.8
-BLUR = 1.5
-TOLERANCES = (3, 2, 1)
-#: A region outside this share of the image is not the table.
-MIN_SHARE, MAX_SHARE = 0.1, 0.8
+__all__ = ["Table", "find_table"]
 
 
 @dataclass(frozen=True)
@@ -50,16 +42,9 @@ class Table:
 def find_table(frame: NDArray[np.uint8]) -> Table:
     """The table of one (H, W, 3) uint8 RGB frame (the whole image, ``found`` False, if none is seen)."""
     h, w = frame.shape[:2]
-    blurred = cv2.GaussianBlur(frame, (0, 0), BLUR)
-    seed = (w // 2, min(h - 1, int(SEED_ROW * h)))
     hsv = cv2.cvtColor(frame, cv2.COLOR_RGB2HSV)
-    for tol in TOLERANCES:
-        mask = np.zeros((h + 2, w + 2), np.uint8)
-        flags = 4 | cv2.FLOODFILL_MASK_ONLY | (255 << 8)
-        cv2.floodFill(blurred.copy(), mask, seed, (0, 0, 0), (tol,) * 3, (tol,) * 3, flags)
-        surface = mask[1:-1, 1:-1] > 0
-        if not MIN_SHARE * h * w <= surface.sum() <= MAX_SHARE * h * w:
-            continue
+    surface = table_surface(frame)
+    if surface is not None:
         hull = cv2.convexHull(np.column_stack(np.nonzero(surface)[::-1]).astype(np.int32))
         outline = np.zeros((h, w), np.uint8)
         cv2.fillConvexPoly(outline, hull, 1)
