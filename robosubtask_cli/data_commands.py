@@ -1,4 +1,5 @@
-"""Dataset commands: ``robosubtask generate`` (simulated demonstration videos) and ``robosubtask features``."""
+"""Dataset commands: ``robosubtask generate`` (simulated demonstration videos), ``robosubtask features`` and
+``robosubtask merge-data`` (one training folder from several feature datasets)."""
 
 from __future__ import annotations
 
@@ -141,6 +142,18 @@ def register(subparsers: Any) -> None:
     bench.add_argument("--json", type=Path, default=None, help="write the results here")
     bench.set_defaults(func=run_bench_features)
 
+    merge = subparsers.add_parser(
+        "merge-data",
+        help="join feature datasets (e.g. single tasks and chains) into one folder for `train --data`",
+        description=(
+            "Copy every video's features/ and groundTruth/ files of each SOURCE into OUT, with their common "
+            "mapping.txt and features.json; each split of OUT lists the videos of that split in every source."
+        ),
+    )
+    merge.add_argument("sources", nargs="+", type=Path, metavar="SOURCE", help="feature dataset folders")
+    merge.add_argument("--out", required=True, type=Path, help="merged dataset folder")
+    merge.set_defaults(func=run_merge)
+
     demo = subparsers.add_parser(
         "bench-demo",
         help="CPU seconds of chain demonstrations (simulated, and simulated + rendered) per chain length",
@@ -195,6 +208,14 @@ def run_generate(args: argparse.Namespace) -> int:
         "workers": args.workers,
     }
     print(json.dumps(summary))
+    return 0
+
+
+def run_merge(args: argparse.Namespace) -> int:
+    """Merge feature datasets and print the videos per split as JSON; 0 on success."""
+    from segmenter.merge import merge_datasets
+
+    print(json.dumps({"out": str(args.out), "videos": merge_datasets(args.sources, args.out)}))
     return 0
 
 

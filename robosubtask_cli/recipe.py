@@ -11,6 +11,11 @@ trained with the class-weighted cross-entropy only. Chosen by measurement (docs/
 shifted held-out splits it was the best of every variant, 4-5 points of F1@50 above the T-MSE-trained ones);
 ``--preset paper`` trains the paper's composite loss instead. Each training video also gets a copy played
 0.67-1.5 times as fast (``--speed-copy``; ``--no-speed-copy`` for the recipe before them).
+
+With ``--chains-per-length N`` the recipe also renders N chain demonstrations of each chain length (1-4 tasks
+in a row in the chain scene, ``generate --chains``) into WORK/chains with the same seed and copies, featurises
+them into WORK/chains/<extractor>, joins both feature folders into WORK/<extractor>+chains (``merge-data``)
+and trains on that with batches of similar lengths (``train --length-batches``).
 """
 
 from __future__ import annotations
@@ -28,6 +33,9 @@ __all__ = ["PRESETS", "Recipe", "build_checkpoint", "register"]
 
 #: The recipe's playing-speed range of the ``_speed`` copies (docs/benchmarks.md, "Speed copies in training").
 SPEED_COPY = (0.67, 1.5)
+#: Chain lengths of the recipe's chain demonstrations (when it has any), and their folder inside WORK.
+CHAIN_LENGTHS = (1, 2, 3, 4)
+CHAINS_SUBFOLDER = "chains"
 
 
 @dataclass(frozen=True)
@@ -48,10 +56,39 @@ class Recipe:
     #: Playing-speed range of each training video's ``_speed`` copy (``None``: no such copy). Real demonstrators
     #: vary more in speed than the simulated one (0.85-1.2); every held-out misread was one outside it.
     speed_copy: tuple[float, float] | None = SPEED_COPY
+    #: Chain demonstrations (chain scene, ``generate --chains``) per chain length, beside the single tasks;
+    #: 0: single tasks only. They go to WORK/chains with the same seed, split fractions and copies.
+    chains_per_length: int = 0
+    chain_lengths: tuple[int, ...] = CHAIN_LENGTHS
 
     def features_dir(self, work: Path) -> Path:
-        """The dataset folder training reads: WORK for grid features, else its own WORK/<extractor> folder."""
+        """A dataset folder's features: WORK for grid features, else its own WORK/<extractor> folder."""
         return work if self.extractor == "grid" else work / self.extractor
+
+    def chains_dir(self, work: Path) -> Path:
+        """The dataset folder of the recipe's chain demonstrations."""
+        return work / CHAINS_SUBFOLDER
+
+    def train_dir(self, work: Path) -> Path:
+        """The folder training reads: the single tasks' features, or those merged with the chains'."""
+        if not self.chains_per_length:
+            return self.features_dir(work)
+        return work / f"{self.extractor}+{CHAINS_SUBFOLDER}"
+
+    def generate_commands(self, work: Path, workers: int) -> list[str]:
+        """The ``robosubtask generate`` command(s) of the recipe's demonstrations."""
+        speed = "" if self.speed_copy is None else " --speed-copy {} {}".format(*self.speed_copy)
+        out = [
+            f"robosubtask generate --out {work} --per-task {self.per_task} --seed {self.data_seed} "
+            f"--workers {workers}{speed}"
+        ]
+        if self.chains_per_length:
+            lengths = f"{min(self.chain_lengths)}-{max(self.chain_lengths)}"
+            out.append(
+                f"robosubtask generate --out {self.chains_dir(work)} --chains {lengths} --per-task "
+                f"{self.chains_per_length} --seed {self.data_seed} --workers {workers}{speed}"
+            )
+        return out
 
     def features_command(self, work: Path) -> str:
         """The ``robosubtask features`` command of the recipe's features step."""
@@ -66,6 +103,8 @@ class Recipe:
         argv = ["train", "--data", str(data), "--out", str(out), "--model", self.model, "--loss", self.loss]
         argv += ["--sample-rate", str(self.sample_rate), "--seed", str(self.train_seed)]
         argv += ["--epochs", str(self.epochs), "--threads", str(threads), "--quiet"]
+        if self.chains_per_length:  # chain videos are up to 4x a single task's: batch similar lengths
+            argv.append("--length-batches")
         for name in ("stages", "layers", "channels"):
             if getattr(self, name) is not None:
                 argv += [f"--{name}", str(getattr(self, name))]
@@ -88,34 +127,43 @@ def build_checkpoint(
     from robosubtask_cli.parallel import run_jobs
     from robosubtask_env.demonstrator.dataset import DatasetConfig, generate_dataset
     from segmenter.extract.pipeline import extract_dataset
+    from segmenter.merge import merge_datasets
 
     seconds: dict[str, float] = {}
+    folders = [(work, ())]
+    if recipe.chains_per_length:
+        folders.append((recipe.chains_dir(work), tuple(recipe.chain_lengths)))
     t0 = time.perf_counter()
-    generate_dataset(
-        DatasetConfig(
-            out=work,
-            per_task=recipe.per_task,
+    for folder, chains in folders:
+        per = recipe.chains_per_length if chains else recipe.per_task
+        config = DatasetConfig(
+            out=folder,
+            per_task=per,
             seed=recipe.data_seed,
             speed_copy=recipe.speed_copy,
             workers=workers,
-        ),
-        progress=progress,
-        map_jobs=run_jobs,
-    )
+            chains=chains,
+        )
+        generate_dataset(config, progress=progress, map_jobs=run_jobs)
     seconds["generate"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    data = recipe.features_dir(work)
-    extract_dataset(work, extractor=recipe.extractor, out=None if data == work else data, progress=progress)
+    for folder, _ in folders:
+        feats = recipe.features_dir(folder)
+        extract_dataset(
+            folder, extractor=recipe.extractor, out=None if feats == folder else feats, progress=progress
+        )
     seconds["features"] = time.perf_counter() - t0
+    data = recipe.train_dir(work)
+    commands = [*recipe.generate_commands(work, workers), *(recipe.features_command(f) for f, _ in folders)]
+    if recipe.chains_per_length:
+        t0 = time.perf_counter()
+        sources = [recipe.features_dir(f) for f, _ in folders]
+        merge_datasets(sources, data)
+        seconds["merge"] = time.perf_counter() - t0
+        commands.append(f"robosubtask merge-data {' '.join(map(str, sources))} --out {data}")
     argv = recipe.train_argv(data, out, threads)
     args = build_parser().parse_args(argv)
-    commands = [
-        f"robosubtask generate --out {work} --per-task {recipe.per_task} --seed {recipe.data_seed} "
-        f"--workers {workers}"
-        + ("" if recipe.speed_copy is None else " --speed-copy {} {}".format(*recipe.speed_copy)),
-        recipe.features_command(work),
-        "robosubtask " + " ".join(argv),
-    ]
+    commands.append("robosubtask " + " ".join(argv))
     t0 = time.perf_counter()
 
     def payload_extra() -> dict[str, Any]:
@@ -131,7 +179,7 @@ def build_checkpoint(
 
 def register(subparsers: Any) -> None:
     """Add ``make-checkpoint`` to the ``robosubtask`` parser."""
-    from robosubtask_cli.data_commands import add_speed_copy_argument
+    from robosubtask_cli.data_commands import add_speed_copy_argument, chain_lengths
 
     p = subparsers.add_parser(
         "make-checkpoint",
@@ -155,6 +203,19 @@ def register(subparsers: Any) -> None:
     add_speed_copy_argument(speed, "override (default {} {}): ".format(*SPEED_COPY))
     speed.add_argument(
         "--no-speed-copy", action="store_true", help="override: no speed copies (the recipe before them)"
+    )
+    p.add_argument(
+        "--chains-per-length",
+        type=int,
+        default=None,
+        help="override: chain demonstrations per chain length beside the single tasks (default 0: none)",
+    )
+    p.add_argument(
+        "--chain-lengths",
+        type=chain_lengths,
+        default=None,
+        metavar="LEN",
+        help="override: the chain lengths, LEN or a range like 1-4 (default 1-4)",
     )
     p.add_argument("--epochs", type=int, default=None, help="override: training epochs")
     p.add_argument("--train-seed", type=int, default=None, help="override: training seed (default 0)")
@@ -181,6 +242,8 @@ def run_make_checkpoint(args: argparse.Namespace) -> int:
             "channels",
             "train_seed",
             "speed_copy",
+            "chains_per_length",
+            "chain_lengths",
         )
         if getattr(args, k) is not None
     }
@@ -189,6 +252,8 @@ def run_make_checkpoint(args: argparse.Namespace) -> int:
     recipe = replace(recipe, **overrides)
     if recipe.per_task < 1:
         raise ValueError(f"--per-task must be at least 1, got {recipe.per_task}")
+    if recipe.chains_per_length < 0:
+        raise ValueError(f"--chains-per-length must be 0 (no chains) or more, got {recipe.chains_per_length}")
     check_parent_folder(args.out, "--out")
     build_checkpoint(
         recipe, args.work, args.out, workers=args.workers, threads=args.threads, progress=not args.quiet

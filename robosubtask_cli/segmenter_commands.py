@@ -116,6 +116,7 @@ def train_config(args: argparse.Namespace):
         lr=args.lr,
         patience=args.patience,
         sample_rate=args.sample_rate,
+        length_batches=args.length_batches,
         seed=args.seed,
         device=_device(args.device),
         progress=not args.quiet,
@@ -354,6 +355,11 @@ def add_training_options(p: argparse.ArgumentParser, epochs: int) -> None:
         "feature streams, as the paper writes it)",
     )
     p.add_argument("--threads", type=int, default=None, help="CPU threads for torch (default: torch's)")
+    p.add_argument(
+        "--length-batches",
+        action="store_true",
+        help="batch training videos of similar lengths (for single tasks mixed with chains)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 

@@ -16,6 +16,9 @@ from .data import Video
 #: docs/segmenter.md).
 Z_CLIP = 10.0
 DEAD_STD = 1e-4
+#: Batches per pool of videos sorted by length (:func:`batches` with ``by_length``): large enough that a pool
+#: holds several videos of each length, small enough that the order stays random across the epoch.
+LENGTH_POOL = 8
 
 
 def standardise(features: np.ndarray, mean: np.ndarray, std: np.ndarray) -> np.ndarray:
@@ -59,11 +62,31 @@ def collate(videos: Sequence[Video], device: torch.device | str = "cpu"):
     return torch.from_numpy(x).to(device), torch.from_numpy(y).to(device), torch.from_numpy(m).to(device)
 
 
-def batches(videos: Sequence[Video], batch_size: int, rng: np.random.Generator | None = None):
-    """Yield lists of videos; shuffled with ``rng`` when given, else in order."""
+def batches(
+    videos: Sequence[Video],
+    batch_size: int,
+    rng: np.random.Generator | None = None,
+    by_length: bool = False,
+):
+    """Yield lists of videos; shuffled with ``rng`` when given, else in order.
+
+    ``by_length`` (with ``rng``): each pool of :data:`LENGTH_POOL` shuffled batches' worth of videos is sorted by
+    length before it is cut into batches, and the batches are shuffled, so a batch pads to a length near its
+    videos' own. A batch pads to its longest video: mixing 4-task chain videos (~4x a single task) into random
+    batches would make most batches chain-long.
+    """
     order = np.arange(len(videos)) if rng is None else rng.permutation(len(videos))
-    for start in range(0, len(order), batch_size):
-        yield [videos[i] for i in order[start : start + batch_size]]
+    if not (by_length and rng is not None):
+        for start in range(0, len(order), batch_size):
+            yield [videos[i] for i in order[start : start + batch_size]]
+        return
+    pool = batch_size * LENGTH_POOL
+    groups = []
+    for start in range(0, len(order), pool):
+        chunk = sorted(order[start : start + pool].tolist(), key=lambda i: videos[i].features.shape[1])
+        groups += [chunk[k : k + batch_size] for k in range(0, len(chunk), batch_size)]
+    for g in rng.permutation(len(groups)):
+        yield [videos[i] for i in groups[g]]
 
 
 def hold_out(videos: Sequence[Video], fraction: float, seed: int) -> tuple[list[Video], list[Video]]:

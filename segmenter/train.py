@@ -38,6 +38,9 @@ class TrainConfig:
     patience: int = 5
     sample_rate: int = 1
     median_window: int = 3
+    #: training batches of similar lengths (:func:`~segmenter.batching.batches` ``by_length``): for datasets
+    #: mixing single tasks and chains; off by default, so single-task recipes train as before
+    length_batches: bool = False
     seed: int = 0
     device: str = "cpu"
     amp: bool = True  # used only on CUDA
@@ -145,7 +148,7 @@ def train_segmenter(
     for epoch in bar:
         model.train()
         run_loss = 0.0
-        for group in batches(train_n, config.batch_size, rng):
+        for group in batches(train_n, config.batch_size, rng, config.length_batches):
             x, y, m = collate(group, device)
             with torch.autocast(device_type=device.type, dtype=torch.float16, enabled=use_amp):
                 out = model(x, m)

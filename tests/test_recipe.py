@@ -94,5 +94,45 @@ def test_make_checkpoint_overrides_reach_the_recipe(tmp_path, monkeypatch):
     assert main(argv) == 0 and seen[2] == Recipe() and seen[2].speed_copy == (0.67, 1.5)
     assert main(argv + ["--no-speed-copy"]) == 0 and seen[3].speed_copy is None
     assert main(argv + ["--per-task", "0"]) == 2 and len(seen) == 4  # bad size: an error, nothing built
+    assert main(argv + ["--chains-per-length", "3", "--chain-lengths", "2-3"]) == 0
+    assert seen[4].chains_per_length == 3 and seen[4].chain_lengths == (2, 3)
+    assert seen[2].chains_per_length == 0  # the default recipe: single tasks only
+    assert main(argv + ["--chains-per-length", "-1"]) == 2 and len(seen) == 5
     with pytest.raises(SystemExit):  # argparse: the two speed options exclude each other
         main(argv + ["--no-speed-copy", "--speed-copy", "0.5", "2"])
+
+
+def test_a_recipe_with_chains_trains_on_both_folders_merged(tmp_path):
+    recipe = Recipe(
+        per_task=2,
+        epochs=1,
+        stages=1,
+        layers=2,
+        channels=8,
+        speed_copy=None,
+        chains_per_length=2,
+        chain_lengths=(1,),
+    )
+    work = tmp_path / "data"
+    out = build_checkpoint(recipe, work, tmp_path / "mixed.pt")
+    payload = load_checkpoint(out)
+    commands = payload["recipe"]["commands"]
+    assert f"--out {work / 'chains'} --chains 1-1 --per-task 2 --seed 0" in commands[1]
+    assert (
+        commands[-2]
+        == f"robosubtask merge-data {work / 'hand'} {work / 'chains' / 'hand'} --out {work / 'hand+chains'}"
+    )
+    assert "--length-batches" in commands[-1] and f"--data {work / 'hand+chains'}" in commands[-1]
+    assert payload["train_config"]["length_batches"] is True
+    assert payload["recipe"]["chains_per_length"] == 2 and set(payload["recipe"]["seconds"]) == {
+        "generate",
+        "features",
+        "merge",
+        "train",
+    }
+    train = (work / "hand+chains" / "splits" / "train.split1.bundle").read_text().split()
+    assert any(n.startswith("chain1_") for n in train) and any(n.startswith("pick_place_") for n in train)
+    assert any(n.startswith("chain1_") and n.endswith("_flip.txt") for n in train)  # chains get the copies
+    seg = Segmenter.from_checkpoint(out)
+    video = sorted((work / "chains" / "videos").glob("chain1_*.mp4"))[0]
+    assert len(seg.segment(_features(seg, video), decoding="median").frame_labels) > 0
