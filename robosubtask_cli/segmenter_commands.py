@@ -276,6 +276,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from segmenter.postprocess import collapse_repetitions
     from segmenter.predictions import write_prediction
 
+    if args.chain and args.decoding:
+        raise ValueError("--chain decodes under the chain grammar; leave out --decoding")
     seg = with_grammar(Segmenter.from_checkpoint(args.checkpoint, _device(args.device)))
     mapping = Path(args.data) / "mapping.txt"
     classes = read_mapping(mapping)
@@ -285,7 +287,10 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     plans_right = 0
     checks = []
     for v in videos:
-        res = seg.segment(v.features, args.median_window, v.name, args.decoding)
+        if args.chain:  # a chain video: the chain grammar (any 1-4 task sequences in a row)
+            res = seg.segment_chain(v.features, args.median_window, v.name)
+        else:
+            res = seg.segment(v.features, args.median_window, v.name, args.decoding)
         pred = res.frame_labels
         checks.append(res.input_check)
         truth = [classes[i] for i in v.labels]
@@ -299,7 +304,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
             plot_segmentation(Path(args.plot) / f"{v.name}.png", truth, {"prediction": pred}, classes, v.name)
     overall = scores.summary()
     keys = list(overall)
-    decoding = args.decoding or seg.default_decoding
+    decoding = "chain-grammar" if args.chain else args.decoding or seg.default_decoding
     print(
         f"{len(videos)} videos of split {args.split}.split{args.split_id}, checkpoint {seg.source}, "
         f"{decoding} decoding; plan = demonstrated sequence in {plans_right}/{len(videos)} videos"
@@ -428,5 +433,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--predictions", default=None, help="folder for MS-TCN-format prediction files")
     p.add_argument("--plot", default=None, help="folder for one segmentation PNG per video")
     _add_decoding_options(p)
+    p.add_argument(
+        "--chain",
+        action="store_true",
+        help="chain videos: decode under the chain grammar (1-4 task sequences in a row) instead of --decoding",
+    )
     p.add_argument("--device", default="cpu")
     p.set_defaults(func=cmd_evaluate)

@@ -159,3 +159,43 @@ def test_benchmark_variants_by_label_in_order(workdir):
     argv = ["benchmark-segmenter", "--data", workdir / "data", "--seeds", "1", "--epochs", "1", "--json", out]
     assert run([*argv, "--variants", "RoboSubtaskNet CE,MS-TCN", *TINY_ARCH]) == 0
     assert list(json.loads(out.read_text())["results"]) == ["RoboSubtaskNet CE", "MS-TCN"]
+
+
+def _spells_a_chain(sequence, tasks):
+    """Whether ``sequence`` is one or more of ``tasks``' sequences in a row."""
+    if not sequence:
+        return False
+    return any(
+        list(seq) == sequence[: len(seq)]
+        and (len(seq) == len(sequence) or _spells_a_chain(sequence[len(seq) :], tasks))
+        for seq in tasks.values()
+    )
+
+
+def test_evaluate_chain_decodes_joined_videos_under_the_chain_grammar(workdir, tmp_path):
+    from segtest_helpers import TASKS
+
+    data = tmp_path / "data"
+    shutil.copytree(workdir / "data", data)
+    stems = [video_stem(n) for n in read_bundle(data / "splits" / "test.split1.bundle")]
+    names = []
+    for k, (a, b) in enumerate(zip(stems, stems[1:] + stems[:1], strict=True)):  # two tasks in a row
+        feats = np.concatenate([np.load(data / "features" / f"{s}.npy") for s in (a, b)], axis=1)
+        np.save(data / "features" / f"chain2_{k}.npy", feats)
+        labels = [
+            *read_ground_truth(data / "groundTruth" / f"{a}.txt"),
+            *read_ground_truth(data / "groundTruth" / f"{b}.txt"),
+        ]
+        (data / "groundTruth" / f"chain2_{k}.txt").write_text("\n".join(labels) + "\n")
+        names.append(f"chain2_{k}.txt")
+    (data / "splits" / "chains.split1.bundle").write_text("\n".join(names) + "\n")
+    out, pdir = tmp_path / "chain.json", tmp_path / "pred"
+    argv = ["evaluate", "--data", data, "--checkpoint", workdir / "m.pt", "--split", "chains", "--json", out]
+    assert run([*argv, "--chain", "--predictions", pdir]) == 0
+    assert json.loads(out.read_text())["videos"] == len(names)
+    for name in names:
+        pred = read_prediction(pdir / video_stem(name))
+        assert len(pred) == len(read_ground_truth(data / "groundTruth" / name))
+        assert _spells_a_chain(collapse_repetitions(pred), TASKS), collapse_repetitions(pred)
+    with pytest.raises(ValueError, match="leave out --decoding"):
+        run([*argv, "--chain", "--decoding", "median"])
