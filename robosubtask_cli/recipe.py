@@ -60,6 +60,9 @@ class Recipe:
     #: 0: single tasks only. They go to WORK/chains with the same seed, split fractions and copies.
     chains_per_length: int = 0
     chain_lengths: tuple[int, ...] = CHAIN_LENGTHS
+    #: Training time budget in minutes (``train --budget-minutes``; ``None``: none): for a run that must fit a
+    #: deadline, reported as such (the shipped recipe has none).
+    budget_minutes: float | None = None
 
     def features_dir(self, work: Path) -> Path:
         """A dataset folder's features: WORK for grid features, else its own WORK/<extractor> folder."""
@@ -105,6 +108,8 @@ class Recipe:
         argv += ["--epochs", str(self.epochs), "--threads", str(threads), "--quiet"]
         if self.chains_per_length:  # chain videos are up to 4x a single task's: batch similar lengths
             argv.append("--length-batches")
+        if self.budget_minutes is not None:
+            argv += ["--budget-minutes", str(self.budget_minutes)]
         for name in ("stages", "layers", "channels"):
             if getattr(self, name) is not None:
                 argv += [f"--{name}", str(getattr(self, name))]
@@ -218,6 +223,9 @@ def register(subparsers: Any) -> None:
         help="override: the chain lengths, LEN or a range like 1-4 (default 1-4)",
     )
     p.add_argument("--epochs", type=int, default=None, help="override: training epochs")
+    p.add_argument(
+        "--budget-minutes", type=float, default=None, help="override: training time budget (default none)"
+    )
     p.add_argument("--train-seed", type=int, default=None, help="override: training seed (default 0)")
     p.add_argument("--stages", type=int, default=None, help="override: model stages")
     p.add_argument("--layers", type=int, default=None, help="override: layers per stage")
@@ -244,6 +252,7 @@ def run_make_checkpoint(args: argparse.Namespace) -> int:
             "speed_copy",
             "chains_per_length",
             "chain_lengths",
+            "budget_minutes",
         )
         if getattr(args, k) is not None
     }

@@ -117,6 +117,7 @@ def train_config(args: argparse.Namespace):
         patience=args.patience,
         sample_rate=args.sample_rate,
         length_batches=args.length_batches,
+        max_seconds=None if args.budget_minutes is None else 60.0 * args.budget_minutes,
         seed=args.seed,
         device=_device(args.device),
         progress=not args.quiet,
@@ -180,8 +181,9 @@ def cmd_train(args: argparse.Namespace) -> int:
         extra = extra()
     save_checkpoint(args.out, {**result.payload, "history": result.history, **provenance, **extra})
     best = result.payload["val_scores"]
+    budget = " (stopped by --budget-minutes)" if result.payload["stopped_by_time_budget"] else ""
     print(
-        f"saved {args.out}: best epoch {result.payload['best_epoch']} of {len(result.history)}, validation "
+        f"saved {args.out}: best epoch {result.payload['best_epoch']} of {len(result.history)}{budget}, validation "
         + " ".join(f"{k} {v:.2f}" for k, v in best.items())
         + f", {result.seconds:.0f} s"
     )
@@ -360,6 +362,12 @@ def add_training_options(p: argparse.ArgumentParser, epochs: int) -> None:
         "feature streams, as the paper writes it)",
     )
     p.add_argument("--threads", type=int, default=None, help="CPU threads for torch (default: torch's)")
+    p.add_argument(
+        "--budget-minutes",
+        type=float,
+        default=None,
+        help="training time budget: stop after the first epoch past it, keeping the best epoch so far",
+    )
     p.add_argument(
         "--length-batches",
         action="store_true",

@@ -41,6 +41,9 @@ class TrainConfig:
     #: training batches of similar lengths (:func:`~segmenter.batching.batches` ``by_length``): for datasets
     #: mixing single tasks and chains; off by default, so single-task recipes train as before
     length_batches: bool = False
+    #: stop after the first epoch that ends past this many seconds of training (``None``: no limit); the best
+    #: epoch so far is kept, as on early stopping, and the payload says the budget stopped it
+    max_seconds: float | None = None
     seed: int = 0
     device: str = "cpu"
     amp: bool = True  # used only on CUDA
@@ -139,6 +142,7 @@ def train_segmenter(
 
     best_key, best_state, best_epoch, best_scores = (-1.0,), None, -1, {}
     best_loss, stale = math.inf, 0
+    stopped_by_budget = False
     history: list[dict] = []
     bar = range(config.epochs)
     if config.progress:
@@ -178,6 +182,9 @@ def train_segmenter(
             stale += 1
             if stale >= config.patience:
                 break
+        if config.max_seconds is not None and time.perf_counter() - started > config.max_seconds:
+            stopped_by_budget = epoch + 1 < config.epochs
+            break
     payload = {
         "model_config": model_config.to_dict(),
         "state_dict": best_state,
@@ -190,6 +197,7 @@ def train_segmenter(
         "train_config": config.to_dict(),
         "best_epoch": best_epoch,
         "val_scores": best_scores,
+        "stopped_by_time_budget": stopped_by_budget,
         "input_bounds": input_bounds((v.features for v in train_videos), mean, std),
     }
     return TrainResult(payload, history, time.perf_counter() - started)

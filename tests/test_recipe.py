@@ -98,6 +98,10 @@ def test_make_checkpoint_overrides_reach_the_recipe(tmp_path, monkeypatch):
     assert seen[4].chains_per_length == 3 and seen[4].chain_lengths == (2, 3)
     assert seen[2].chains_per_length == 0  # the default recipe: single tasks only
     assert main(argv + ["--chains-per-length", "-1"]) == 2 and len(seen) == 5
+    assert main(argv + ["--budget-minutes", "20"]) == 0 and seen[5].budget_minutes == 20.0
+    assert seen[5].train_argv(Path("d"), Path("o.pt"), 1)[-2:] == ["--budget-minutes", "20.0"]
+    assert "--length-batches" in seen[4].train_argv(Path("d"), Path("o.pt"), 1)
+    assert "--length-batches" not in seen[5].train_argv(Path("d"), Path("o.pt"), 1)
     with pytest.raises(SystemExit):  # argparse: the two speed options exclude each other
         main(argv + ["--no-speed-copy", "--speed-copy", "0.5", "2"])
 

@@ -161,3 +161,13 @@ def test_an_unseen_value_in_a_dead_channel_does_not_change_the_prediction(traine
     spiked = clean.copy()
     spiked[3, 5:9] = 1e3
     assert seg.predict_indices(spiked).tolist() == seg.predict_indices(clean).tolist()
+
+
+def test_time_budget_stops_after_the_epoch_past_it_and_length_batches_train(splits):
+    res = _train(splits, epochs=40, max_seconds=0.0)  # every epoch ends past a zero budget
+    assert len(res.history) == 1 and res.payload["stopped_by_time_budget"] is True
+    assert res.payload["best_epoch"] == 1 and res.payload["state_dict"] is not None
+    free = _train(splits, epochs=2, length_batches=True)  # the last epoch: not stopped by a budget
+    assert len(free.history) == 2 and free.payload["stopped_by_time_budget"] is False
+    assert free.payload["train_config"]["length_batches"] is True
+    assert free.history[-1]["train_loss"] < free.history[0]["train_loss"]
