@@ -116,6 +116,8 @@ def train_config(args: argparse.Namespace):
         lr=args.lr,
         patience=args.patience,
         sample_rate=args.sample_rate,
+        length_batches=args.length_batches,
+        max_seconds=None if args.budget_minutes is None else 60.0 * args.budget_minutes,
         seed=args.seed,
         device=_device(args.device),
         progress=not args.quiet,
@@ -179,8 +181,9 @@ def cmd_train(args: argparse.Namespace) -> int:
         extra = extra()
     save_checkpoint(args.out, {**result.payload, "history": result.history, **provenance, **extra})
     best = result.payload["val_scores"]
+    budget = " (stopped by --budget-minutes)" if result.payload["stopped_by_time_budget"] else ""
     print(
-        f"saved {args.out}: best epoch {result.payload['best_epoch']} of {len(result.history)}, validation "
+        f"saved {args.out}: best epoch {result.payload['best_epoch']} of {len(result.history)}{budget}, validation "
         + " ".join(f"{k} {v:.2f}" for k, v in best.items())
         + f", {result.seconds:.0f} s"
     )
@@ -275,6 +278,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from segmenter.postprocess import collapse_repetitions
     from segmenter.predictions import write_prediction
 
+    if args.chain and args.decoding:
+        raise ValueError("--chain decodes under the chain grammar; leave out --decoding")
     seg = with_grammar(Segmenter.from_checkpoint(args.checkpoint, _device(args.device)))
     mapping = Path(args.data) / "mapping.txt"
     classes = read_mapping(mapping)
@@ -284,7 +289,10 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     plans_right = 0
     checks = []
     for v in videos:
-        res = seg.segment(v.features, args.median_window, v.name, args.decoding)
+        if args.chain:  # a chain video: the chain grammar (any 1-4 task sequences in a row)
+            res = seg.segment_chain(v.features, args.median_window, v.name)
+        else:
+            res = seg.segment(v.features, args.median_window, v.name, args.decoding)
         pred = res.frame_labels
         checks.append(res.input_check)
         truth = [classes[i] for i in v.labels]
@@ -298,7 +306,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
             plot_segmentation(Path(args.plot) / f"{v.name}.png", truth, {"prediction": pred}, classes, v.name)
     overall = scores.summary()
     keys = list(overall)
-    decoding = args.decoding or seg.default_decoding
+    decoding = "chain-grammar" if args.chain else args.decoding or seg.default_decoding
     print(
         f"{len(videos)} videos of split {args.split}.split{args.split_id}, checkpoint {seg.source}, "
         f"{decoding} decoding; plan = demonstrated sequence in {plans_right}/{len(videos)} videos"
@@ -354,6 +362,17 @@ def add_training_options(p: argparse.ArgumentParser, epochs: int) -> None:
         "feature streams, as the paper writes it)",
     )
     p.add_argument("--threads", type=int, default=None, help="CPU threads for torch (default: torch's)")
+    p.add_argument(
+        "--budget-minutes",
+        type=float,
+        default=None,
+        help="training time budget: stop after the first epoch past it, keeping the best epoch so far",
+    )
+    p.add_argument(
+        "--length-batches",
+        action="store_true",
+        help="batch training videos of similar lengths (for single tasks mixed with chains)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -422,5 +441,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--predictions", default=None, help="folder for MS-TCN-format prediction files")
     p.add_argument("--plot", default=None, help="folder for one segmentation PNG per video")
     _add_decoding_options(p)
+    p.add_argument(
+        "--chain",
+        action="store_true",
+        help="chain videos: decode under the chain grammar (1-4 task sequences in a row) instead of --decoding",
+    )
     p.add_argument("--device", default="cpu")
     p.set_defaults(func=cmd_evaluate)
