@@ -29,7 +29,15 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["STAGES", "EpisodeReport", "Pipeline", "dataset_truth", "demo_seed", "execution_seed"]
+__all__ = [
+    "STAGES",
+    "EpisodeReport",
+    "Pipeline",
+    "chain_tag",
+    "dataset_truth",
+    "demo_seed",
+    "execution_seed",
+]
 
 #: The stages an episode goes through, in order (each has a timing in the report).
 STAGES = ("demonstration", "features", "segmentation", "plan", "execution")
@@ -56,6 +64,31 @@ def demo_seed(seed: int, task: str) -> int:
 def execution_seed(seed: int, task: str) -> int:
     """Seed of the robot's layout of episode ``seed`` of ``task``."""
     return _stream(seed, task, EXECUTION_STREAM)
+
+
+def chain_tag(length: int) -> str:
+    """The stream name of chain episodes of ``length`` tasks (``demo_seed(seed, chain_tag(3))``: the video
+    of episode ``seed`` of the length-3 chains; :func:`execution_seed` likewise the robot's layout)."""
+    return f"chain{int(length)}"
+
+
+def check_reading(stage: str, checked: Any, agreement: float | None, grammar: str, guess: str) -> None:
+    """Refuse a reading of a video that shows no demonstration (``checked``: the segmenter's input check) or
+    that the ``grammar`` (``task`` or ``chain``) had to force onto it (``agreement`` under
+    :data:`MIN_AGREEMENT`; ``guess``: its best reading).
+
+    Raises:
+        StageFailure: at ``stage``, saying which.
+    """
+    if checked is not None and checked.problem is not None:
+        raise StageFailure(stage, f"the video shows no demonstration: {checked.problem}")
+    if agreement is not None and agreement < MIN_AGREEMENT:
+        what = "task" if grammar == "task" else "chain of tasks"
+        raise StageFailure(
+            stage,
+            f"the video shows no known {what}: the {grammar} grammar had to override the segmenter on "
+            f"{100 * (1 - agreement):.0f} % of the frames (best guess {guess})",
+        )
 
 
 class StageFailure(Exception):
@@ -159,10 +192,18 @@ class Pipeline:
         ``truth``: (task, steps, frame labels) of a given ``video``, when known (a dataset video).
         """
         report = EpisodeReport(task=task, seed=seed, video=str(video) if video else None)
+        self.guarded(report, lambda: self._run(report, task, seed, workdir, video, record, truth))
+        if report.demonstrated_plan is not None:
+            report.imitated = bool(report.success and report.plan == report.demonstrated_plan)
+        return report
+
+    def guarded(self, report: EpisodeReport, body: Callable[[], None]) -> None:
+        """Run an episode's ``body``: a :class:`StageFailure` or a crash becomes ``report.failure`` (a crash
+        as a ``system`` failure naming the stage it happened in); the total time goes into the timings."""
         self._stage = STAGES[0]
         t_start = time.perf_counter()
         try:
-            self._run(report, task, seed, workdir, video, record, truth)
+            body()
         except StageFailure as exc:
             report.failure = {"stage": exc.stage, "reason": exc.reason}
         except Exception as exc:  # noqa: BLE001 - an episode's crash is a reported system failure
@@ -173,11 +214,9 @@ class Pipeline:
             }
         report.timings["total"] = time.perf_counter() - t_start
         report.timings = {k: round(v, 3) for k, v in report.timings.items()}
-        if report.demonstrated_plan is not None:
-            report.imitated = bool(report.success and report.plan == report.demonstrated_plan)
-        return report
 
-    def _timed(self, report: EpisodeReport, stage: str, fn: Callable[[], Any]) -> Any:
+    def timed(self, report: EpisodeReport, stage: str, fn: Callable[[], Any]) -> Any:
+        """``fn()``, its seconds recorded as ``stage``'s timing (and the stage shown by ``on_stage``)."""
         self._stage = stage  # named in the report if the stage crashes
         self.on_stage(report.task or "video", stage)
         t0 = time.perf_counter()
@@ -193,7 +232,7 @@ class Pipeline:
 
         given = video is not None
         if video is None:
-            demo = self._timed(
+            demo = self.timed(
                 report,
                 "demonstration",
                 lambda: record_demonstration(task, demo_seed(seed, task), profile=self.demo_profile),
@@ -206,8 +245,8 @@ class Pipeline:
         if truth is not None:
             report.demonstrated_plan = {"task": truth[0], "steps": truth[1]}
             report.demonstrated_labels = list(truth[2])
-        feats = self._timed(report, "features", lambda: self._features(video, report, given))
-        seg = self._timed(
+        feats = self.timed(report, "features", lambda: self.features(video, report, given))
+        seg = self.timed(
             report, "segmentation", lambda: self.segmenter.segment(feats, self.median_window, str(video))
         )
         report.labels = list(seg.frame_labels)
@@ -220,25 +259,23 @@ class Pipeline:
             report.typicality, report.activity = checked.typicality, checked.activity
 
         def plan_step():
-            if checked is not None and checked.problem is not None:
-                raise StageFailure("plan", f"the video shows no demonstration: {checked.problem}")
-            if report.agreement is not None and report.agreement < MIN_AGREEMENT:
-                raise StageFailure(
-                    "plan",
-                    f"the video shows no known task: the task grammar had to override the segmenter on "
-                    f"{100 * (1 - report.agreement):.0f} % of the frames (best guess {seg.task})",
-                )
+            check_reading("plan", checked, report.agreement, "task", str(seg.task))
             try:
                 return make_plan(report.labels, task=task)
             except PlanError as exc:
                 raise StageFailure("plan", f"no valid plan from the labels: {exc}") from exc
 
-        plan = self._timed(report, "plan", plan_step)
+        plan = self.timed(report, "plan", plan_step)
         report.plan = {"task": plan.task, "steps": list(plan.steps)}
         report.task = plan.task
-        self._timed(report, "execution", lambda: self._execute(report, plan, seed, workdir, record, video))
+        self.timed(report, "execution", lambda: self.execute(report, plan, seed, workdir, record, video))
 
-    def _features(self, video: Path, report: EpisodeReport, given: bool) -> np.ndarray:
+    def features(self, video: Path, report: EpisodeReport, given: bool) -> np.ndarray:
+        """The video's features for the segmenter (a ``given`` video's source recorded in the report).
+
+        Raises:
+            StageFailure: ``segmentation``, for a video that cannot be read.
+        """
         from segmenter.extract.pipeline import video_features_and_source
 
         extractor = getattr(self.segmenter, "extractor", "grid")  # a stand-in may not say
@@ -250,9 +287,23 @@ class Pipeline:
             report.source = source.to_dict()
         return feats
 
-    def _execute(
-        self, report: EpisodeReport, plan: Any, seed: int, workdir: Path, record: bool, video: Path
+    def execute(
+        self,
+        report: EpisodeReport,
+        plan: Any,
+        seed: int,
+        workdir: Path,
+        record: bool,
+        video: Path,
+        layout_seed: int | None = None,
     ) -> None:
+        """Execute ``plan`` (a task's or a chain's) in its env on the layout of ``layout_seed`` (default:
+        :func:`execution_seed` of ``seed`` and the plan's task), filling the report's steps, predicates and
+        success; files as :meth:`run` says.
+
+        Raises:
+            StageFailure: ``execution``, when a step or the final predicates failed.
+        """
         from robosubtask_env.env import RoboSubtaskEnv
         from skills.executor import execute_plan
 
@@ -263,7 +314,7 @@ class Pipeline:
             render_mode="rgb_array" if record else None,
             variation=self.scene_variation,
         )
-        report.execution_seed = execution_seed(seed, plan.task)
+        report.execution_seed = execution_seed(seed, plan.task) if layout_seed is None else layout_seed
         try:
             on_step = (lambda e: frames.append(e.render())) if record else None
             result = execute_plan(

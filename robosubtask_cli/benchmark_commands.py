@@ -22,13 +22,12 @@ from typing import Any
 
 import numpy as np
 
+from robosubtask_cli.bench_workers import bench_pipeline, episode_jobs, worker_tools
 from robosubtask_cli.pipeline_options import add_variation_options
 from robosubtask_cli.progress import add_quiet_option
 from robosubtask_io import check_parent_folder, write_json
 
 TASKS = ("pick_place", "pick_pour", "pick_give", "cleaning")
-#: Per worker process: the loaded segmenter and skill library, keyed by checkpoint path.
-_CACHE: dict[str, Any] = {}
 
 
 def register(subparsers: Any) -> None:
@@ -42,7 +41,7 @@ def register(subparsers: Any) -> None:
             "Prints a table; --json writes it with every episode's row."
         ),
     )
-    p.add_argument("--episodes", type=int, default=50, help="episodes per task")
+    p.add_argument("--episodes", type=int, default=50, help="episodes per task (per chain length)")
     p.add_argument("--tasks", nargs="+", default=["all"], help="task names, or all")
     p.add_argument("--workers", type=int, default=1, help="parallel episode processes")
     p.add_argument(
@@ -57,6 +56,20 @@ def register(subparsers: Any) -> None:
     p.add_argument("--no-retry", action="store_true", help="no re-perception and retry of a failed step")
     add_variation_options(p)
     p.add_argument(
+        "--chain",
+        type=int,
+        nargs="+",
+        default=None,
+        metavar="LEN",
+        help="benchmark chains of these lengths (1-4) read from video instead of the single tasks "
+        "(robosubtask_cli.chain_benchmark)",
+    )
+    p.add_argument(
+        "--oracle-column",
+        action="store_true",
+        help="chains: also run each episode with the ORACLE reading (the demonstration's own chain)",
+    )
+    p.add_argument(
         "--min-video-success", type=float, default=None, help="exit 1 if a task's from-video success is lower"
     )
     p.add_argument("--json", type=Path, default=None, help="write the table and every episode here")
@@ -64,31 +77,18 @@ def register(subparsers: Any) -> None:
     p.set_defaults(func=run_benchmark)
 
 
-def _tools(checkpoint: str | None) -> tuple[Any, Any]:
-    key = str(checkpoint)
-    if key not in _CACHE:
-        import torch
-
-        from segmenter.inference import Segmenter
-        from skills.library import default_library
-
-        torch.set_num_threads(1)  # one core per episode, and the same arithmetic for any worker count
-        _CACHE[key] = (Segmenter.from_checkpoint(checkpoint), default_library())
-    return _CACHE[key]
-
-
 def run_episode(job: tuple[str, int, str | None, str, bool, str, bool]) -> dict[str, Any]:
     """One benchmark episode (a module-level function: it runs in worker processes).
 
     ``job``: (task, seed, checkpoint, perception, retry, demonstration variation profile, scene variation).
     """
-    from robosubtask.pipeline import Pipeline, execution_seed
+    from robosubtask.pipeline import execution_seed
     from robosubtask_env.env import RoboSubtaskEnv
     from robosubtask_env.subtasks import TASK_SEQUENCES
     from skills.executor import execute_plan
 
     task, seed, checkpoint, perception, retry, profile, scene_variation = job
-    segmenter, library = _tools(checkpoint)
+    _, library = worker_tools(checkpoint)
     row: dict[str, Any] = {"task": task, "seed": seed}
     t0 = time.perf_counter()
     env = RoboSubtaskEnv(task, action_mode="ee_abs", variation=scene_variation)
@@ -109,14 +109,7 @@ def run_episode(job: tuple[str, int, str | None, str, bool, str, bool]) -> dict[
     row["plan_seconds"] = round(time.perf_counter() - t0, 3)
     cpu0 = time.process_time()
     with tempfile.TemporaryDirectory(prefix="robosubtask-bench-") as tmp:
-        pipeline = Pipeline(
-            segmenter,
-            library,
-            perception=perception,
-            retry=retry,
-            demo_variation=profile,
-            scene_variation=scene_variation,
-        )
+        pipeline = bench_pipeline(checkpoint, perception, retry, profile, scene_variation)
         report = pipeline.run(task, seed, Path(tmp))
     row["cpu_seconds"] = round(time.process_time() - cpu0, 3)
     row.update(
@@ -189,25 +182,24 @@ def run_benchmark(args: argparse.Namespace) -> int:
     from robosubtask_env.demonstrator import load_variation_profile
 
     load_variation_profile(args.variation)  # an unknown profile or a bad file fails here too
-    jobs = [
-        (
-            t,
-            args.seed + i,
-            checkpoint,
-            args.perception,
-            not args.no_retry,
-            args.variation,
-            args.scene_variation,
+    jobs = episode_jobs(args, checkpoint, tasks)
+    episode, summary, table_of, key = run_episode, summarise, format_table, "tasks"
+    if args.chain is not None:
+        from robosubtask_cli import chain_benchmark as cb
+
+        jobs = cb.chain_jobs(args, checkpoint)
+        episode, summary, table_of, key = (
+            cb.chain_benchmark_episode,
+            cb.summarise_chains,
+            cb.format_chain_table,
+            "chains",
         )
-        for t in tasks
-        for i in range(args.episodes)
-    ]
     rows: list[dict[str, Any] | None] = [None] * len(jobs)
     t0 = time.perf_counter()
     config = {
         "episodes": args.episodes,
         "seed": args.seed,
-        "tasks": tasks,
+        key: tasks if args.chain is None else args.chain,
         "workers": args.workers,
         "backend": args.backend,
         "checkpoint": checkpoint,
@@ -221,7 +213,7 @@ def run_benchmark(args: argparse.Namespace) -> int:
     def save(complete: bool) -> None:  # rewritten as episodes finish: a long run can be watched or cut short
         done = [r for r in rows if r is not None]
         body = {
-            "tasks": summarise(done) if done else {},
+            key: summary(done) if done else {},
             "config": config,
             "complete": complete,
             "episodes": done,
@@ -230,14 +222,14 @@ def run_benchmark(args: argparse.Namespace) -> int:
 
     with progress_bar(len(jobs), "episodes", args.quiet, unit=" episodes") as bar:
         for done, (i, row) in enumerate(
-            run_jobs(run_episode, jobs, workers=args.workers, backend=args.backend), 1
+            run_jobs(episode, jobs, workers=args.workers, backend=args.backend), 1
         ):
             rows[i] = row
             bar.update(1)
             if args.json is not None and done < len(jobs):
                 save(False)
-    table = summarise([r for r in rows if r is not None])
-    print(format_table(table))
+    table = summary([r for r in rows if r is not None])
+    print(table_of(table))
     config["wall_s"] = round(time.perf_counter() - t0, 1)
     if args.json is not None:
         save(True)

@@ -15,10 +15,12 @@ def plot_segmentation(
     classes: Sequence[str],
     title: str = "",
     first_row: str = "ground truth",
+    boundaries: Mapping[str, Sequence[int]] | None = None,
 ) -> Path:
     """Write a PNG with one colour bar per row (ground truth first) and a legend of ``classes``.
 
     ``first_row`` names the first bar (e.g. "demonstrated", or "prediction" when there is no truth).
+    ``boundaries``: per row name, frames drawn as black vertical lines on that bar (a chain's task boundaries).
 
     Raises:
         ValueError: if a prediction's length differs from the ground truth's.
@@ -48,6 +50,8 @@ def plot_segmentation(
             vmax=len(classes) - 0.5,
             interpolation="nearest",
         )
+        for frame in (boundaries or {}).get(name, ()):
+            ax.axvline(frame - 0.5, color="black", linewidth=2)
         ax.set_yticks([0], [name])
         ax.set_xticks([])
     axes[-1, 0].set_xticks(np.linspace(0, len(ground_truth) - 1, 6).round())
