@@ -157,7 +157,10 @@ def run_video_episode(
 
     chain_truth = chain_dataset_truth(video) if task is None else None
     if task is None and (chain_truth is not None or not _single_task_dataset_video(video)):
-        report, runner = _episode(pipeline, None, seed, workdir, video, record, chain_truth, "video", True)
+        fallback = chain_truth is None  # a chain file says it is a chain video
+        report, runner = _episode(
+            pipeline, None, seed, workdir, video, record, chain_truth, "video", fallback
+        )
         if not runner.single_task:
             return report
     return pipeline.run(task, seed, workdir, video=video, record=record, truth=dataset_truth(video))
@@ -266,11 +269,14 @@ class _ChainRun:
 
         report, p = self.report, self.p
         feats = p.timed(report, "features", lambda: p.features(video, report, given))
-        seg = p.timed(
-            report,
-            "segmentation",
-            lambda: p.segmenter.segment_chain(feats, p.median_window, str(video), max_tasks=MAX_TASKS),
-        )
+
+        def segment() -> Any:
+            try:
+                return p.segmenter.segment_chain(feats, p.median_window, str(video), max_tasks=MAX_TASKS)
+            except ValueError as exc:  # e.g. too short for one task at its minimum durations
+                raise StageFailure("segmentation", f"no chain can be read: {exc}") from exc
+
+        seg = p.timed(report, "segmentation", segment)
         report.labels = list(seg.frame_labels)
         report.decoding = "chain_grammar"
         report.agreement = round(float(seg.agreement), 4)

@@ -135,3 +135,67 @@ def test_run_chain_oracle_executes_the_demonstrated_chain(tmp_path, capsys):
     for name in ("demo.mp4", "execution.mp4", "segmentation.png", "side_by_side.mp4"):
         assert (out / "chain" / name).stat().st_size > 1000, name
     assert "1/1 episodes succeeded" in capsys.readouterr().out
+
+
+def test_a_chain_video_round_trips_through_run_video(tmp_path, capsys):
+    """A chain dataset video (its chain file gives the truth) is read as a chain and executed in the chain env."""
+    video = chain_dataset_video(tmp_path / "data", "pick_place(syrup, pink_coaster)", seed=3)
+    out = tmp_path / "run"
+    code = main(["run", "--video", str(video), "--out", str(out), "--quiet"])
+    report = json.loads((out / "chain" / "report.json").read_text())
+    assert code == (0 if report["success"] else 1)
+    assert CHAIN_KEYS <= set(report) and CHAIN_TIMINGS <= set(report["timings"])
+    assert report["reading"] == "video" and report["video"] == str(video)
+    assert report["demonstrated_chain"] == [
+        {"task": "pick_place", "object": "syrup", "target": "pink_coaster"}
+    ]
+    assert report["chain"] == report["demonstrated_chain"], report["failure"]
+    assert report["chain_margin"] is not None and isinstance(report["low_confidence"], bool)
+    (task,) = report["grounding"]["tasks"]
+    for arg in ("object", "target"):
+        evidence = task["evidence"][arg]
+        assert 0 <= evidence["frame"] < len(report["labels"]) and len(evidence["xy"]) == 2
+    assert report["task_spans"][0][0] == 0 and report["task_spans"][-1][1] == len(report["labels"])
+    assert report["success"] and report["imitated"] and report["task_verdicts"][0]["done"], report["failure"]
+    assert (out / "chain" / "segmentation.png").stat().st_size > 1000
+    assert "pick_place(syrup, pink_coaster)" in capsys.readouterr().out
+
+
+def test_a_chain_scene_video_without_motion_is_refused(tmp_path, capsys):
+    from robosubtask_env.demonstrator import record_chain_demonstration
+    from robosubtask_env.demonstrator.video_writer import write_video
+
+    first = np.asarray(record_chain_demonstration(1, 5).frames[0])
+    video = tmp_path / "still.mp4"
+    write_video(video, np.repeat(first[None], 450, axis=0))
+    out = tmp_path / "out"
+    assert main(["run", "--video", str(video), "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "shows no demonstration" in err and "nothing moves" in err
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_benchmark_chain_on_one_episode_writes_its_metrics(tmp_path, capsys):
+    path = tmp_path / "chain.json"
+    argv = ["benchmark", "--chain", "1", "--episodes", "1", "--seed", "2", "--quiet", "--json", str(path)]
+    code = main(argv)
+    body = json.loads(path.read_text())
+    row = body["chains"]["1"]
+    keys = {
+        "episodes",
+        "video_success",
+        "sequence_accuracy",
+        "object_grounding_accuracy",
+        "target_grounding_accuracy",
+        "failures",
+        "seconds_mean",
+        "cpu_seconds_mean",
+    }
+    assert keys <= set(row) and row["episodes"] == 1 and body["complete"]
+    (episode,) = body["episodes"]
+    assert code == 0 and episode["cpu_seconds"] > 0
+    assert row["video_success"] == float(episode["video_success"])
+    assert episode["demonstrated"] and episode["sequence_correct"] == (
+        [t["task"] for t in episode["read"] or []] == [t["task"] for t in episode["demonstrated"]]
+    )
+    assert "chain" in capsys.readouterr().out
