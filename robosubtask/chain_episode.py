@@ -144,9 +144,11 @@ def run_video_episode(
     pipeline: Pipeline, video: Path, seed: int, workdir: Path, record: bool = False, task: str | None = None
 ) -> EpisodeReport:
     """``run --video``'s decision rule: with ``task`` given, the single-task path (:meth:`Pipeline.run`);
-    otherwise the video is read as a chain, and a decoded chain of one task whose grounding does not settle
-    chain-scene instances (a single-task scene: one object of its kind, the fixed place disc) runs the
-    single-task path instead, exactly as before; any other chain runs in the chain env. A chain dataset
+    otherwise the video is read as a chain, and a decoded chain of one task whose first frame does not show
+    the chain scene (:func:`robosubtask.scene_check.shows_chain_scene`: its instances' colours, so the grounding
+    could name no chain-scene instance) runs the single-task path instead, exactly as before; any other chain
+    runs in the chain env. A single-task dataset video (frame labels, no chain file) takes the single-task
+    path directly. A chain dataset
     video's chain file (:func:`chain_dataset_truth`) gives the truth; a single-task dataset video's labels
     (:func:`~robosubtask.pipeline.dataset_truth`) give it on the single-task path.
 
@@ -299,22 +301,20 @@ class _ChainRun:
         return list(seg.sequence), grounding.chain_data()
 
     def _ground(self, video: Path, tasks: list[str], seg: Any) -> Any:
-        from skills.grounding import ground_chain
+        from robosubtask.scene_check import shows_chain_scene
+        from skills.grounding import VideoFrames, ground_chain
 
         report = self.report
-        one_task = self.fallback and len(tasks) == 1
+        frames = VideoFrames(video)
+        if self.fallback and len(tasks) == 1 and not shows_chain_scene(frames[0]):
+            self.single_task = True  # one task in another scene than the chain scene: today's path
+            raise StageFailure("grounding", "a single task outside the chain scene: the single-task path")
         try:
-            grounding = ground_chain(_frame_source(video), tasks, seg.spans, seg.frame_labels)
+            grounding = ground_chain(frames, tasks, seg.spans, seg.frame_labels)
         except ValueError as exc:
-            if not one_task:
-                raise StageFailure("grounding", f"the video's instances could not be read: {exc}") from exc
-            self.single_task = True  # no chain scene to read at all
-            raise StageFailure("grounding", f"read as a single-task video: {exc}") from exc
+            raise StageFailure("grounding", f"the video's instances could not be read: {exc}") from exc
         report.grounding = _plain(grounding.to_dict())
         report.chain = [{"task": t.task, **dict(t.args)} for t in grounding.tasks]
-        if not grounding.settled and one_task:
-            self.single_task = True
-            raise StageFailure("grounding", "read as a single-task video: no chain-scene instance settled")
         if not grounding.settled:
             why = [
                 f"task {i} ({t.task}): {arg} not settled: {reason}"
@@ -349,13 +349,6 @@ def _execution_reason(report: ChainEpisodeReport, reason: str) -> str:
     ]
     found = "; ".join(x for x in parts if x)
     return f"{reason} ({found})" if found else reason
-
-
-def _frame_source(video: Path) -> Any:
-    """The demonstration's frames by index, as the grounding reads them."""
-    from skills.grounding import VideoFrames
-
-    return VideoFrames(video)
 
 
 def _rounded(value: Any) -> float | None:

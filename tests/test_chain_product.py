@@ -162,10 +162,12 @@ def test_a_chain_video_round_trips_through_run_video(tmp_path, capsys):
 
 
 def test_a_chain_scene_video_without_motion_is_refused(tmp_path, capsys):
+    from robosubtask.scene_check import shows_chain_scene
     from robosubtask_env.demonstrator import record_chain_demonstration
     from robosubtask_env.demonstrator.video_writer import write_video
 
     first = np.asarray(record_chain_demonstration(1, 5).frames[0])
+    assert shows_chain_scene(first)
     video = tmp_path / "still.mp4"
     write_video(video, np.repeat(first[None], 450, axis=0))
     out = tmp_path / "out"
@@ -199,3 +201,23 @@ def test_benchmark_chain_on_one_episode_writes_its_metrics(tmp_path, capsys):
         [t["task"] for t in episode["read"] or []] == [t["task"] for t in episode["demonstrated"]]
     )
     assert "chain" in capsys.readouterr().out
+
+
+def test_a_single_task_video_keeps_the_single_task_path(tmp_path, capsys):
+    """Without --task a single-task video decodes as a chain of one task outside the chain scene: run reads it
+    as before (the single-task report, in OUT/<task>/)."""
+    from robosubtask.pipeline import demo_seed
+    from robosubtask.scene_check import shows_chain_scene
+    from robosubtask_env.demonstrator import record_demonstration, write_video
+    from robosubtask_env.demonstrator.demonstrate import FPS
+
+    demo = record_demonstration("pick_give", demo_seed(0, "pick_give"))
+    assert not shows_chain_scene(np.asarray(demo.frames[0]))
+    video = tmp_path / "give.mp4"
+    write_video(video, demo.frames, FPS)
+    out = tmp_path / "run"
+    code = main(["run", "--video", str(video), "--out", str(out), "--quiet", "--perception", "ground_truth"])
+    report = json.loads((out / "pick_give" / "report.json").read_text())
+    assert code == 0 and report["success"] and report["plan"]["task"] == "pick_give"
+    assert "chain" not in report and report["decoding"] == "grammar"
+    assert not (out / "chain").exists()
