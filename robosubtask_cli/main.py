@@ -35,6 +35,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "robosubtask_cli.collect_commands",
     "robosubtask_cli.video_bench_commands",
     "robosubtask_cli.grounding_bench",
+    "robosubtask_cli.chain_decode_bench",
 )
 
 
