@@ -150,6 +150,8 @@ def summary_row(report: Any) -> str:
             f"{c['task']}({', '.join(str(v) for k, v in c.items() if k != 'task')})" for c in report.chain
         )
     note = f"[{report.failure['stage']}] {report.failure['reason']}" if report.failure else plan
+    if getattr(report, "low_confidence", False):
+        note += " (low-confidence chain parse)"
     imitated = "-" if report.imitated is None else str(report.imitated)
     return (
         f"{report.task or '-':<11} {str(report.success):>7} {imitated:>8} "
