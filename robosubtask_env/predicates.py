@@ -28,11 +28,16 @@ def in_contact(data: mujoco.MjData, geoms_a: np.ndarray, geoms_b: np.ndarray) ->
     n = data.ncon
     if n == 0:
         return False
-    g1 = data.contact.geom1[:n]
-    g2 = data.contact.geom2[:n]
-    active = data.contact.exclude[:n] == 0
-    hit = (np.isin(g1, geoms_a) & np.isin(g2, geoms_b)) | (np.isin(g2, geoms_a) & np.isin(g1, geoms_b))
-    return bool(np.any(hit & active))
+    contact = data.contact  # a new view at every attribute access: read it once
+    g1, g2 = contact.geom1[:n], contact.geom2[:n]
+    a, b = np.asarray(geoms_a).ravel(), np.asarray(geoms_b).ravel()
+    hit = (_member(g1, a) & _member(g2, b)) | (_member(g2, a) & _member(g1, b))
+    return bool((hit & (contact.exclude[:n] == 0)).any())
+
+
+def _member(ids: np.ndarray, geoms: np.ndarray) -> np.ndarray:
+    """``np.isin(ids, geoms)`` for a few geoms against tens of contacts, without np.isin's setup cost."""
+    return ids == geoms[0] if geoms.size == 1 else (ids[:, None] == geoms).any(1)
 
 
 def is_upright(data: mujoco.MjData, body_id: int, tolerance: float = UPRIGHT_TOLERANCE_RAD) -> bool:
