@@ -148,6 +148,8 @@ class Pipeline:
         on_stage: called with ``(task, stage)`` when a stage starts (progress display).
         video_options: ``max_seconds`` / ``allow_partial`` for reading a given video (:func:`video_limits`;
             segmenter.extract.video.load_video's defaults otherwise).
+        chain_segmenter: the segmenter that reads chain videos (:mod:`robosubtask.chain_episode`); default
+            ``segmenter`` (the CLI gives the shipped chain checkpoint, segmenter.shipped.CHAIN_CHECKPOINT).
     """
 
     def __init__(
@@ -161,11 +163,13 @@ class Pipeline:
         demo_variation: str = "default",
         scene_variation: bool = False,
         video_options: dict[str, Any] | None = None,
+        chain_segmenter: Any = None,
     ) -> None:
         from robosubtask_env.demonstrator import load_variation_profile
         from skills.library import default_library
 
         self.segmenter = segmenter
+        self.chain_segmenter = segmenter if chain_segmenter is None else chain_segmenter
         self.library = library or default_library()
         self.perception = perception
         self.retry = retry

@@ -23,7 +23,11 @@ from typing import Any
 import numpy as np
 
 from robosubtask_cli.bench_workers import bench_pipeline, episode_jobs, worker_tools
-from robosubtask_cli.pipeline_options import add_variation_options
+from robosubtask_cli.pipeline_options import (
+    add_chain_checkpoint_argument,
+    add_variation_options,
+    chain_checkpoint_of,
+)
 from robosubtask_cli.progress import add_quiet_option
 from robosubtask_io import check_parent_folder, write_json
 
@@ -52,6 +56,7 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the first episode")
     p.add_argument("--checkpoint", default=None, help="segmenter checkpoint (default: the shipped one)")
+    add_chain_checkpoint_argument(p)
     p.add_argument("--perception", choices=("camera", "oracle", "ground_truth"), default="camera")
     p.add_argument("--no-retry", action="store_true", help="no re-perception and retry of a failed step")
     add_variation_options(p)
@@ -187,6 +192,8 @@ def run_benchmark(args: argparse.Namespace) -> int:
     if args.chain is not None:
         from robosubtask_cli import chain_benchmark as cb
 
+        checkpoint = chain_checkpoint_of(args)
+        load_checkpoint(checkpoint)
         jobs = cb.chain_jobs(args, checkpoint)
         episode, summary, table_of, key = (
             cb.chain_benchmark_episode,

@@ -52,3 +52,20 @@ def video_limits(args: Any) -> dict[str, Any]:
             raise ValueError(f"--max-minutes must be > 0, got {minutes}")
         out["max_seconds"] = 60.0 * minutes
     return out
+
+
+def add_chain_checkpoint_argument(parser: Any) -> None:
+    """``--chain-checkpoint``: the segmenter that reads chain videos (:func:`chain_checkpoint_of`)."""
+    parser.add_argument(
+        "--chain-checkpoint",
+        default=None,
+        help="segmenter checkpoint that reads chain videos (default: --checkpoint if given, else the shipped "
+        "chain checkpoint)",
+    )
+
+
+def chain_checkpoint_of(args: Any) -> str:
+    """The chain reader's checkpoint: ``--chain-checkpoint``, else ``--checkpoint``, else the shipped one."""
+    from segmenter.shipped import chain_checkpoint
+
+    return str(args.chain_checkpoint or args.checkpoint or chain_checkpoint())

@@ -20,7 +20,13 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from robosubtask_cli.pipeline_options import add_variation_options, add_video_options, video_limits
+from robosubtask_cli.pipeline_options import (
+    add_chain_checkpoint_argument,
+    add_variation_options,
+    add_video_options,
+    chain_checkpoint_of,
+    video_limits,
+)
 from robosubtask_io import partial_name, write_json
 
 TASK_CHOICES = ("pick_place", "pick_pour", "pick_give", "cleaning", "all")
@@ -55,6 +61,7 @@ def register(subparsers: Any) -> None:
         help="chains: read from the video (default) or ORACLE: the demonstration's own chain (execution alone)",
     )
     p.add_argument("--checkpoint", default=None, help="segmenter checkpoint (default: the shipped one)")
+    add_chain_checkpoint_argument(p)
     p.add_argument("--perception", choices=("camera", "oracle", "ground_truth"), default="camera")
     p.add_argument("--out", type=Path, default=Path("out/run"), help="output folder")
     p.add_argument("--no-retry", action="store_true", help="no re-perception and retry of a failed step")
@@ -180,8 +187,10 @@ def run_run(args: argparse.Namespace) -> int:
                 f"--reading oracle needs a chain dataset video (its chains/<id>.json): {args.video}"
             )
     segmenter = Segmenter.from_checkpoint(args.checkpoint)
+    chains = args.chain is not None or (args.video is not None and args.task == "all")
     pipeline = Pipeline(
         segmenter,
+        chain_segmenter=Segmenter.from_checkpoint(chain_checkpoint_of(args)) if chains else None,
         perception=args.perception,
         retry=not args.no_retry,
         on_stage=stage_printer(args.quiet),

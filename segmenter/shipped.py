@@ -11,10 +11,22 @@ from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["DEFAULT_CHECKPOINT", "DEFAULT_ENCODER", "default_checkpoint", "default_encoder"]
+__all__ = [
+    "CHAIN_CHECKPOINT",
+    "DEFAULT_CHECKPOINT",
+    "DEFAULT_ENCODER",
+    "chain_checkpoint",
+    "default_checkpoint",
+    "default_encoder",
+]
 
 #: Where the shipped checkpoint lives (package data of ``segmenter``).
 DEFAULT_CHECKPOINT = Path(__file__).resolve().parent / "weights" / "default.pt"
+#: The checkpoint that reads chain videos: the recipe with chain demonstrations beside the single tasks
+#: (``make-checkpoint --per-task 20 --chains-per-length 4 --train-seed 1``, docs/benchmarks.md "training on
+#: chains"). It reads chains far better than the single-task one (11/12 against 5/12 chains) but one held-out
+#: single-task split one plan worse (15/16 against 16/16), so single-task videos keep DEFAULT_CHECKPOINT.
+CHAIN_CHECKPOINT = Path(__file__).resolve().parent / "weights" / "chain.pt"
 #: The frame encoder of the ``cnn`` extractor (package data too; ``robosubtask train-encoder`` made it).
 DEFAULT_ENCODER = Path(__file__).resolve().parent / "weights" / "encoder.pt"
 
@@ -31,6 +43,20 @@ def default_checkpoint() -> Path:
             "rebuild it with `robosubtask make-checkpoint --out segmenter/weights/default.pt`"
         )
     return DEFAULT_CHECKPOINT
+
+
+def chain_checkpoint() -> Path:
+    """Path of the shipped chain checkpoint (:data:`CHAIN_CHECKPOINT`).
+
+    Raises:
+        FileNotFoundError: if the installed package lacks it.
+    """
+    if not CHAIN_CHECKPOINT.is_file():
+        raise FileNotFoundError(
+            f"the shipped chain segmenter checkpoint is missing ({CHAIN_CHECKPOINT}); pass --chain-checkpoint, "
+            "or rebuild it with `robosubtask make-checkpoint --chains-per-length 4 --out segmenter/weights/chain.pt`"
+        )
+    return CHAIN_CHECKPOINT
 
 
 def default_encoder() -> Path:
