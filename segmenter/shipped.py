@@ -31,18 +31,24 @@ CHAIN_CHECKPOINT = Path(__file__).resolve().parent / "weights" / "chain.pt"
 DEFAULT_ENCODER = Path(__file__).resolve().parent / "weights" / "encoder.pt"
 
 
+def _packaged(path: Path, what: str, remedy: str) -> Path:
+    """``path`` if the installed package has it, else FileNotFoundError naming ``what`` and the ``remedy``."""
+    if not path.is_file():
+        raise FileNotFoundError(f"the shipped {what} is missing ({path}); {remedy}")
+    return path
+
+
 def default_checkpoint() -> Path:
     """Path of the shipped checkpoint.
 
     Raises:
         FileNotFoundError: if the installed package lacks it (a source tree without ``segmenter/weights``).
     """
-    if not DEFAULT_CHECKPOINT.is_file():
-        raise FileNotFoundError(
-            f"the shipped segmenter checkpoint is missing ({DEFAULT_CHECKPOINT}); pass --checkpoint, or "
-            "rebuild it with `robosubtask make-checkpoint --out segmenter/weights/default.pt`"
-        )
-    return DEFAULT_CHECKPOINT
+    return _packaged(
+        DEFAULT_CHECKPOINT,
+        "segmenter checkpoint",
+        "pass --checkpoint, or rebuild it with `robosubtask make-checkpoint --out segmenter/weights/default.pt`",
+    )
 
 
 def chain_checkpoint() -> Path:
@@ -51,12 +57,12 @@ def chain_checkpoint() -> Path:
     Raises:
         FileNotFoundError: if the installed package lacks it.
     """
-    if not CHAIN_CHECKPOINT.is_file():
-        raise FileNotFoundError(
-            f"the shipped chain segmenter checkpoint is missing ({CHAIN_CHECKPOINT}); pass --chain-checkpoint, "
-            "or rebuild it with `robosubtask make-checkpoint --chains-per-length 4 --out segmenter/weights/chain.pt`"
-        )
-    return CHAIN_CHECKPOINT
+    return _packaged(
+        CHAIN_CHECKPOINT,
+        "chain segmenter checkpoint",
+        "pass --chain-checkpoint, or rebuild it with "
+        "`robosubtask make-checkpoint --chains-per-length 4 --out segmenter/weights/chain.pt`",
+    )
 
 
 def default_encoder() -> Path:
@@ -65,9 +71,8 @@ def default_encoder() -> Path:
     Raises:
         FileNotFoundError: if the installed package lacks it.
     """
-    if not DEFAULT_ENCODER.is_file():
-        raise FileNotFoundError(
-            f"the shipped frame encoder is missing ({DEFAULT_ENCODER}); pass weights=, or train one with "
-            "`robosubtask train-encoder --data DATA --out segmenter/weights/encoder.pt`"
-        )
-    return DEFAULT_ENCODER
+    return _packaged(
+        DEFAULT_ENCODER,
+        "frame encoder",
+        "pass weights=, or train one with `robosubtask train-encoder --data DATA --out segmenter/weights/encoder.pt`",
+    )
