@@ -20,7 +20,7 @@ from robosubtask_env import gen3
 from robosubtask_env.actions import ACTION_MODES, action_space, decode, validate_and_clip
 from robosubtask_env.cameras import CameraRig
 from robosubtask_env.dirt import DirtTracker
-from robosubtask_env.human import HumanReceiver
+from robosubtask_env.human import WITHDRAW_DIRECTION, HumanReceiver
 from robosubtask_env.ik import ArmIK
 from robosubtask_env.observations import OBS_MODES, build_observation, observation_space
 from robosubtask_env.physics import PhysicsHealth, check_health
@@ -187,7 +187,7 @@ class RoboSubtaskEnv(gym.Env):
     def _make_receiver(self) -> HumanReceiver | None:
         if self.spec_task.hand_region is None:
             return None
-        direction = np.array([0.0, -1.0, 0.3])
+        direction = np.array(WITHDRAW_DIRECTION)
         welds = self.index.hand_welds
         return HumanReceiver(
             hand_mocap=self.index.hand_mocap,

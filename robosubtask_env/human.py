@@ -20,6 +20,12 @@ TAKE_RADIUS = 0.08
 #: How far (m) and how fast (m per control step) the hand draws the object back after taking it.
 WITHDRAW_DISTANCE = 0.12
 WITHDRAW_STEP = 0.006
+#: ... and which way: away from the robot (-y) and a little up (normalised where it is used).
+WITHDRAW_DIRECTION = (0.0, -1.0, 0.3)
+#: Where the palm takes an object, in the hand body's frame (the hand region places the body's origin) ...
+GRASP_SITE_OFFSET = (0.0, -0.05, 0.03)
+#: ... and the hand's orientation in a layout (w, x, y, z): turned half about z, palm towards the workspace (+y).
+PALM_QUAT = (0.0, 0.0, 0.0, 1.0)
 
 
 def add_human_hand(world: mujoco.MjsBody, name: str = "human_hand") -> mujoco.MjsBody:
@@ -49,7 +55,7 @@ def add_human_hand(world: mujoco.MjsBody, name: str = "human_hand") -> mujoco.Mj
         size=[0.009, 0, 0],
         **visual,
     )
-    hand.add_site(name=f"{name}_grasp", pos=[0, -0.05, 0.03], size=[0.01, 0, 0], group=4)
+    hand.add_site(name=f"{name}_grasp", pos=list(GRASP_SITE_OFFSET), size=[0.01, 0, 0], group=4)
     return hand
 
 

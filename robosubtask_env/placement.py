@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 
 from robosubtask_env.catalog import get_kind
+from robosubtask_env.human import PALM_QUAT
 from robosubtask_env.scene import PARTICLE_RADIUS, SceneIndex
 from robosubtask_env.task import Layout
 from robosubtask_env.tasks.cleaning import DIRT_PATCH_HALF
@@ -97,7 +98,7 @@ def apply_layout(
         data.userdata[patch.start : patch.start + patch.count] = 0.0
     if layout.hand is not None:
         data.mocap_pos[index.hand_mocap] = layout.hand
-        data.mocap_quat[index.hand_mocap] = [0.0, 0.0, 0.0, 1.0]  # palm turned towards the workspace (+y)
+        data.mocap_quat[index.hand_mocap] = PALM_QUAT
     mujoco.mj_forward(model, data)
 
 

@@ -112,8 +112,8 @@ def test_a_free_layout_patch_between_survey_views_is_found_whole() -> None:
 
 
 def test_a_free_layout_patch_far_from_the_single_tasks_views_is_found() -> None:
-    # Seed 1 (length 3): dirt_left lies at y 0.35-0.46, beyond every view of PATCH_SURVEY (none found).
-    env, goals, ctx = _camera_context(1, 3)
+    # Seed 35 (length 3): dirt_left lies at x 0.26, y 0.46, beyond every view of PATCH_SURVEY (none found).
+    env, goals, ctx = _camera_context(35, 3)
     try:
         ctx.memory.group_survey = PATCH_SURVEY
         with pytest.raises(SkillFailure, match="no dirt_left detected"):

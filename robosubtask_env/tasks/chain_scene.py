@@ -18,7 +18,8 @@ Instances (stable names; ``objects`` of the observation and ``info`` use them):
 
 Everything else is placed anywhere on the table (random position and yaw) where it does not overlap, lies in
 the arm's reach band and passes :func:`chain_reach_check`: the Gen3 reaches its grasp and approach poses (the
-Pinocchio IK of :mod:`robosubtask_env.reachability`), and standing objects keep clear of the hand-over zone.
+Pinocchio IK of :mod:`robosubtask_env.reachability`), standing objects keep clear of the hand-over zone, and
+coasters and patches keep clear of where the hand holds a taken object after drawing it back.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ import numpy as np
 
 from robosubtask_env.catalog import get_kind
 from robosubtask_env.chain import ChainError, chain_bindings, parse_chain, random_chain
+from robosubtask_env.human import GRASP_SITE_OFFSET, PALM_QUAT, WITHDRAW_DIRECTION, WITHDRAW_DISTANCE
 from robosubtask_env.scene import PLACE_RGBA, SceneIndex
 from robosubtask_env.task import Region, TaskSpec
 from robosubtask_env.tasks.chain_judge import ChainJudge
@@ -64,6 +66,11 @@ POUR_ABOVE_RIM = 0.08
 #: Standing objects keep this gap (m) from the hand-over zone's footprint, so nothing stands under a hand-over
 #: (flat coasters and dirt patches may lie there: a carried object passes well above them).
 HAND_CLEARANCE = 0.05
+#: Flat markers (coasters, patches) keep this gap (m) beyond their own footprint from where a taken object hangs
+#: once the hand has drawn it back (:func:`withdrawn_zone`, grown by the widest givable object): a later task
+#: puts something down on the coaster or wipes the patch, and the arm and what it carries must pass beside it
+#: (under it, the transport stopped 8-120 mm short in trials).
+WITHDRAWN_CLEARANCE = 0.06
 
 OBJECTS = {
     "yellow_bowl": "bowl",
@@ -125,13 +132,32 @@ def reach_goals(spec: TaskSpec, role: str, pose: tuple[float, float, float]) -> 
     ]
 
 
+def withdrawn_zone(spec: TaskSpec) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The (x, y) ranges in which the palm's grasp point holds a taken object after the hand has drawn it back:
+    the hand region moved by the grasp site's offset (the palm turned as a layout turns it) and :data:`~robosubtask_env.human.WITHDRAW_DISTANCE`
+    along the withdrawal direction."""
+    assert spec.hand_region is not None
+    direction = np.asarray(WITHDRAW_DIRECTION) / np.linalg.norm(WITHDRAW_DIRECTION)
+    grasp = np.empty(3)
+    mujoco.mju_rotVecQuat(grasp, np.asarray(GRASP_SITE_OFFSET), np.asarray(PALM_QUAT))
+    shift = grasp[:2] + WITHDRAW_DISTANCE * direction[:2]
+    (x0, x1), (y0, y1), _ = spec.hand_region
+    return (x0 + shift[0], x1 + shift[0]), (y0 + shift[1], y1 + shift[1])
+
+
+def _gap_to(zone: tuple[tuple[float, float], tuple[float, float]], x: float, y: float) -> float:
+    (x0, x1), (y0, y1) = zone
+    return float(np.hypot(max(x0 - x, 0.0, x - x1), max(y0 - y, 0.0, y - y1)))
+
+
 def _clear_of_hand(spec: TaskSpec, role: str, x: float, y: float) -> bool:
+    """A standing object clear of the hand-over zone; a flat marker clear of the withdrawn hand's object."""
     assert spec.hand_region is not None
     if role in spec.markers:
-        return True
+        widest = max(get_kind(spec.objects[g]).footprint_radius for g in spec.givable)
+        return _gap_to(withdrawn_zone(spec), x, y) >= spec.footprint(role) + widest + WITHDRAWN_CLEARANCE
     (x0, x1), (y0, y1), _ = spec.hand_region
-    gap = np.hypot(max(x0 - x, 0.0, x - x1), max(y0 - y, 0.0, y - y1))
-    return bool(gap >= spec.footprint(role) + HAND_CLEARANCE)
+    return _gap_to(((x0, x1), (y0, y1)), x, y) >= spec.footprint(role) + HAND_CLEARANCE
 
 
 def chain_reach_check(spec: TaskSpec, role: str, pose: tuple[float, float, float]) -> bool:

@@ -52,6 +52,13 @@ __all__ = [
 ]
 #: Fraction of the full tilt by which the mouth has arrived over the cup (before the liquid can flow).
 MOUTH_LEAD = 0.5
+#: In a free layout the pinch stays this high (m) above the container's rim, plus this much (m) times the
+#: sine of the tilt: as the bottle tilts, the gripper's closing axis turns from horizontal towards vertical and
+#: its lower finger and base swing down under the pinch by up to the bottle's radius and a finger. With the
+#: mouth at its end point by half the tilt the pinch is below the rim there, and the gripper pushed the cup
+#: 2-3 cm in every chain pour (the single tasks keep their path).
+RIM_GAP = 0.01
+FINGER_SWING = 0.06
 
 
 def pour_demo(angle: float = 1.65, duration: float = 1.0, dt: float = 2e-3) -> tuple[NDArray, NDArray]:
@@ -112,6 +119,7 @@ class Pour(Skill):
         mouth0 = mouth_point(cup, cup_height, start_offset(ctx, binding.object, cup.role), pour.yaw)
         mouth1 = mouth_point(cup, cup_height, POUR_END_OFFSET, pour.yaw)
         positions, targets = np.empty((len(quats), 3)), np.empty((len(quats), 4))
+        rim = cup.position[2] + cup_height
         for i, q in enumerate(quats):
             rel = quat_to_rotvec(quat_multiply(q, quat_conjugate(q0)))
             frac = float(minimum_jerk(rel[0] / (MOUTH_LEAD * self.params["angle"])))
@@ -120,6 +128,9 @@ class Pour(Skill):
             targets[i] = quat_multiply(turn, q0)
             up = _rotate(turn, np.array([0.0, 0.0, 1.0]))
             positions[i] = mouth0 + frac * (mouth1 - mouth0) - pour.mouth_offset * up
+            if ctx.memory.free_layout:
+                swing = FINGER_SWING * np.sin(min(abs(float(rel[0])), np.pi / 2))
+                positions[i, 2] = max(positions[i, 2], rim + RIM_GAP + swing)
         follow(ctx, positions[1:], targets[1:], gripper=1.0)
         converge(ctx, start_pos, q0, tolerance=0.005, max_steps=20)
         require_held(ctx, binding.object)
