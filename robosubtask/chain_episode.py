@@ -274,7 +274,9 @@ class _ChainRun:
 
         def segment() -> Any:
             try:
-                return p.chain_segmenter.segment_chain(feats, p.median_window, str(video), max_tasks=MAX_TASKS)
+                return p.chain_segmenter.segment_chain(
+                    feats, p.median_window, str(video), max_tasks=MAX_TASKS
+                )
             except ValueError as exc:  # e.g. too short for one task at its minimum durations
                 raise StageFailure("segmentation", f"no chain can be read: {exc}") from exc
 
