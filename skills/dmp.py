@@ -34,7 +34,7 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from skills.dmp_core import DMPBase, as_trajectory
+from skills.dmp_core import DMPBase, DMPState, SubSteps, as_trajectory
 
 __all__ = ["CartesianDMP"]
 
@@ -84,3 +84,19 @@ class CartesianDMP(DMPBase):
 
     def _velocities(self, times: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.gradient(x, times, axis=0, edge_order=2)
+
+    def _substeps(self, state: DMPState, plan: SubSteps) -> DMPState:
+        """:meth:`DMPBase._substeps` on Python floats, one coordinate at a time: the same IEEE operations in the
+        same order as the array code (so the same bits), without numpy's per-call cost on 3-vectors."""
+        if self.goal_alpha is not None:  # the moving goal's filter: the generic loop
+            return super()._substeps(state, plan)
+        h, target = plan.h, plan.target
+        stiffness, damping, tau2 = self.stiffness, self.alpha * plan.tau, plan.tau**2
+        goal, error = target.tolist(), (target - state.start).tolist()
+        pos, vel, acc = state.x.tolist(), state.xd.tolist(), state.xdd.tolist()
+        for s, forcing in zip(plan.phases, plan.forcings):
+            for j, f in enumerate(forcing.tolist()):
+                acc[j] = (stiffness * (goal[j] - pos[j] - error[j] * s + f) - damping * vel[j]) / tau2
+                vel[j] = vel[j] + h * acc[j]
+                pos[j] = pos[j] + h * vel[j]
+        return DMPState(state.t, np.array(pos), np.array(vel), np.array(acc), state.s, state.start, target)

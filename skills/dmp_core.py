@@ -70,6 +70,18 @@ class DMPState:
     goal: NDArray[np.float64]
 
 
+@dataclass(frozen=True)
+class SubSteps:
+    """What one :meth:`DMPBase.step` integrates: the goal target, each sub-step's phase and forcing term, the
+    duration ``tau`` and the sub-step ``h``."""
+
+    target: NDArray[np.float64]
+    phases: list[float]
+    forcings: list[NDArray[np.float64]]
+    tau: float
+    h: float
+
+
 class DMPBase:
     """Transformation system, learning, integration and persistence; see :class:`skills.dmp.CartesianDMP`.
 
@@ -251,26 +263,34 @@ class DMPBase:
         n_sub = max(1, math.ceil(dt / self.integration_dt - 1e-9))
         h = dt / n_sub
         decay = math.exp(-self.alpha_s * h / tau)
-        x, xd, xdd, g, s = state.x, state.xd, state.xdd, state.goal, state.s
+        s = state.s
         # The phase of every sub-step is known in advance, so the basis is evaluated for all of them at once
-        # (the same numbers as one sub-step at a time, to the last bit); with a fixed goal so is g (-) start.
+        # (the same numbers as one sub-step at a time, to the last bit); so are the forcing terms.
         phases = np.empty(n_sub)
         for i in range(n_sub):
             phases[i] = s
             s *= decay
-        features = self.basis.features(phases)
-        weights = self._require_fitted()
-        start_error = self._error(target, state.start) if self.goal_alpha is None else None
-        for i in range(n_sub):
+        forcings = [row @ self._require_fitted() for row in self.basis.features(phases)]
+        end = self._substeps(state, SubSteps(target, phases.tolist(), forcings, tau, h))
+        return DMPState(state.t + dt, end.x, end.xd, end.xdd, s, state.start, end.goal)
+
+    def _substeps(self, state: DMPState, plan: SubSteps) -> DMPState:
+        """The semi-implicit Euler sub-steps of :meth:`step` from ``state``: the state after the last one (its
+        ``x``, ``xd``, ``xdd`` and ``goal``; time and phase are the caller's). A subclass may run the same
+        arithmetic faster."""
+        target, tau, h = plan.target, plan.tau, plan.h
+        x, xd, xdd, g, start = state.x, state.xd, state.xdd, state.goal, state.start
+        start_error = self._error(target, start) if self.goal_alpha is None else None
+        for s, forcing in zip(plan.phases, plan.forcings):
             if start_error is None:
                 g = self._advance(g, self._error(target, g), h * self.goal_alpha / tau)
-                error = self._error(g, state.start)
+                error = self._error(g, start)
             else:
                 g, error = target, start_error
-            xdd = self._acceleration(x, xd, float(phases[i]), error, features[i] @ weights, g, tau)
+            xdd = self._acceleration(x, xd, s, error, forcing, g, tau)
             xd = xd + h * xdd
             x = self._advance(x, xd, h)
-        return DMPState(state.t + dt, x, xd, xdd, s, state.start, g)
+        return DMPState(state.t, x, xd, xdd, state.s, start, g)
 
     def rollout(
         self,

@@ -25,7 +25,7 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from skills.dmp_core import DMPBase, as_trajectory
+from skills.dmp_core import DMPBase, DMPState, SubSteps, as_trajectory
 
 __all__ = ["OrientationDMP", "quat_conjugate", "quat_from_rotvec", "quat_multiply", "quat_to_rotvec"]
 
@@ -121,6 +121,31 @@ class OrientationDMP(DMPBase):
     def _advance(self, x: NDArray[np.float64], xd: NDArray[np.float64], h: float) -> NDArray[np.float64]:
         q = quat_multiply(quat_from_rotvec(h * xd), x)
         return q / np.linalg.norm(q)
+
+    def _substeps(self, state: DMPState, plan: SubSteps) -> DMPState:
+        """:meth:`DMPBase._substeps` with the ``mju_*`` calls of :meth:`_error` and :meth:`_advance` on reused
+        buffers and the tangent arithmetic on Python floats: the same operations in the same order (the same
+        bits) without the per-call array round trips."""
+        if self.goal_alpha is not None:  # the moving goal's filter: the generic loop
+            return super()._substeps(state, plan)
+        h, target = plan.h, _floats(plan.target)
+        stiffness, damping, tau2 = self.stiffness, self.alpha * plan.tau, plan.tau**2
+        error = self._error(target, state.start).tolist()
+        vel, acc = state.xd.tolist(), state.xdd.tolist()
+        x = _floats(state.x)
+        inverse, relative, rotvec, axis, turn, moved = (np.empty(n) for n in (4, 4, 3, 3, 4, 4))
+        for s, forcing in zip(plan.phases, plan.forcings):
+            mujoco.mju_negQuat(inverse, x)
+            mujoco.mju_mulQuat(relative, target, inverse)
+            _log(rotvec, relative)
+            for j, (e, f) in enumerate(zip(rotvec.tolist(), forcing.tolist())):
+                acc[j] = (stiffness * (e - error[j] * s + f) - damping * vel[j]) / tau2
+                vel[j] = vel[j] + h * acc[j]
+                axis[j] = h * vel[j]
+            mujoco.mju_axisAngle2Quat(turn, axis, mujoco.mju_normalize3(axis))
+            mujoco.mju_mulQuat(moved, turn, x)
+            x = moved / np.sqrt(moved.dot(moved))  # np.linalg.norm of a vector, without its checks
+        return DMPState(state.t, x, np.array(vel), np.array(acc), state.s, state.start, plan.target)
 
     def _velocities(self, times: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
         steps = np.diff(times)

@@ -63,7 +63,7 @@ def instrument() -> None:
         wrap(owner, "record_demonstration", "demonstration", stage=True)
     wrap(chain_demo, "record_chain_demonstration", "chain_demo", stage=True)
     wrap(demo_pkg, "write_video", "encode", stage=True)
-    wrap(pipeline.Pipeline, "_features", "features", stage=True)
+    wrap(pipeline.Pipeline, "features", stage=True)
     wrap(executor, "execute_plan", "execution", stage=True)
     for kind in ("rgb", "depth", "segmentation"):
         wrap(cameras.CameraRig, kind, f"render_{kind}")
@@ -80,9 +80,9 @@ def instrument() -> None:
 
 def from_video(task: str, seeds: list[int]) -> None:
     from robosubtask.pipeline import Pipeline
-    from robosubtask_cli.benchmark_commands import _tools
+    from robosubtask_cli.bench_workers import worker_tools
 
-    segmenter, library = _tools(None)
+    segmenter, library = worker_tools(None)
     wrap(type(segmenter), "segment", "segmentation", stage=True)
     pipe = Pipeline(segmenter, library, perception="camera", retry=True)
     for seed in seeds:

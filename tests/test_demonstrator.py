@@ -2,11 +2,19 @@
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 import pytest
 
 from robosubtask_env.demonstrator import HandPose, Segment, Trajectory, record_demonstration
-from robosubtask_env.demonstrator.hand import FINGERS, closed_curl
+from robosubtask_env.demonstrator.hand import (
+    FINGERS,
+    SEGMENT_CACHE_SIZE,
+    HandPoser,
+    HandStyle,
+    add_demo_hand,
+    closed_curl,
+)
 from robosubtask_env.demonstrator.trajectory import Event
 from robosubtask_env.demonstrator.variation import sample_variation
 from robosubtask_env.interpolation import minimum_jerk
@@ -70,6 +78,30 @@ def test_fingers_curl_further_around_thinner_objects():
         thin = closed_curl(0.012, 1.0, sign, l1, l2)
         thick = closed_curl(0.03, 1.0, sign, l1, l2)
         assert thin > thick, name
+
+
+def _finger_poses(poser: HandPoser, data: mujoco.MjData, grip: float, radius: float) -> np.ndarray:
+    quat = np.array([0.9, 0.1, -0.3, 0.2]) / np.linalg.norm([0.9, 0.1, -0.3, 0.2])
+    poser.set_fingers(data, np.array([0.5, -0.1, 0.2]), quat, grip, radius)
+    return np.hstack([data.mocap_pos, data.mocap_quat]).copy()
+
+
+def test_remembered_finger_poses_are_the_computed_ones():
+    """set_fingers remembers the finger segments per (closure, radius): a remembered pose is bit for bit a fresh
+    poser's, also after the memory was cleared (more closures than it holds), and the fingers do close."""
+    spec = mujoco.MjSpec()
+    style = HandStyle(scale=1.07)
+    add_demo_hand(spec.worldbody, style, np.zeros(3))
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    poser = HandPoser(model, style)
+    grips = [0.0, 1.0, *np.linspace(0.0, 1.0, SEGMENT_CACHE_SIZE + 7)]
+    first = [_finger_poses(poser, data, g, 0.0301) for g in grips]
+    again = [_finger_poses(poser, data, g, 0.0301) for g in grips]
+    fresh = [_finger_poses(HandPoser(model, style), mujoco.MjData(model), g, 0.0301) for g in grips]
+    assert all(np.array_equal(a, b) and np.array_equal(a, c) for a, b, c in zip(first, again, fresh))
+    assert not np.array_equal(first[0], first[1])
+    assert len(poser._segment_cache) <= SEGMENT_CACHE_SIZE
 
 
 def test_variation_is_seeded():

@@ -29,6 +29,8 @@ FINGER_RADIUS = 0.0085
 #: Distance from the grasp point to the palm's centre (hand units).
 PALM_OFFSET = 0.047
 OPEN_CURL = 0.12
+#: Finger poses remembered per (closure, radius); cleared when full (a closing ramp gives a new closure a frame).
+SEGMENT_CACHE_SIZE = 64
 
 
 @dataclass(frozen=True)
@@ -128,6 +130,7 @@ class HandPoser:
             for name in FINGERS
         }
         self._curl_cache: dict[float, dict[str, float]] = {}
+        self._segment_cache: dict[tuple[float, float], list[tuple[int, np.ndarray, np.ndarray]]] = {}
 
     def _closed(self, radius: float) -> dict[str, float]:
         key = round(radius, 4)
@@ -146,19 +149,30 @@ class HandPoser:
         self, data: mujoco.MjData, pos: np.ndarray, quat: np.ndarray, grip: float, radius: float
     ) -> None:
         """Pose every finger segment for closure ``grip`` around an object of ``radius`` (m)."""
-        s = self.style.scale
         rot = np.empty(9)
         mujoco.mju_quat2Mat(rot, quat)
         rot = rot.reshape(3, 3)
-        closed = self._closed(radius)
-        for name, (sign, dz, l1, l2) in FINGERS.items():
-            curl = OPEN_CURL + float(np.clip(grip, 0.0, 1.0)) * (closed[name] - OPEN_CURL)
-            base = _finger_base(s, sign)
-            _, a1, a2 = _chain(base, sign, l1 * s, l2 * s, curl)
-            joint = base + l1 * s * np.array([np.cos(a1), np.sin(a1)])
-            for mocap, origin, angle in zip(self.segments[name], (base, joint), (a1, a2)):
-                local = np.array([origin[0], origin[1], dz * s])
-                data.mocap_pos[mocap] = pos + rot @ local
-                seg_quat = np.empty(4)
-                mujoco.mju_mulQuat(seg_quat, quat, np.array([np.cos(angle / 2), 0.0, 0.0, np.sin(angle / 2)]))
-                data.mocap_quat[mocap] = seg_quat
+        seg_quat = np.empty(4)
+        for mocap, local, turn in self._finger_segments(float(grip), radius):
+            data.mocap_pos[mocap] = pos + rot @ local
+            mujoco.mju_mulQuat(seg_quat, quat, turn)
+            data.mocap_quat[mocap] = seg_quat
+
+    def _finger_segments(self, grip: float, radius: float) -> list[tuple[int, np.ndarray, np.ndarray]]:
+        """(mocap id, offset in the hand frame, rotation in the hand frame) of every finger segment at closure
+        ``grip`` around ``radius``; remembered, since a demonstration holds a few closures for many frames."""
+        key = (grip, round(radius, 4))
+        if key not in self._segment_cache:
+            if len(self._segment_cache) >= SEGMENT_CACHE_SIZE:  # the closing and opening ramps' grips
+                self._segment_cache.clear()
+            s, closed, rows = self.style.scale, self._closed(radius), []
+            for name, (sign, dz, l1, l2) in FINGERS.items():
+                curl = OPEN_CURL + float(np.clip(grip, 0.0, 1.0)) * (closed[name] - OPEN_CURL)
+                base = _finger_base(s, sign)
+                _, a1, a2 = _chain(base, sign, l1 * s, l2 * s, curl)
+                joint = base + l1 * s * np.array([np.cos(a1), np.sin(a1)])
+                for mocap, origin, angle in zip(self.segments[name], (base, joint), (a1, a2)):
+                    local = np.array([origin[0], origin[1], dz * s])
+                    rows.append((mocap, local, np.array([np.cos(angle / 2), 0.0, 0.0, np.sin(angle / 2)])))
+            self._segment_cache[key] = rows
+        return self._segment_cache[key]
