@@ -15,7 +15,7 @@ from robosubtask_env.demonstrator.hand import (
     add_demo_hand,
     closed_curl,
 )
-from robosubtask_env.demonstrator.trajectory import Event
+from robosubtask_env.demonstrator.trajectory import Event, NaturalSpline
 from robosubtask_env.demonstrator.variation import sample_variation
 from robosubtask_env.interpolation import minimum_jerk
 from robosubtask_env.subtasks import SUBTASKS, TASK_SEQUENCES
@@ -54,6 +54,22 @@ def test_segment_rejects_bad_label_and_duration():
         Segment("dance", _pose(0, 0, 0), _pose(1, 0, 0), 1.0)
     with pytest.raises(ValueError, match="duration"):
         Segment("reach", _pose(0, 0, 0), _pose(1, 0, 0), 0.0)
+
+
+def test_spline_on_floats_is_the_array_formula_to_the_last_bit():
+    """NaturalSpline evaluates on Python floats (every physics step of a demonstration); the numbers are the
+    array formula's, and the spline passes through its points."""
+    rng = np.random.default_rng(7)
+    knots = np.concatenate([[0.0], np.cumsum(rng.uniform(0.02, 0.3, 5))])
+    spline = NaturalSpline(knots, rng.uniform(-0.5, 0.5, (6, 3)))
+    for x in [*rng.uniform(-0.1, knots[-1] + 0.1, 500), *knots]:
+        i = min(max(int(np.searchsorted(spline.knots, x, side="right")) - 1, 0), len(spline.h) - 1)
+        h, a = spline.h[i], (spline.knots[i + 1] - x) / spline.h[i]
+        b = (x - spline.knots[i]) / h
+        ref = a * spline.points[i] + b * spline.points[i + 1]
+        ref = ref + ((a**3 - a) * spline.m[i] + (b**3 - b) * spline.m[i + 1]) * h**2 / 6.0
+        assert np.array_equal(spline(float(x)), ref)
+    np.testing.assert_allclose([spline(k) for k in knots], spline.points, atol=1e-12)
 
 
 def test_trajectory_labels_one_per_frame_and_merges_spans():

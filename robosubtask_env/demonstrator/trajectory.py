@@ -39,14 +39,20 @@ class NaturalSpline:
             )
         self.m = np.linalg.solve(a, rhs)
         self.h = h
-        self._knots = self.knots.tolist()  # searched with bisect: the same index as np.searchsorted, faster
+        # Evaluated at every physics step of a demonstration: Python floats, the array formula's operations in
+        # its order (the same bits), and knots searched with bisect (the same index as np.searchsorted).
+        self._knots, self._h = self.knots.tolist(), h.tolist()
+        self._points, self._m = self.points.tolist(), self.m.tolist()
 
     def __call__(self, x: float) -> np.ndarray:
-        i = min(max(bisect_right(self._knots, x) - 1, 0), len(self.h) - 1)
-        h, t0 = self.h[i], self.knots[i]
-        a, b = (self.knots[i + 1] - x) / h, (x - t0) / h
-        p0, p1, m0, m1 = self.points[i], self.points[i + 1], self.m[i], self.m[i + 1]
-        return a * p0 + b * p1 + ((a**3 - a) * m0 + (b**3 - b) * m1) * h**2 / 6.0
+        i = min(max(bisect_right(self._knots, x) - 1, 0), len(self._h) - 1)
+        h, t0, t1 = self._h[i], self._knots[i], self._knots[i + 1]
+        a, b = (t1 - x) / h, (x - t0) / h
+        ca, cb, h2 = a**3 - a, b**3 - b, h**2
+        p0, p1, m0, m1 = self._points[i], self._points[i + 1], self._m[i], self._m[i + 1]
+        return np.array(
+            [a * p0[j] + b * p1[j] + (ca * m0[j] + cb * m1[j]) * h2 / 6.0 for j in range(len(p0))]
+        )
 
 
 @dataclass(frozen=True)
@@ -112,6 +118,8 @@ class Segment:
             self._length = float(knots[-1])
             self._spline = NaturalSpline(knots, points)
         self._turn = Turn(self.start.quat, self.end.quat)
+        self._move = self.end.pos - self.start.pos  # pose(): the same differences, computed once
+        self._close = self.end.grip - self.start.grip
 
     @property
     def path_length(self) -> float:
@@ -121,11 +129,11 @@ class Segment:
         """Hand pose ``t`` seconds after the segment started (clamped to the segment)."""
         u = float(minimum_jerk(t / self.duration))
         if self._spline is None:
-            pos = self.start.pos + u * (self.end.pos - self.start.pos)
+            pos = self.start.pos + u * self._move
         else:
             pos = self._spline(u * self._length)
         quat = self._turn(u)
-        grip = self.start.grip + u * (self.end.grip - self.start.grip)
+        grip = self.start.grip + u * self._close
         return HandPose(pos=np.asarray(pos, dtype=float), quat=quat, grip=float(grip))
 
 
