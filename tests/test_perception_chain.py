@@ -24,11 +24,16 @@ from skills.primitives import CameraGoals, ExecutionContext, GroundTruthGoals
 from skills.primitives.goals import SURVEY_POSES, AmbiguousGoal
 from skills.wrist_frames import pose_tool_down
 
-SEEDS = (0, 1, 2, 3)
+#: Layouts in which the survey views see each bottle whole in some view, with and without the variation (the first
+#: four of seeds 0-15; chosen by scanning, fixed here; the chain layout's withdrawn zone moved the earlier ones).
+SEEDS = (1, 5, 7, 14)
 #: (seed, scene variation): each seed as built and under the variation's lights, table finish and clutter.
 CONDITIONS = [*((s, False) for s in SEEDS), *((s, True) for s in SEEDS)]
-#: Seed and survey view in which both bottles stand whole in the image (found by looking, fixed here).
-BOTH_BOTTLES = (2, 2)
+#: Seed and survey view in which both bottles stand whole in one image (the first of seeds 0-69; found by scanning).
+BOTH_BOTTLES = (30, 0)
+#: Layout in which the teal bottle, moved 12 cm in front of the green one, is seen whole beside it by the first
+#: survey views (found by scanning seeds 0-14; in most layouts one of the two is cut off there).
+PAIR_SEED = 1
 #: A survey view sees an object obliquely, before servoing: its located base centre is within this (m).
 SURVEY_TOL = 0.03
 #: A dirt detection farther than this from every true spot is a stray stain (m; a spot is 24 mm wide).
@@ -186,8 +191,8 @@ def test_two_bottles_of_one_colour_are_reported_as_ambiguous(world):
         env.model.geom_rgba[teal_geoms] = before
 
 
-def _context(env, goals):
-    obs, info = env.reset(seed=BOTH_BOTTLES[0])
+def _context(env, goals, seed: int = BOTH_BOTTLES[0]):
+    obs, info = env.reset(seed=seed)
     ctx = ExecutionContext(env=env, goals=goals, obs=obs, info=info, max_steps=10_000)
     ctx.memory.survey_dmp = default_library().get("reach").dmps["transport"]
     return ctx
@@ -221,7 +226,7 @@ def test_camera_goals_refuse_to_guess_between_two_green_bottles(world):
     before = env.model.geom_rgba[teal_geoms].copy()
     goals = CameraGoals(env)
     try:
-        ctx = _context(env, goals)
+        ctx = _context(env, goals, PAIR_SEED)
         green = env.data.xpos[env.index.bodies["green_bottle"]][:2].copy()
         adr = env.index.free_qpos["teal_bottle"]
         shift = green + np.array([-0.12, 0.0]) - env.data.qpos[adr : adr + 2]
