@@ -10,8 +10,10 @@ stage timing, failure and execution machinery:
 3. **segmentation**: the segmenter's frame labels decoded under the chain grammar (``segment_chain``);
 4. **parse**: the decoded chain of tasks (a video showing no demonstration stops here); a low-confidence
    decoding is flagged in the report, not hidden;
-5. **grounding**: each task's instances read from the demonstration's frames (``skills.grounding``); an
-   argument the video does not settle stops the episode as a ``grounding`` failure naming it and why;
+5. **grounding**: each task's instances read from the demonstration's frames (``skills.grounding``); if the
+   video settles only the decoder's runner-up chain, that one is taken and the report says so
+   (:mod:`robosubtask.chain_grounding`); an argument the video does not settle stops the episode as a
+   ``grounding`` failure naming it and why;
 6. **plan**: the grounded chain checked against the chain scene (:func:`skills.plan.chain_plan`);
 7. **execution** in ``RoboSubtask/Chain-v0`` on the robot's own layout (drawn from
    :func:`~robosubtask.pipeline.execution_seed`: the instances stand elsewhere), the chain given at reset;
@@ -84,6 +86,9 @@ class ChainEpisodeReport(EpisodeReport):
     #: Per task, the chain judge's verdict (its effect's predicates and ``done``); the side effects found.
     task_verdicts: list[dict[str, Any]] = field(default_factory=list)
     side_effects: list[dict[str, Any]] = field(default_factory=list)
+    #: When the decoder's runner-up replaced the best chain (the video settles only the runner-up's arguments):
+    #: both chains and why (:mod:`robosubtask.chain_grounding`).
+    reading_revised: dict[str, Any] | None = None
     demonstrated_chain: list[dict[str, Any]] | None = None
     demonstrated_spans: list[list[int]] | None = None
 
@@ -299,32 +304,34 @@ class _ChainRun:
 
         tasks = p.timed(report, "parse", parse_step)
         report.chain = [{"task": t} for t in tasks]
-        grounding = p.timed(report, "grounding", lambda: self._ground(video, tasks, seg))
-        return list(seg.sequence), grounding.chain_data()
+        read = p.timed(report, "grounding", lambda: self._ground(video, feats, seg))
+        if read.revised is not None:
+            seg = read.segmentation
+            report.reading_revised = read.revised
+            report.labels = list(seg.frame_labels)
+            report.task_spans = [[int(a), int(b)] for a, b in seg.spans]
+        return list(seg.sequence), read.grounding.chain_data()
 
-    def _ground(self, video: Path, tasks: list[str], seg: Any) -> Any:
+    def _ground(self, video: Path, feats: Any, seg: Any) -> Any:
+        from robosubtask.chain_grounding import ground_reading, unsettled_reason
         from robosubtask.scene_check import shows_chain_scene
-        from skills.grounding import VideoFrames, ground_chain
+        from skills.grounding import VideoFrames
 
-        report = self.report
+        report, p = self.report, self.p
         frames = VideoFrames(video)
-        if self.fallback and len(tasks) == 1 and not shows_chain_scene(frames[0]):
+        if self.fallback and len(seg.tasks) == 1 and not shows_chain_scene(frames[0]):
             self.single_task = True  # one task in another scene than the chain scene: today's path
             raise StageFailure("grounding", "a single task outside the chain scene: the single-task path")
         try:
-            grounding = ground_chain(frames, tasks, seg.spans, seg.frame_labels)
+            read = ground_reading(frames, feats, seg, p.chain_segmenter, p.median_window, str(video))
         except ValueError as exc:
             raise StageFailure("grounding", f"the video's instances could not be read: {exc}") from exc
-        report.grounding = _plain(grounding.to_dict())
-        report.chain = [{"task": t.task, **dict(t.args)} for t in grounding.tasks]
-        if not grounding.settled:
-            why = [
-                f"task {i} ({t.task}): {arg} not settled: {reason}"
-                for i, t in enumerate(grounding.tasks)
-                for arg, reason in t.unsettled.items()
-            ]
-            raise StageFailure("grounding", "; ".join(why) or "the video does not settle the chain")
-        return grounding
+        report.grounding = _plain(read.grounding.to_dict())
+        report.chain = [{"task": t.task, **dict(t.args)} for t in read.grounding.tasks]
+        why = unsettled_reason(read.grounding)
+        if why:
+            raise StageFailure("grounding", why)
+        return read
 
     def _execute(self, plan: Any, video: Path, layout: int) -> None:
         report = self.report

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .decode import check_grammar_inputs, task_states
+from .decode import check_grammar_inputs, decode_grammar, task_states
 
 #: The most tasks in a chain (the chain scene's longest chain).
 MAX_CHAIN_TASKS = 4
@@ -233,4 +233,50 @@ def decode_chain(
         margin=margin,
         margin_per_frame=per_frame,
         low_confidence=bool(per_frame < LOW_CHAIN_MARGIN_PER_FRAME),
+    )
+
+
+def decode_given_chain(
+    log_probs: np.ndarray,
+    tasks: Mapping[str, Sequence[int]],
+    chain: Sequence[str],
+    min_durations: np.ndarray | None = None,
+) -> ChainDecoding:
+    """The best path that spells exactly ``chain`` (its tasks in that order), e.g. to read a video as its
+    runner-up chain when other evidence contradicts the best one. The chain's steps in a row are one task of
+    :func:`segmenter.decode.decode_grammar`; a task's span starts where its first step does. There is no
+    runner-up: ``margin`` and ``margin_per_frame`` are NaN and ``low_confidence`` is False.
+
+    Raises:
+        ValueError: as :func:`decode_chain`, or for an empty or too long chain, a task not in ``tasks``, or
+            two equal classes in a row in the chain's steps (their boundary would not be seen in the labels).
+    """
+    if not 1 <= len(chain) <= MAX_CHAIN_TASKS:
+        raise ValueError(f"a chain has 1..{MAX_CHAIN_TASKS} tasks, got {len(chain)}")
+    unknown = [t for t in chain if t not in tasks]
+    if unknown:
+        raise ValueError(f"chain names unknown task(s) {unknown}; known: {sorted(tasks)}")
+    steps = [int(c) for t in chain for c in tasks[t]]
+    if any(a == b for a, b in zip(steps, steps[1:])):
+        raise ValueError(f"the chain {list(chain)} has two equal classes in a row: {steps}")
+    lp, dur = check_grammar_inputs(
+        log_probs, tasks, None if min_durations is None else np.asarray(min_durations)
+    )
+    if lp.shape[0] < int(dur[steps].sum()):  # never shrunk, as in decode_chain
+        raise ValueError(
+            f"{lp.shape[0]} frames are too few for the chain {list(chain)}: it needs {int(dur[steps].sum())}"
+        )
+    found = decode_grammar(lp, {"chain": steps}, dur)
+    starts = np.flatnonzero(np.diff(found.labels)) + 1  # one run per step: no two equal steps in a row
+    first_step = np.cumsum([0, *(len(tasks[t]) for t in chain)])[:-1]
+    bounds = [*(([0, *starts.tolist()])[i] for i in first_step), lp.shape[0]]
+    return ChainDecoding(
+        labels=found.labels,
+        tasks=tuple(chain),
+        spans=tuple(zip(bounds[:-1], bounds[1:])),
+        log_likelihood=found.log_likelihoods["chain"],
+        runner_up=None,
+        margin=float("nan"),
+        margin_per_frame=float("nan"),
+        low_confidence=False,
     )

@@ -3,7 +3,7 @@ sequences, :mod:`segmenter.decode`) or up-sampling + median filter, and the coll
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -11,7 +11,7 @@ import numpy as np
 import torch
 
 from .batching import standardise
-from .chain_decode import MAX_CHAIN_TASKS, decode_chain
+from .chain_decode import MAX_CHAIN_TASKS, ChainDecoding, decode_chain, decode_given_chain
 from .chain_segmentation import ChainSegmentation, chain_segmentation
 from .checkpoint import load_checkpoint
 from .data import Video
@@ -257,11 +257,43 @@ class Segmenter:
             ValueError: bad features (see :meth:`log_probs`), no task sequences, a bad ``max_tasks``, or a
                 video too short for one task at its minimum durations.
         """
+        return self._chain_reading(
+            features,
+            name,
+            median_window,
+            lambda lp: decode_chain(lp, self.task_sequences, self._min_steps(), max_tasks=max_tasks),
+        )
+
+    def segment_given_chain(
+        self, features: np.ndarray, chain: Sequence[str], median_window: int = 3, name: str = "input"
+    ) -> ChainSegmentation:
+        """Read a video as exactly ``chain`` (:func:`segmenter.chain_decode.decode_given_chain`), e.g. its
+        runner-up chain; labels and spans at the frame rate, as :meth:`segment_chain`.
+
+        Raises:
+            ValueError: bad features, a task the checkpoint does not know, or a video too short for the chain.
+        """
+        return self._chain_reading(
+            features,
+            name,
+            median_window,
+            lambda lp: decode_given_chain(lp, self.task_sequences, chain, self._min_steps()),
+        )
+
+    def _chain_reading(
+        self,
+        features: np.ndarray,
+        name: str,
+        median_window: int,
+        decode: Callable[[np.ndarray], ChainDecoding],
+    ) -> ChainSegmentation:
+        """A chain decoder's result on the model's log-probabilities, at the frame rate, with the agreement and
+        the input check."""
         self._resolve("grammar")
         lp = self.log_probs(features, name)
         length = features.shape[1]
         try:
-            found = decode_chain(lp, self.task_sequences, self._min_steps(), max_tasks=max_tasks)
+            found = decode(lp)
         except ValueError as exc:
             raise ValueError(
                 f"{name}: {exc} (at the model's rate, 1 in {self.sample_rate} video frames)"
