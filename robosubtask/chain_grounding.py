@@ -3,11 +3,14 @@ against the decoder's runner-up chain.
 
 The segmenter ranks chains by how well their sub-task labels fit the frames; the grounding then asks the frames
 what each task did (which instance left its place, which coaster was covered, which patch lost its spots). When
-the best chain's arguments are not all settled by the video (it reads "pick & place" where no object left its
-place), the runner-up chain is read as given (:meth:`segmenter.inference.Segmenter.segment_given_chain`) and
-grounded too; if the video settles every one of its arguments, it is taken instead, and the report says so
-(``reading_revised``: both chains and why). Otherwise the best chain's unsettled arguments are the failure, as
-before: nothing is guessed, a revision is only ever to a chain the video fully settles.
+the video speaks against the best chain (it shows nothing of an argument: the reading says "pick & place"
+where no object left its place, :attr:`skills.grounding.TaskGrounding.contradicted`), the runner-up chain is
+read as given (:meth:`segmenter.inference.Segmenter.segment_given_chain`) and grounded too; if the video settles
+every one of its arguments, it is taken instead, and the report says so (``reading_revised``: both chains and
+why). Otherwise the best chain's unsettled arguments are the failure, as before. Nothing is guessed: a revision
+is only ever to a chain the video fully settles, and a choice the video leaves open (two candidates of one
+colour, several that moved) is no reason to revise (measured on 43 chain videos: docs/benchmarks.md, "The
+runner-up check").
 """
 
 from __future__ import annotations
@@ -45,8 +48,9 @@ def unsettled_reason(grounding: Any) -> str:
 def ground_reading(
     frames: Any, features: np.ndarray, seg: Any, segmenter: Any, median_window: int, name: str
 ) -> GroundedReading:
-    """Ground ``seg``'s chain on ``frames``; if the video leaves an argument unsettled and the decoder has a
-    runner-up chain, ground that one as given and take it when the video settles all of its arguments.
+    """Ground ``seg``'s chain on ``frames``; if the video shows nothing of an argument of it (and leaves no
+    other argument open) and the decoder has a runner-up chain, ground that one as given and take it when the
+    video settles all of its arguments.
 
     Raises:
         ValueError: the video's instances cannot be read at all (from ``skills.grounding.ground_chain``).
@@ -55,7 +59,8 @@ def ground_reading(
 
     grounding = ground_chain(frames, list(seg.tasks), seg.spans, seg.frame_labels)
     why = unsettled_reason(grounding)
-    if not why or seg.runner_up is None:
+    open_choice = any(t.unsettled and not t.contradicted for t in grounding.tasks)
+    if not why or open_choice or seg.runner_up is None:
         return GroundedReading(seg, grounding)
     try:
         other = segmenter.segment_given_chain(features, tuple(seg.runner_up), median_window, name)

@@ -93,3 +93,27 @@ def test_a_runner_up_that_does_not_fit_the_video_keeps_the_best_reading(ground_a
     best = Reading(("pick_place",), ("cleaning",))
     read = ground_reading(None, FEATS, best, TooShort(), 3, "v")
     assert read.segmentation is best and read.revised is None
+
+
+def test_a_choice_the_video_leaves_open_is_no_reason_to_revise(monkeypatch):
+    """Several candidates moved for the best chain's object: the runner-up is not read, even if it would settle."""
+
+    def ground(frames, tasks, spans, labels):
+        if tasks == ["pick_place"]:
+            why = {"object": "several candidates left their places (box, syrup, ...)"}
+            return ChainGrounding([TaskGrounding("pick_place", {"object": None}, unsettled=why)], 0.0)
+        return ChainGrounding([TaskGrounding(t, {"object": "box"}) for t in tasks], 0.0)
+
+    monkeypatch.setattr(skills.grounding, "ground_chain", ground)
+    seg, best = Segmenter(), Reading(("pick_place",), ("pick_give",))
+    read = ground_reading(None, FEATS, best, seg, 3, "v")
+    assert read.segmentation is best and read.revised is None and seg.asked == []
+    assert not read.grounding.tasks[0].contradicted
+
+
+def test_contradicted_means_every_unsettled_argument_shows_nothing():
+    nothing = {"object": "no candidate left its place between frames 0 and 9"}
+    assert TaskGrounding("pick_place", {"object": None}, unsettled=nothing).contradicted
+    both = {**nothing, "target": "several candidates left their places (a, b, ...)"}
+    assert not TaskGrounding("pick_place", {"object": None, "target": None}, unsettled=both).contradicted
+    assert not TaskGrounding("pick_place", {"object": "box"}).contradicted

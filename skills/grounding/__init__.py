@@ -5,9 +5,10 @@ only: no simulator, so it runs on a user's video). See :mod:`skills.grounding.gr
 from skills.grounding.catalogue import Appearance, Catalogue, default_catalogue
 from skills.grounding.frames import FrameSource, VideoFrames
 from skills.grounding.ground import ground_chain
-from skills.grounding.result import ChainGrounding, Evidence, TaskGrounding
+from skills.grounding.result import NOTHING_SEEN, ChainGrounding, Evidence, TaskGrounding
 
 __all__ = [
+    "NOTHING_SEEN",
     "Appearance",
     "Catalogue",
     "ChainGrounding",

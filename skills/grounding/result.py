@@ -6,7 +6,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["ChainGrounding", "Evidence", "TaskGrounding"]
+__all__ = ["NOTHING_SEEN", "ChainGrounding", "Evidence", "TaskGrounding"]
+
+#: An unsettled argument's reason starts with this when the video shows nothing of what the task needs (no
+#: candidate left its place, no coaster was covered, no patch lost its spots, none seen at all); a choice the
+#: video leaves open names its candidates instead ("several candidates ...", "2 candidates of the colour ...").
+NOTHING_SEEN = "no "
 
 
 @dataclass
@@ -40,6 +45,12 @@ class TaskGrounding:
     @property
     def settled(self) -> bool:
         return not self.unsettled and all(v is not None for v in self.args.values())
+
+    @property
+    def contradicted(self) -> bool:
+        """Every unsettled argument is one the video shows nothing of (:data:`NOTHING_SEEN`): the frames speak
+        against this task rather than leave a choice between instances open."""
+        return bool(self.unsettled) and all(r.startswith(NOTHING_SEEN) for r in self.unsettled.values())
 
     def to_dict(self) -> dict[str, Any]:
         return {
