@@ -6,6 +6,7 @@ from skills.grounding.catalogue import Appearance, Catalogue, default_catalogue
 from skills.grounding.frames import FrameSource, VideoFrames
 from skills.grounding.ground import ground_chain
 from skills.grounding.result import NOTHING_SEEN, ChainGrounding, Evidence, TaskGrounding
+from skills.grounding.seen import instance_colours_seen
 
 __all__ = [
     "NOTHING_SEEN",
@@ -18,4 +19,5 @@ __all__ = [
     "VideoFrames",
     "default_catalogue",
     "ground_chain",
+    "instance_colours_seen",
 ]
