@@ -33,8 +33,11 @@ MIN_VALUE = 45
 WHITE_SAT_RATIO = 0.5
 WHITE_SAT = 40
 WHITE_BELOW_TABLE = 10
-#: ... and at least this bright (0-255): a dark table's grey walls are less saturated and brighter than it.
+#: ... and at least this bright (0-255): a dark table's grey walls are less saturated and brighter than it;
+#: under a dim light (a dark table) at least WHITE_OVER_TABLE times the table's value instead, if that is less
+#: (a white coaster on a table of value 40 is seen at 140, the walls and floor around it at 30-60).
 WHITE_MIN_VALUE = 170
+WHITE_OVER_TABLE = 2.5
 #: A catalogue colour this unsaturated (0-255) is white.
 WHITE_MAX_SAT = 40.0
 #: Dirt: within DIRT_HUE_TOL of the dirt's hue, saturation DIRT_SAT_ABOVE over the table's, value at most
@@ -44,6 +47,15 @@ DIRT_SAT_ABOVE = 20.0
 DIRT_VALUE_RATIO = 0.75
 #: ... and at least this part of the dirt colour's saturation (a dark skin's shaded edge is less saturated).
 DIRT_SAT_FRACTION = 0.6
+#: A one-pixel spot's hue is blended with the table's (the video's colour is subsampled 2 x 2): a pixel whose hue
+#: lies at least DIRT_HUE_SHIFT nearer the dirt's than the table's own is of the dirt's hue too (a spot on a
+#: green table is seen at hue 33-45, the dirt's 14, the table's 56).
+DIRT_HUE_SHIFT = 8.0
+#: On a table of the dirt's own hue (within DIRT_HUE_TOL) too dark for the dirt's colour to be DIRT_VALUE_RATIO
+#: of it, the spots are not darker but more saturated: at least DIRT_SAT_SAME_HUE over the table's, and at most
+#: DIRT_BRIGHT_RATIO of its value (a syrup bottle is brighter).
+DIRT_SAT_SAME_HUE = 35.0
+DIRT_BRIGHT_RATIO = 1.3
 
 
 def hue_distance(h: NDArray, centre: float) -> NDArray:
@@ -54,12 +66,14 @@ def hue_distance(h: NDArray, centre: float) -> NDArray:
 
 @dataclass(frozen=True)
 class ColourClass:
-    """One colour: its ``instances`` (standing or flat), hue and saturation, whether it is ``white``."""
+    """One colour: its ``instances`` (standing or flat), hue and saturation, whether it is ``white`` and
+    whether all its instances are ``flat`` (coasters)."""
 
     instances: tuple[str, ...]
     hue: float
     sat: float
     white: bool
+    flat: bool = False
 
 
 class ColourClasses:
@@ -73,9 +87,15 @@ class ColourClasses:
             h, s, _ = a.hsv
             key = (0.0, 0.0) if s <= WHITE_MAX_SAT else (round(h, 3), round(s, 3))
             groups.setdefault(key, []).append(a.name)
-        self.classes = [ColourClass(tuple(n), k[0], k[1], k == (0.0, 0.0)) for k, n in groups.items()]
+        flat = {a.name for a in catalogue.instances if a.form == "flat"}
+        self.classes = [
+            ColourClass(tuple(n), k[0], k[1], k == (0.0, 0.0), all(m in flat for m in n))
+            for k, n in groups.items()
+        ]
+        #: The flat (disc) classes, whose rims' fringes are no objects (:func:`~skills.grounding.inventory.components`).
+        self.discs = tuple(i for i, c in enumerate(self.classes) if c.flat)
         self.class_of = {n: i for i, c in enumerate(self.classes) for n in c.instances}
-        self.dirt_hue, self.dirt_sat, _ = hsv_of(catalogue.dirt_rgb)
+        self.dirt_hue, self.dirt_sat, self.dirt_value = hsv_of(catalogue.dirt_rgb)
         liquid = hsv_of(catalogue.liquid_rgb)
         self.liquid = self._nearest_coloured(liquid[0])
 
@@ -108,7 +128,8 @@ class ColourClasses:
                 out[lit & (nearest == j) & (dist[j] <= HUE_TOL) & (sat >= need)] = i
         for i, c in enumerate(self.classes):
             if c.white:
-                bright = val >= max(table_v - WHITE_BELOW_TABLE, WHITE_MIN_VALUE)
+                least = min(WHITE_MIN_VALUE, WHITE_OVER_TABLE * table_v)
+                bright = val >= max(table_v - WHITE_BELOW_TABLE, least)
                 mask = (sat < min(WHITE_SAT, WHITE_SAT_RATIO * table_s)) & bright
                 out[mask & (out == NONE)] = i
         if spots is not None:
@@ -119,10 +140,16 @@ class ColourClasses:
         """(H, W) dirt pixels on the table's outline."""
         hsv = cv2.cvtColor(frame, cv2.COLOR_RGB2HSV)
         hue, sat, val = (hsv[..., i].astype(np.float32) for i in range(3))
+        table_h, table_s, table_v = table.hsv
+        off = hue_distance(hue, self.dirt_hue)
+        table_off = float(hue_distance(np.array(table_h), self.dirt_hue))
+        dark = val <= DIRT_VALUE_RATIO * table_v
+        if table_off <= DIRT_HUE_TOL and self.dirt_value > DIRT_VALUE_RATIO * table_v:
+            dark |= (sat >= table_s + DIRT_SAT_SAME_HUE) & (val <= DIRT_BRIGHT_RATIO * table_v)
         return (
             table.outline
-            & (hue_distance(hue, self.dirt_hue) <= DIRT_HUE_TOL)
-            & (sat >= max(table.hsv[1] + DIRT_SAT_ABOVE, DIRT_SAT_FRACTION * self.dirt_sat))
-            & (val <= DIRT_VALUE_RATIO * table.hsv[2])
+            & ((off <= DIRT_HUE_TOL) | (off <= table_off - DIRT_HUE_SHIFT))
+            & (sat >= max(table_s + DIRT_SAT_ABOVE, DIRT_SAT_FRACTION * self.dirt_sat))
+            & dark
             & (val >= MIN_VALUE / 2)
         )

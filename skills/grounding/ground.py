@@ -107,7 +107,7 @@ class _Reader:
     def candidates(self, k: int, names: Sequence[str]) -> list[Candidate]:
         """Components of the classes of ``names`` in frame ``k``."""
         classes = sorted({self.classes.class_of[n] for n in names if n in self.classes.class_of})
-        return [c for cls in classes for c in components(self.labels(k), cls, self.table)]
+        return [c for cls in classes for c in components(self.labels(k), cls, self.table, self.classes.discs)]
 
     def one_object(self, cands: list[Candidate]) -> list[Candidate]:
         """Of touching candidates of colour variants of one family (a green bottle whose liquid tints its lower
@@ -130,7 +130,7 @@ class _Reader:
     def first_of(self, cls: int) -> list[Candidate]:
         """The class's components in the first frame."""
         if cls not in self._first:
-            self._first[cls] = components(self.labels(0), cls, self.table)
+            self._first[cls] = components(self.labels(0), cls, self.table, self.classes.discs)
         return self._first[cls]
 
     def colour(self, k: int, mask: NDArray[np.bool_]) -> tuple[float, float]:

@@ -8,6 +8,7 @@ with more components than the catalogue has instances of its colour is an ambigu
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import cv2
@@ -29,6 +30,12 @@ REFERENCE_AREA = 160 * 120
 #: cut by an edge of another colour (a bottle's wall by the liquid behind it).
 MIN_PIXELS = 8
 CLOSE_PIXELS = 2
+#: A component is a disc's colour fringe, no object, when at least FRINGE_TOUCH of its pixels touch a disc
+#: class's pixels and its convex hull holds disc pixels of at least FRINGE_ENCLOSED of its own count: the
+#: blended rim of a pink or blue coaster takes the box's purple and rings the disc. (Only discs: a coaster
+#: hidden behind a bottle but for a rim around the bottle's foot is a coaster.)
+FRINGE_TOUCH = 0.5
+FRINGE_ENCLOSED = 0.5
 #: A dirt spot lies on the table: at least this part of a ring around it, from SPOT_GAP to SPOT_RING pixels out
 #: (the table's fill keeps the blur's width off any dark mark), is table surface (an object's or a hand's dark
 #: edge is not).
@@ -55,15 +62,19 @@ class Candidate:
     bottom: tuple[float, float]
 
 
-def components(labels: NDArray[np.int8], cls: int, table: Table) -> list[Candidate]:
+def components(
+    labels: NDArray[np.int8], cls: int, table: Table, discs: Sequence[int] = ()
+) -> list[Candidate]:
     """The components of class ``cls`` in a label image (:meth:`ColourClasses.labels`) standing on the table,
-    largest first."""
+    largest first; with ``discs`` (the flat classes), none that is a fringe of a disc (:data:`FRINGE_TOUCH`)."""
     mask = (labels == cls).astype(np.uint8)
     k = 2 * scaled_pixels(CLOSE_PIXELS, labels.shape) + 1
     mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((k, k), np.uint8))
     n, lab, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
     least = scaled_pixels(MIN_PIXELS, labels.shape)
     h, w = labels.shape
+    other = np.isin(labels, [d for d in discs if d != cls])
+    touching = cv2.dilate(other.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
     out = []
     for i in np.argsort(-stats[1:, cv2.CC_STAT_AREA]) + 1:
         area = int(stats[i, cv2.CC_STAT_AREA])
@@ -75,8 +86,26 @@ def components(labels: NDArray[np.int8], cls: int, table: Table) -> list[Candida
         bx = float(np.median(xs[ys == low]))
         if not table.outline[min(h - 1, low), min(w - 1, int(round(bx)))]:
             continue
+        if discs and _fringe(comp, xs, ys, other, touching):
+            continue
         out.append(Candidate(cls, comp, area, (float(cents[i][0]), float(cents[i][1])), (bx, float(low))))
     return out
+
+
+def _fringe(
+    comp: NDArray[np.bool_],
+    xs: NDArray[np.intp],
+    ys: NDArray[np.intp],
+    other: NDArray[np.bool_],
+    touching: NDArray[np.bool_],
+) -> bool:
+    """Whether a component is a colour fringe around other classes' pixels (see :data:`FRINGE_TOUCH`)."""
+    n = len(xs)
+    if float(np.count_nonzero(touching[comp])) < FRINGE_TOUCH * n:
+        return False
+    hull = np.zeros(comp.shape, np.uint8)
+    cv2.fillConvexPoly(hull, cv2.convexHull(np.column_stack([xs, ys]).astype(np.int32)), 1)
+    return float(np.count_nonzero(other & (hull > 0))) >= FRINGE_ENCLOSED * n
 
 
 def spot_mask(frame: NDArray[np.uint8], classes: ColourClasses, table: Table) -> NDArray[np.bool_]:

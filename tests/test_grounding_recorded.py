@@ -1,0 +1,116 @@
+"""Grounding on recorded heldout chain demonstrations (160 x 120 frames of ``generate --chains 1-4 --per-task 3
+--seed 7 --variation heldout``, the frames grounding reads kept in tests/fixtures/grounding/ by its make.py):
+the cases main's grounding got wrong or left unsettled. Also the rules behind them on label images."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from skills.grounding import default_catalogue, ground_chain
+from skills.grounding.colours import ColourClasses
+from skills.grounding.inventory import components
+from skills.grounding.table import find_table
+
+FIXTURES = Path(__file__).parent / "fixtures" / "grounding"
+
+
+class _Recorded:
+    """The frames a fixture kept, by their index in the video (any other index is an error)."""
+
+    def __init__(self, path: Path) -> None:
+        data = np.load(path)
+        self.meta = json.loads(str(data["meta"]))
+        self.kept = {int(k): f for k, f in zip(data["index"], data["frames"], strict=True)}
+
+    def __len__(self) -> int:
+        return int(self.meta["frames"])
+
+    def __getitem__(self, k: int) -> np.ndarray:
+        if int(k) not in self.kept:
+            raise IndexError(f"frame {k} is not in the fixture")
+        return self.kept[int(k)]
+
+    def labels(self) -> list[str]:
+        return [lab for lab, n in self.meta["labels"] for _ in range(n)]
+
+
+def _ground(name: str):
+    rec = _Recorded(FIXTURES / f"{name}.npz")
+    tasks = rec.meta["tasks"]
+    got = ground_chain(rec, [t["task"] for t in tasks], [tuple(t["span"]) for t in tasks], rec.labels())
+    return tasks, got
+
+
+def test_a_white_coaster_on_a_dark_table_and_a_box_beside_a_coasters_rim():
+    # chain4_0001_heldout: a dark brown table under a dim light (the white coaster is seen at value ~140, below
+    # the bright-white threshold; main read the syrup's white coaster as the pink one nearest it), and the box
+    # put on the blue coaster whose rim's purple fringe was a second "box" gone (main: unsettled).
+    tasks, got = _ground("chain4_0001_heldout")
+    assert [t["args"] for t in tasks] == [
+        {"object": "syrup", "target": "white_coaster"},
+        {"object": "box", "target": "blue_coaster"},
+    ]
+    assert got.settled, [t.unsettled for t in got.tasks]
+    assert [t.args for t in got.tasks] == [t["args"] for t in tasks]
+
+
+def test_the_box_is_not_doubled_by_the_pink_coasters_rim():
+    # chain3_0002_heldout: the pink coaster's blended rim labelled box-purple counted as a second box (main:
+    # "2 candidates of the colour of box", unsettled).
+    tasks, got = _ground("chain3_0002_heldout")
+    assert got.settled, [t.unsettled for t in got.tasks]
+    assert got.tasks[0].args == tasks[0]["args"] == {"object": "box", "target": "white_coaster"}
+
+
+@pytest.mark.parametrize("name", ["chain3_0001_heldout", "chain4_0002_heldout"])
+def test_the_wiped_patch_on_heldout_tables(name):
+    # chain3_0001_heldout: a brown table of the dirt's own hue, too dark for the spots to be darker (they are
+    # more saturated); chain4_0002_heldout: a green table whose far patch's one-pixel spots take a hue blended
+    # with the table's. Main: "no patch lost its spots" / "several patches lost their spots".
+    tasks, got = _ground(name)
+    assert [t["task"] for t in tasks] == ["cleaning", "cleaning"]
+    assert got.settled, [t.unsettled for t in got.tasks]
+    assert [t.args for t in got.tasks] == [t["args"] for t in tasks]
+    assert {t.args["patch"] for t in got.tasks} == {"dirt_left", "dirt_right"}
+
+
+def _scene(table_rgb: tuple[int, int, int]) -> np.ndarray:
+    frame = np.zeros((120, 160, 3), np.uint8)
+    frame[30:, :] = table_rgb
+    return frame
+
+
+@pytest.mark.parametrize(
+    "table_rgb, white", [((42, 30, 20), (140, 140, 140)), ((200, 180, 150), (242, 242, 242))]
+)
+def test_white_is_told_from_the_table_under_any_light(table_rgb, white):
+    classes = ColourClasses(default_catalogue())
+    frame = _scene(table_rgb)
+    frame[70:76, 70:82] = white
+    frame[0:20, :] = (60, 60, 60)  # a grey wall above a dark table is brighter than it, but no white
+    table = find_table(frame)
+    labels = classes.labels(frame, table)
+    w = classes.class_of["white_coaster"]
+    assert np.all(labels[70:76, 70:82] == w)
+    assert not np.any(labels[:20] == w)
+    assert not np.any(labels[40:60, 10:50] == w)
+
+
+def test_a_discs_fringe_is_no_object_but_a_coaster_behind_a_bottle_is_a_coaster():
+    classes = ColourClasses(default_catalogue())
+    frame = _scene((200, 180, 150))
+    table = find_table(frame)
+    box, pink, syrup = (classes.class_of[n] for n in ("box", "pink_coaster", "syrup"))
+    labels = np.full((120, 160), -1, np.int8)
+    labels[60:68, 40:54] = box  # a ring of box-purple around a pink disc (its blended rim) ...
+    labels[61:67, 41:53] = pink
+    labels[80:96, 100:108] = box  # ... and the box itself
+    labels[60:68, 100:114] = pink  # a pink coaster seen only around a syrup bottle's foot
+    labels[61:67, 101:113] = syrup
+    assert [c.centre for c in components(labels, box, table, classes.discs)] == [(103.5, 87.5)]
+    assert len(components(labels, box, table)) == 2  # without the discs named, both (scene_check's count)
+    assert len(components(labels, pink, table, classes.discs)) == 2  # the disc and the rim around the syrup
