@@ -303,11 +303,12 @@ class _ChainRun:
         return list(seg.sequence), grounding.chain_data()
 
     def _ground(self, video: Path, tasks: list[str], seg: Any) -> Any:
+        from robosubtask.label_frames import LabelRateFrames
         from robosubtask.scene_check import shows_chain_scene
-        from skills.grounding import VideoFrames, ground_chain
+        from skills.grounding import ground_chain
 
         report = self.report
-        frames = VideoFrames(video)
+        frames = LabelRateFrames(video, len(seg.frame_labels))  # label k is the frame at k / 30 s
         if self.fallback and len(tasks) == 1 and not shows_chain_scene(frames[0]):
             self.single_task = True  # one task in another scene than the chain scene: today's path
             raise StageFailure("grounding", "a single task outside the chain scene: the single-task path")
