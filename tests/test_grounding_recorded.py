@@ -1,6 +1,8 @@
-"""Grounding on recorded heldout chain demonstrations (160 x 120 frames of ``generate --chains 1-4 --per-task 3
---seed 7 --variation heldout``, the frames grounding reads kept in tests/fixtures/grounding/ by its make.py):
-the cases main's grounding got wrong or left unsettled. Also the rules behind them on label images."""
+"""Grounding on recorded chain demonstrations (160 x 120 frames of ``generate --chains 1-4 --no-augment``: the
+``*_heldout`` ones of ``--per-task 3 --seed 7 --variation heldout`` but chain1_0002_heldout, which is of
+``--per-task 4 --seed 22 --variation heldout``; each fixture's
+``meta`` names its source; the frames grounding reads kept in tests/fixtures/grounding/ by its make.py): the cases
+main's grounding got wrong or left unsettled. Also the rules behind them on label images."""
 
 from __future__ import annotations
 
@@ -76,6 +78,14 @@ def test_the_wiped_patch_on_heldout_tables(name):
     assert got.settled, [t.unsettled for t in got.tasks]
     assert [t.args for t in got.tasks] == [t["args"] for t in tasks]
     assert {t.args["patch"] for t in got.tasks} == {"dirt_left", "dirt_right"}
+
+
+def test_dirt_on_a_lamp_lit_dark_table():
+    # chain1_0002_heldout: a dark green table (median value 65) lit to ~175 in its middle, where the spots are
+    # seen at 90-116: darker than the table there, not than its median (main: "no patch lost its spots").
+    tasks, got = _ground("chain1_0002_heldout")
+    assert got.settled, [t.unsettled for t in got.tasks]
+    assert got.tasks[0].args == tasks[0]["args"] == {"patch": "dirt_left"}
 
 
 def _scene(table_rgb: tuple[int, int, int]) -> np.ndarray:

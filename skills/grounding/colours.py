@@ -41,12 +41,17 @@ WHITE_OVER_TABLE = 2.5
 #: A catalogue colour this unsaturated (0-255) is white.
 WHITE_MAX_SAT = 40.0
 #: Dirt: within DIRT_HUE_TOL of the dirt's hue, saturation DIRT_SAT_ABOVE over the table's, value at most
-#: DIRT_VALUE_RATIO of the table's.
+#: DIRT_VALUE_RATIO of the table's (its median, or its local value where a lamp lights it: DIRT_LIT).
 DIRT_HUE_TOL = 14.0
 DIRT_SAT_ABOVE = 20.0
 DIRT_VALUE_RATIO = 0.75
 #: ... and at least this part of the dirt colour's saturation (a dark skin's shaded edge is less saturated).
 DIRT_SAT_FRACTION = 0.6
+#: Where a lamp lights a dark table's middle (to three times its median value) a spot is compared with the local
+#: table, the median over DIRT_LOCAL pixels square (a spot is a few), wherever that is at least DIRT_LIT times the
+#: median (elsewhere the median: an object's dark edge beside a bright stretch is no spot).
+DIRT_LOCAL = 11
+DIRT_LIT = 1.5
 #: A one-pixel spot's hue is blended with the table's (the video's colour is subsampled 2 x 2): a pixel whose hue
 #: lies at least DIRT_HUE_SHIFT nearer the dirt's than the table's own is of the dirt's hue too (a spot on a
 #: green table is seen at hue 33-45, the dirt's 14, the table's 56).
@@ -143,7 +148,8 @@ class ColourClasses:
         table_h, table_s, table_v = table.hsv
         off = hue_distance(hue, self.dirt_hue)
         table_off = float(hue_distance(np.array(table_h), self.dirt_hue))
-        dark = val <= DIRT_VALUE_RATIO * table_v
+        local_v = cv2.medianBlur(hsv[..., 2], DIRT_LOCAL).astype(np.float32)
+        dark = val <= DIRT_VALUE_RATIO * np.where(local_v >= DIRT_LIT * table_v, local_v, table_v)
         if table_off <= DIRT_HUE_TOL and self.dirt_value > DIRT_VALUE_RATIO * table_v:
             dark |= (sat >= table_s + DIRT_SAT_SAME_HUE) & (val <= DIRT_BRIGHT_RATIO * table_v)
         return (
