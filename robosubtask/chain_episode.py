@@ -314,11 +314,11 @@ class _ChainRun:
 
     def _ground(self, video: Path, feats: Any, seg: Any) -> Any:
         from robosubtask.chain_grounding import ground_reading, unsettled_reason
+        from robosubtask.label_frames import LabelRateFrames
         from robosubtask.scene_check import shows_chain_scene
-        from skills.grounding import VideoFrames
 
         report, p = self.report, self.p
-        frames = VideoFrames(video)
+        frames = LabelRateFrames(video, len(seg.frame_labels))  # label k is the frame at k / 30 s
         if self.fallback and len(seg.tasks) == 1 and not shows_chain_scene(frames[0]):
             self.single_task = True  # one task in another scene than the chain scene: today's path
             raise StageFailure("grounding", "a single task outside the chain scene: the single-task path")
