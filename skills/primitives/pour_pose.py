@@ -33,7 +33,9 @@ __all__ = [
     "POUR_START_OFFSET",
     "YAW_CANDIDATES",
     "choose_pour_yaw",
+    "end_offset",
     "mouth_point",
+    "pour_direction",
     "pour_start",
     "start_offset",
     "tilt_turn",
@@ -49,6 +51,11 @@ START_GAP = 0.018
 START_BASE_CLEARANCE = 0.025
 #: Mouth end point at full tilt: horizontal offset towards the pour side and height above the rim.
 POUR_END_OFFSET = (0.03, 0.05)
+#: In a free layout the mouth ends this far (m) inside the container's near inner wall (the cup: 15 mm from its
+#: centre, not the single task's 30): its pour is higher (the rim margin of :mod:`skills.primitives.tools`), and
+#: from a mouth 12 mm inside the wall 20-30 % of the particles ended on the table on the near side (4 of 50
+#: chains over the 15 % spill limit); the bowl's mouth ends 43 mm from its centre.
+END_INSET = 0.027
 #: Pour yaws a free layout tries (rad), every 15 degrees.
 YAW_CANDIDATES = tuple(np.deg2rad(np.arange(0.0, 360.0, 15.0)))
 #: The single tasks' -y side wins only when the +y side's gap is below this (m) and smaller.
@@ -99,6 +106,17 @@ def start_offset(ctx: ExecutionContext, role: str, cup_role: str) -> tuple[float
     return (wide if wide > along + 1e-9 else along, high if high > up + 1e-9 else up)
 
 
+def end_offset(ctx: ExecutionContext, cup_role: str) -> tuple[float, float]:
+    """The mouth's end offset from the container: :data:`POUR_END_OFFSET`, in a free layout with the
+    horizontal part :data:`END_INSET` inside the container's inner wall."""
+    if not ctx.memory.free_layout:
+        return POUR_END_OFFSET
+    shape = get_kind(ctx.env.spec_task.objects[cup_role]).container
+    if shape is None:
+        raise SkillFailure(f"{cup_role} is not a container: nothing can be poured into it")
+    return (shape.radius - END_INSET, POUR_END_OFFSET[1])
+
+
 def tilt_turn(rel: NDArray, yaw: float) -> NDArray[np.float64]:
     """The tilt ``rel`` (a rotation vector of the demonstration, about world x) laid out for ``yaw``."""
     c, s = _cos_sin(yaw)
@@ -122,7 +140,7 @@ def _poses(ctx: ExecutionContext, role: str, cup: ObjectEstimate, yaw: float) ->
     turn = tilt_turn(np.array([FULL_TILT, 0.0, 0.0]), yaw)
     up = np.empty(3)
     mujoco.mju_rotVecQuat(up, np.array([0.0, 0.0, 1.0]), turn)
-    end = mouth_point(cup, cup_height, POUR_END_OFFSET, yaw) - mouth_offset * up
+    end = mouth_point(cup, cup_height, end_offset(ctx, cup.role), yaw) - mouth_offset * up
     return (start, q0), (end, quat_multiply(turn, q0))
 
 

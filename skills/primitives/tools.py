@@ -17,6 +17,8 @@ first row, across, back along the second), mapped from its normalised frame onto
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
@@ -33,21 +35,25 @@ from skills.dmp_orientation import (
 )
 from skills.primitives.base import Binding, ExecutionContext, Skill, SkillFailure
 from skills.primitives.dirt_patch import HEAD_REACH, patch_to_world
-from skills.primitives.grasping import require_held, return_tool
+from skills.primitives.grasping import grasp_height, require_held, return_tool
+from skills.primitives.memory import ObjectEstimate
 from skills.primitives.motion import converge, follow, transport_to
 from skills.primitives.pour_pose import (
-    POUR_END_OFFSET,
+    end_offset,
     mouth_point,
+    pour_direction,
     start_offset,
     tilt_turn,
 )
 
 __all__ = [
     "Pour",
+    "Rim",
     "Wipe",
     "fit_tilt_dmp",
     "fit_wipe_dmp",
     "pour_demo",
+    "pour_path",
     "sweep_demo",
 ]
 #: Fraction of the full tilt by which the mouth has arrived over the cup (before the liquid can flow).
@@ -56,9 +62,50 @@ MOUTH_LEAD = 0.5
 #: sine of the tilt: as the bottle tilts, the gripper's closing axis turns from horizontal towards vertical and
 #: its lower finger and base swing down under the pinch by up to the bottle's radius and a finger. With the
 #: mouth at its end point by half the tilt the pinch is below the rim there, and the gripper pushed the cup
-#: 2-3 cm in every chain pour (the single tasks keep their path).
+#: 2-3 cm in every chain pour (the single tasks keep their path). The swing follows the largest tilt reached so
+#: far, not the current one: on the way back the arm lags the commanded tilt (the real one is ~10 degrees
+#: steeper) while the mouth is still over the cup, and a margin that shrank with the command brought the lower
+#: finger onto the rim (a cup knocked over and the bottle pulled out of the grasp, chain seed 24).
 RIM_GAP = 0.01
 FINGER_SWING = 0.06
+#: ... and the bottle's underside keeps :data:`RIM_GAP` over the container's outer rim where it crosses it, for
+#: the commanded tilt and this much (rad) either side of it (the arm lags the command): over the wide, low bowl
+#: the body, not the finger, is what came down on the rim at 30-50 degrees of tilt (a bowl pushed 12 cm).
+TILT_LAG = 0.2
+
+
+@dataclass(frozen=True)
+class Rim:
+    """A free layout's container as the pour path must clear it.
+
+    Attributes:
+        height: the rim's world height (m).
+        centre: the container's world xy (m).
+        radius: its outer radius (m).
+        bottle_radius: the held bottle's outer radius (m).
+        bottle_length: the bottle's length (m) from the pinch down to its base.
+    """
+
+    height: float
+    centre: NDArray
+    radius: float
+    bottle_radius: float
+    bottle_length: float
+
+    def body_floor(self, tilt: float, along: float, mouth_offset: float) -> float:
+        """The lowest pinch height (m) at which the bottle, tilted by ``tilt`` (rad) towards the container with
+        the pinch ``along`` (m) from its centre on the pour side, has its underside :data:`RIM_GAP` over the
+        rim; ``-inf`` where the bottle does not reach over the rim."""
+        s_t, c_t = np.sin(tilt), np.cos(tilt)
+        if s_t < 1e-6:
+            return -np.inf
+        # The underside: pinch + radius * (-cos, -sin) + u * (sin, -cos) in the (along, up) plane, u from the
+        # mouth's end (-mouth_offset) to the base (bottle_length); where it is over the rim's outer edge:
+        u = (self.radius - along + self.bottle_radius * c_t) / s_t
+        if u < -mouth_offset:
+            return -np.inf
+        u = min(u, self.bottle_length)
+        return self.height + RIM_GAP + self.bottle_radius * s_t + u * c_t
 
 
 def pour_demo(angle: float = 1.65, duration: float = 1.0, dt: float = 2e-3) -> tuple[NDArray, NDArray]:
@@ -117,23 +164,63 @@ class Pour(Skill):
         dmp: OrientationDMP = self.dmps["tilt"]
         _, quats, _, _ = dmp.rollout(start=q0, goal=q0, tau=self.params["duration"], dt=ctx.env.control_dt)
         mouth0 = mouth_point(cup, cup_height, start_offset(ctx, binding.object, cup.role), pour.yaw)
-        mouth1 = mouth_point(cup, cup_height, POUR_END_OFFSET, pour.yaw)
-        positions, targets = np.empty((len(quats), 3)), np.empty((len(quats), 4))
-        rim = cup.position[2] + cup_height
-        for i, q in enumerate(quats):
-            rel = quat_to_rotvec(quat_multiply(q, quat_conjugate(q0)))
-            frac = float(minimum_jerk(rel[0] / (MOUTH_LEAD * self.params["angle"])))
-            # The demonstration tilts about world +x (top towards -y); another pour side turns it about z.
-            turn = tilt_turn(rel, pour.yaw)
-            targets[i] = quat_multiply(turn, q0)
-            up = _rotate(turn, np.array([0.0, 0.0, 1.0]))
-            positions[i] = mouth0 + frac * (mouth1 - mouth0) - pour.mouth_offset * up
-            if ctx.memory.free_layout:
-                swing = FINGER_SWING * np.sin(min(abs(float(rel[0])), np.pi / 2))
-                positions[i, 2] = max(positions[i, 2], rim + RIM_GAP + swing)
+        mouth1 = mouth_point(cup, cup_height, end_offset(ctx, cup.role), pour.yaw)
+        rim = _rim(ctx, binding.object, cup, cup_height) if ctx.memory.free_layout else None
+        positions, targets = pour_path(
+            quats, q0, (mouth0, mouth1), pour.mouth_offset, pour.yaw, self.params["angle"], rim
+        )
         follow(ctx, positions[1:], targets[1:], gripper=1.0)
         converge(ctx, start_pos, q0, tolerance=0.005, max_steps=20)
         require_held(ctx, binding.object)
+
+
+def pour_path(
+    quats: NDArray,
+    q0: NDArray,
+    mouth: tuple[NDArray, NDArray],
+    mouth_offset: float,
+    yaw: float,
+    angle: float,
+    rim: Rim | None = None,
+) -> tuple[NDArray, NDArray]:
+    """Pinch positions and quaternions of a pour, one per tilt DMP quaternion ``quats`` (started at ``q0``).
+
+    The mouth goes from ``mouth[0]`` to ``mouth[1]`` by :data:`MOUTH_LEAD` of ``angle`` (rad), the pinch is
+    ``mouth_offset`` (m) below it along the bottle. With ``rim`` (a free layout) the pinch keeps
+    :data:`RIM_GAP` + :data:`FINGER_SWING` times the sine of the largest tilt so far above the rim, and the
+    bottle's underside clear of it (:meth:`Rim.body_floor`, over :data:`TILT_LAG` either side of the tilt).
+    """
+    side = pour_direction(yaw)[:2]
+    positions, targets = np.empty((len(quats), 3)), np.empty((len(quats), 4))
+    peak = 0.0  # the largest tilt (rad) commanded so far
+    for i, q in enumerate(quats):
+        rel = quat_to_rotvec(quat_multiply(q, quat_conjugate(q0)))
+        frac = float(minimum_jerk(rel[0] / (MOUTH_LEAD * angle)))
+        # The demonstration tilts about world +x (top towards -y); another pour side turns it about z.
+        turn = tilt_turn(rel, yaw)
+        targets[i] = quat_multiply(turn, q0)
+        up = _rotate(turn, np.array([0.0, 0.0, 1.0]))
+        positions[i] = mouth[0] + frac * (mouth[1] - mouth[0]) - mouth_offset * up
+        if rim is not None:
+            tilt = abs(float(rel[0]))
+            peak = max(peak, min(tilt, np.pi / 2))
+            along = float((positions[i, :2] - rim.centre) @ side)
+            body = max(
+                rim.body_floor(t, along, mouth_offset) for t in (tilt - TILT_LAG, tilt, tilt + TILT_LAG)
+            )
+            positions[i, 2] = max(positions[i, 2], rim.height + RIM_GAP + FINGER_SWING * np.sin(peak), body)
+    return positions, targets
+
+
+def _rim(ctx: ExecutionContext, bottle_role: str, cup: ObjectEstimate, cup_height: float) -> Rim:
+    bottle = get_kind(ctx.env.spec_task.objects[bottle_role])
+    return Rim(
+        height=float(cup.position[2] + cup_height),
+        centre=np.asarray(cup.position[:2], dtype=float),
+        radius=get_kind(ctx.env.spec_task.objects[cup.role]).footprint_radius,
+        bottle_radius=bottle.footprint_radius,
+        bottle_length=grasp_height(bottle),
+    )
 
 
 def _rotate(q: NDArray, v: NDArray) -> NDArray:

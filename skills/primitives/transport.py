@@ -24,6 +24,8 @@ __all__ = ["Give", "Move", "Retract"]
 #: How much lower (m) than the hand's grasp point ``give`` may present an object whose usual pose is out of
 #: reach (the hand takes an object whose base is within 8 cm of that point).
 HAND_DROP = 0.06
+#: In a free layout a carry pose above the goal that is out of reach comes down in steps of this much (m).
+RISE_STEP = 0.01
 
 
 def _located(ctx: ExecutionContext, role: str):
@@ -49,6 +51,14 @@ def carry_height(
     there_quat = ctx.target_quat if quat is None else quat  # a transport without one keeps the current
     lift = reachable_lift([(here, ctx.target_quat), (there, there_quat)], lifts)
     return float(ctx.target_pos[2] - grasp_height(kind)) if lift is None else lift
+
+
+def _reachable_rise(goal: np.ndarray, quat: np.ndarray | None, rise: float) -> float:
+    """``rise`` (m), or where the pose that far above ``goal`` is out of reach the highest of every
+    :data:`RISE_STEP` below it that is not (0: straight to the goal; the check before the transport). A pour
+    start near the far edge of the reach had its carry pose above it 1 cm out of reach (chain seed 30)."""
+    lifts = [rise - k * RISE_STEP for k in range(int(rise / RISE_STEP) + 1)]
+    return reachable_lift([(goal, quat)], lifts) or 0.0
 
 
 class Move(Skill):
@@ -88,6 +98,8 @@ class Move(Skill):
         if pours or ctx.memory.free_layout:  # from above, at the safe height, so nothing is swept aside
             above = goal.copy()
             above[2] = max(goal[2], safe + grasp_height(kind))
+            if pours and ctx.memory.free_layout:
+                above[2] = goal[2] + _reachable_rise(goal, quat, above[2] - goal[2])
             transport_to(ctx, self.dmps["transport"], above, quat, speed=self.params["speed"], gripper=1.0)
         transport_to(ctx, self.dmps["transport"], goal, quat, speed=self.params["speed"], gripper=1.0)
         require_held(ctx, role)
