@@ -140,7 +140,7 @@ def _poses(ctx: ExecutionContext, role: str, cup: ObjectEstimate, yaw: float) ->
     turn = tilt_turn(np.array([FULL_TILT, 0.0, 0.0]), yaw)
     up = np.empty(3)
     mujoco.mju_rotVecQuat(up, np.array([0.0, 0.0, 1.0]), turn)
-    end = mouth_point(cup, cup_height, end_offset(ctx, cup.role), yaw) - mouth_offset * up
+    end = mouth_point(cup, cup_height, POUR_END_OFFSET, yaw) - mouth_offset * up
     return (start, q0), (end, quat_multiply(turn, q0))
 
 
