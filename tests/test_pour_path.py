@@ -13,7 +13,7 @@ import pytest
 from skills.dmp_orientation import quat_conjugate, quat_multiply, quat_to_rotvec
 from skills.primitives.base import SkillFailure
 from skills.primitives.pour_pose import END_INSET, POUR_END_OFFSET, end_offset
-from skills.primitives.tools import FINGER_SWING, RIM_GAP, Rim, fit_tilt_dmp, pour_path
+from skills.primitives.tools import FINGER_SWING, RIM_GAP, Rim, fit_tilt_dmp, pour_path, slow_return
 
 ANGLE = 1.65
 Q0 = np.array([0.5, 0.5, -0.5, 0.5])  # a side grasp's tool orientation (any unit quaternion will do)
@@ -111,3 +111,23 @@ def test_a_free_layouts_mouth_ends_a_fixed_inset_inside_any_containers_wall() ->
     assert cup[1] == bowl[1] == POUR_END_OFFSET[1]
     with pytest.raises(SkillFailure, match="box is not a container"):
         end_offset(ctx, "box")
+
+
+def test_the_return_is_resampled_slower_and_the_rest_kept() -> None:
+    _, quats, _, _ = fit_tilt_dmp(ANGLE).rollout(start=Q0, goal=Q0, tau=7.0, dt=0.02)
+    positions, targets = pour_path(quats, Q0, MOUTH, OFFSET, 0.0, ANGLE, CUP)
+    slow_p, slow_q = slow_return(positions, targets, quats, Q0, 2)
+    n_back = len(slow_p) - len(positions)  # the return got this many more steps
+    assert (
+        0.2 * len(positions) < n_back < 0.4 * len(positions)
+    )  # the demonstration's return: 30 % of the pour
+    keep = len(positions) - n_back - 1
+    np.testing.assert_array_equal(slow_p[:keep], positions[:keep])
+    np.testing.assert_allclose(slow_p[-1], positions[-1]) and np.testing.assert_allclose(
+        slow_q[-1], targets[-1]
+    )
+    step, slow_step = (
+        np.linalg.norm(np.diff(p[-n_back:], axis=0), axis=1).max() for p in (positions, slow_p)
+    )
+    assert slow_step <= 0.55 * step
+    np.testing.assert_allclose(np.linalg.norm(slow_q, axis=1), 1.0)

@@ -72,6 +72,10 @@ FINGER_SWING = 0.06
 #: the commanded tilt and this much (rad) either side of it (the arm lags the command): over the wide, low bowl
 #: the body, not the finger, is what came down on the rim at 30-50 degrees of tilt (a bowl pushed 12 cm).
 TILT_LAG = 0.2
+#: ... and comes back upright this many times slower than the demonstration (whose return takes 30 % of the pour,
+#: faster than its rise): on the fast return the arm lagged the path by up to 4 cm, towards the container, and the
+#: bottle's body pushed the cup 2.8 cm (chain seed 27).
+RETURN_SLOWDOWN = 2
 
 
 @dataclass(frozen=True)
@@ -169,6 +173,8 @@ class Pour(Skill):
         positions, targets = pour_path(
             quats, q0, (mouth0, mouth1), pour.mouth_offset, pour.yaw, self.params["angle"], rim
         )
+        if rim is not None:
+            positions, targets = slow_return(positions, targets, quats, q0, RETURN_SLOWDOWN)
         follow(ctx, positions[1:], targets[1:], gripper=1.0)
         converge(ctx, start_pos, q0, tolerance=0.005, max_steps=20)
         require_held(ctx, binding.object)
@@ -210,6 +216,25 @@ def pour_path(
             )
             positions[i, 2] = max(positions[i, 2], rim.height + RIM_GAP + FINGER_SWING * np.sin(peak), body)
     return positions, targets
+
+
+def slow_return(
+    positions: NDArray, quats_out: NDArray, quats: NDArray, q0: NDArray, factor: int
+) -> tuple[NDArray, NDArray]:
+    """The path with its part after the largest tilt resampled ``factor`` times finer (linear in position,
+    normalised linear in the quaternion: neighbouring steps differ by a fraction of a degree)."""
+    tilt = np.array([abs(quat_to_rotvec(quat_multiply(q, quat_conjugate(q0)))[0]) for q in quats])
+    last = len(tilt) - 1 - int(np.argmax(tilt[::-1] >= tilt.max() - 1e-3 * tilt.max()))  # the hold's end
+    u = np.linspace(last, len(positions) - 1, factor * (len(positions) - 1 - last) + 1)
+    idx = np.arange(len(positions))
+    back_pos = np.column_stack([np.interp(u, idx, positions[:, k]) for k in range(3)])
+    lo = np.minimum(np.floor(u).astype(int), len(positions) - 2)
+    w = (u - lo)[:, None]
+    q_a, q_b = quats_out[lo], quats_out[lo + 1]
+    q_b = np.where((np.sum(q_a * q_b, axis=1) < 0)[:, None], -q_b, q_b)
+    back_q = (1 - w) * q_a + w * q_b
+    back_q /= np.linalg.norm(back_q, axis=1, keepdims=True)
+    return np.vstack([positions[:last], back_pos]), np.vstack([quats_out[:last], back_q])
 
 
 def _rim(ctx: ExecutionContext, bottle_role: str, cup: ObjectEstimate, cup_height: float) -> Rim:
