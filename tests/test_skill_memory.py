@@ -16,6 +16,7 @@ from skills.primitives import (
     ObjectEstimate,
     SkillMemory,
 )
+from skills.primitives.memory import PLACED
 
 
 @pytest.fixture(scope="module")
@@ -72,4 +73,42 @@ def test_camera_perception_needs_the_survey_dmp():
         ctx.goals.locate_group(ctx, "dirt", env.spec_task.dirt_count)
     assert ctx.steps == 0
     ctx.goals.close()
+    env.close()
+
+
+def test_a_moved_object_is_known_where_it_was_set_down_and_its_old_sightings_are_forgotten():
+    memory = SkillMemory()
+    memory.estimates["box"] = ObjectEstimate("box", np.array([0.40, 0.06, 0.0]), 1.2, "camera")
+    memory.neighbours["box"] = ObjectEstimate("box", np.array([0.44, 0.40, 0.0]), None, "camera")
+    memory.neighbours["box#1"] = ObjectEstimate("box", np.array([0.30, 0.30, 0.0]), None, "camera")
+    memory.neighbours["red_cup"] = ObjectEstimate("red_cup", np.array([0.6, 0.0, 0.0]), None, "camera")
+    memory.moved("box", np.array([0.49, 0.40, 0.002]))
+    assert memory.estimates["box"].source == PLACED
+    np.testing.assert_allclose(memory.estimates["box"].position, [0.49, 0.40, 0.002])
+    assert set(memory.neighbours) == {"red_cup"}
+    memory.moved("red_cup", None)  # handed over: no longer on the table
+    assert "red_cup" not in memory.estimates and not memory.neighbours
+
+
+def test_place_records_where_the_object_now_stands_and_give_forgets_it(library):
+    env, ctx = _context("pick_place", 2)
+    for step, binding in [
+        ("reach", Binding("object", scan=("place",))),
+        ("pick", Binding("object")),
+        ("move", Binding("object", "place")),
+        ("place", Binding("object", "place")),
+    ]:
+        assert library.get(step).execute(ctx, binding).ok, step
+    est = ctx.memory.estimates["object"]
+    true = env.data.xpos[env.index.bodies["object"]]
+    assert est.source == PLACED and np.linalg.norm(est.position[:2] - true[:2]) < 0.01
+    env.close()
+    env, ctx = _context("pick_give", 0)
+    for step, binding in [
+        ("reach", Binding("object")),
+        ("pick", Binding("object")),
+        ("give", Binding("object", "hand")),
+    ]:
+        assert library.get(step).execute(ctx, binding).ok, step
+    assert "object" not in ctx.memory.estimates and "hand" in ctx.memory.estimates
     env.close()

@@ -201,9 +201,11 @@ class Place(Skill):
         transport_to(
             ctx, self.dmps["transport"], down, None, speed=self.params["speed"], gripper=1.0, tolerance=0.012
         )
+        here = np.array([ctx.ee_pos[0], ctx.ee_pos[1], est.position[2]])  # the object's axis, as released
         ctx.wait(int(self.params["open_steps"]), gripper=0.0)
         up = ctx.target_pos + np.array([0.0, 0.0, self.params["rise"]])
         transport_to(
             ctx, self.dmps["transport"], up, None, speed=self.params["speed"], gripper=0.0, tolerance=0.01
         )
         ctx.memory.held = None
+        ctx.memory.moved(role, here)

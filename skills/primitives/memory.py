@@ -15,7 +15,10 @@ from numpy.typing import NDArray
 
 from skills.dmp import CartesianDMP
 
-__all__ = ["DirtPatch", "ObjectEstimate", "PourStart", "SkillMemory"]
+__all__ = ["PLACED", "DirtPatch", "ObjectEstimate", "PourStart", "SkillMemory"]
+
+#: The source of an estimate the robot knows from having put the object down (not from seeing it).
+PLACED = "placed"
 
 
 @dataclass(frozen=True)
@@ -87,3 +90,15 @@ class SkillMemory:
     travel_height: float | None = None
     tool_home: ObjectEstimate | None = None
     neighbours: dict[str, ObjectEstimate] = field(default_factory=dict)
+
+    def moved(self, role: str, where: NDArray[np.float64] | None) -> None:
+        """The robot has moved ``role``: where the camera saw it no longer holds. Its estimate becomes
+        ``where`` (its base centre where it was set down; source ``placed``), or with ``None`` (handed over:
+        it no longer stands on the table) goes; its sightings beside other objects are forgotten. Obstacle
+        checks (the pour's side, :meth:`~skills.primitives.base.GoalResolver.obstacles`) then see it where
+        it now is; a later step that needs it as a goal locates it again."""
+        self.neighbours = {k: e for k, e in self.neighbours.items() if e.role != role}
+        if where is None:
+            self.estimates.pop(role, None)
+        else:
+            self.estimates[role] = ObjectEstimate(role, np.asarray(where, dtype=float).copy(), None, PLACED)

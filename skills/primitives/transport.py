@@ -115,6 +115,7 @@ class Give(Skill):
         transport_to(ctx, self.dmps["transport"], goal, None, speed=self.params["speed"], gripper=1.0)
         ctx.wait(int(self.params["open_steps"]), gripper=0.0)
         ctx.memory.held = None
+        ctx.memory.moved(role, None)  # the human holds it: it no longer stands where it was located
         # Back away from the hand (it lies on the -y side) towards the robot and up; where that is out of reach
         # (a tall object handed over high), level (the check before the transport).
         away = ctx.target_pos + self.params["back_off"] * np.array([0.0, 0.8, 0.6])
