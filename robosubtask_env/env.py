@@ -20,7 +20,7 @@ from robosubtask_env import gen3
 from robosubtask_env.actions import ACTION_MODES, action_space, decode, validate_and_clip
 from robosubtask_env.cameras import CameraRig
 from robosubtask_env.dirt import DirtTracker
-from robosubtask_env.human import WITHDRAW_DIRECTION, HumanReceiver
+from robosubtask_env.human import WITHDRAW_DIRECTION, WITHDRAW_DISTANCE, HumanReceiver
 from robosubtask_env.ik import ArmIK
 from robosubtask_env.observations import OBS_MODES, build_observation, observation_space
 from robosubtask_env.physics import PhysicsHealth, check_health
@@ -195,6 +195,9 @@ class RoboSubtaskEnv(gym.Env):
             object_bodies=tuple(self.index.bodies[role] for role in welds),
             weld_eqs=tuple(welds.values()),
             withdraw_dir=direction / np.linalg.norm(direction),
+            withdraw_distance=(
+                WITHDRAW_DISTANCE if self.spec_task.hand_withdraw is None else self.spec_task.hand_withdraw
+            ),
         )
 
     def _make_dirt_tracker(self) -> DirtTracker | None:

@@ -70,6 +70,7 @@ class HumanReceiver:
     object_bodies: tuple[int, ...]
     weld_eqs: tuple[int, ...]
     withdraw_dir: np.ndarray
+    withdraw_distance: float = WITHDRAW_DISTANCE
 
     def pre_step(
         self, model: mujoco.MjModel, data: mujoco.MjData, gripper_command: float, start_pos: np.ndarray
@@ -82,7 +83,7 @@ class HumanReceiver:
         """
         if any(data.eq_active[eq] for eq in self.weld_eqs):
             moved = float(np.dot(data.mocap_pos[self.hand_mocap] - start_pos, self.withdraw_dir))
-            if moved < WITHDRAW_DISTANCE:
+            if moved < self.withdraw_distance:
                 data.mocap_pos[self.hand_mocap] += WITHDRAW_STEP * self.withdraw_dir
             return
         if gripper_command >= 0.5:

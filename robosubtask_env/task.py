@@ -115,6 +115,8 @@ class TaskSpec:
         particles: number of liquid particles poured from the ``source`` role (0 for none).
         dirt_count: number of dirt markers scattered in the ``dirt`` region.
         hand_region: where the human hand waits for a hand-over, (x, y, z) ranges; ``None`` for no hand.
+        hand_withdraw: how far (m) the hand draws a taken object back; ``None``: the single tasks'
+            :data:`~robosubtask_env.human.WITHDRAW_DISTANCE`.
         start_holding: role held in the gripper at reset (the mop for cleaning), grasped by friction.
         max_episode_steps: the TimeLimit at the 20 Hz control rate.
         clearance: minimum free gap between object footprints (m).
@@ -139,6 +141,7 @@ class TaskSpec:
     particles: int = 0
     dirt_count: int = 0
     hand_region: tuple[tuple[float, float], tuple[float, float], tuple[float, float]] | None = None
+    hand_withdraw: float | None = None
     start_holding: str | None = None
     max_episode_steps: int = 600
     clearance: float = 0.03

@@ -71,6 +71,11 @@ HAND_CLEARANCE = 0.05
 #: puts something down on the coaster or wipes the patch, and the arm and what it carries must pass beside it
 #: (under it, the transport stopped 8-120 mm short in trials).
 WITHDRAWN_CLEARANCE = 0.06
+#: How far (m) the hand draws a taken object back in this scene: beyond the table's edge (y -0.5), out of the
+#: arm's way, as a person steps back with it; the single tasks' 12 cm left a handed-over bottle hanging where a
+#: later task's camera survey came down beside it (the gripper knocked it over in the hand and spilled it).
+#: The layout rule above keeps to the first 12 cm of that way (:func:`withdrawn_zone`).
+HAND_WITHDRAW = 0.3
 
 OBJECTS = {
     "yellow_bowl": "bowl",
@@ -239,6 +244,7 @@ CHAIN_SCENE = TaskSpec(
     liquids={"green_bottle": PICK_POUR.particles, "teal_bottle": PICK_POUR.particles},
     dirt_patches=dict.fromkeys(PATCHES, DIRT_SPOTS),
     hand_region=PICK_GIVE.hand_region,
+    hand_withdraw=HAND_WITHDRAW,
     givable=("box", "syrup", "green_bottle", "teal_bottle"),
     reach_check=chain_reach_check,
     start_episode=start_chain_episode,

@@ -19,11 +19,14 @@ from skills.primitives.motion import reachable_lift, transport_to
 from skills.primitives.pour_pose import pour_start
 from skills.reachability import reachable
 
-__all__ = ["Give", "Move", "Retract"]
+__all__ = ["SAFE_HEIGHT", "Give", "Move", "Retract", "carry_height", "rise_and_cross"]
 
 #: How much lower (m) than the hand's grasp point ``give`` may present an object whose usual pose is out of
 #: reach (the hand takes an object whose base is within 8 cm of that point).
 HAND_DROP = 0.06
+#: The carried object's base height (m) on the way, clear of the objects standing around (``move``'s
+#: ``safe_height``; in a free layout the travel height above every standing object, :func:`carry_height`).
+SAFE_HEIGHT = 0.13
 
 
 def _located(ctx: ExecutionContext, role: str):
@@ -51,6 +54,22 @@ def carry_height(
     return float(ctx.target_pos[2] - grasp_height(kind)) if lift is None else lift
 
 
+def rise_and_cross(
+    ctx: ExecutionContext, dmp, kind, goal: np.ndarray, quat, safe: float, speed: float, cross: bool
+) -> None:
+    """Lift the held object straight up until its base is at ``safe`` (clear of containers next to it) and,
+    with ``cross``, carry it at that height to above ``goal``, so that nothing is swept aside on the way; the
+    last leg down to ``goal`` is the caller's."""
+    base_z = ctx.target_pos[2] - grasp_height(kind)
+    if base_z < safe:
+        up = ctx.target_pos + np.array([0.0, 0.0, safe - base_z])
+        transport_to(ctx, dmp, up, None, speed=speed, gripper=1.0, tolerance=0.01)
+    if cross:
+        above = goal.copy()
+        above[2] = max(goal[2], safe + grasp_height(kind))
+        transport_to(ctx, dmp, above, quat, speed=speed, gripper=1.0)
+
+
 class Move(Skill):
     """Carry the held object to above the target place, or to the pour start pose beside a container.
 
@@ -60,7 +79,7 @@ class Move(Skill):
 
     name = "move"
     behaviour = "move"
-    default_params = {"clearance": 0.03, "safe_height": 0.13, "speed": 0.22, "timeout_s": 12.0}
+    default_params = {"clearance": 0.03, "safe_height": SAFE_HEIGHT, "speed": 0.22, "timeout_s": 12.0}
 
     def run(self, ctx: ExecutionContext, binding: Binding) -> None:
         role, target = binding.object, binding.target
@@ -79,16 +98,16 @@ class Move(Skill):
             goal = est.position + np.array([0.0, 0.0, grasp_height(kind) + self.params["clearance"]])
             quat = None
         safe = carry_height(ctx, kind, goal, quat, float(self.params["safe_height"]))
-        base_z = ctx.target_pos[2] - grasp_height(kind)
-        if base_z < safe:  # first straight up, clear of containers next to the object
-            up = ctx.target_pos + np.array([0.0, 0.0, safe - base_z])
-            transport_to(
-                ctx, self.dmps["transport"], up, None, speed=self.params["speed"], gripper=1.0, tolerance=0.01
-            )
-        if pours or ctx.memory.free_layout:  # from above, at the safe height, so nothing is swept aside
-            above = goal.copy()
-            above[2] = max(goal[2], safe + grasp_height(kind))
-            transport_to(ctx, self.dmps["transport"], above, quat, speed=self.params["speed"], gripper=1.0)
+        rise_and_cross(
+            ctx,
+            self.dmps["transport"],
+            kind,
+            goal,
+            quat,
+            safe,
+            float(self.params["speed"]),
+            cross=pours or ctx.memory.free_layout,
+        )
         transport_to(ctx, self.dmps["transport"], goal, quat, speed=self.params["speed"], gripper=1.0)
         require_held(ctx, role)
 
@@ -112,6 +131,9 @@ class Give(Skill):
         # (its base stays within the hand's take radius; the check before the transport).
         lower = reachable_lift([(goal, ctx.target_quat)], [0.0, -0.02, -0.04, -HAND_DROP])
         goal[2] += lower or 0.0
+        if ctx.memory.free_layout:  # up first and over the standing objects, as a move carries it
+            safe = carry_height(ctx, kind, goal, None, SAFE_HEIGHT)
+            rise_and_cross(ctx, self.dmps["transport"], kind, goal, None, safe, self.params["speed"], True)
         transport_to(ctx, self.dmps["transport"], goal, None, speed=self.params["speed"], gripper=1.0)
         ctx.wait(int(self.params["open_steps"]), gripper=0.0)
         ctx.memory.held = None
