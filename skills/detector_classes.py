@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robosubtask_env.catalog import get_kind
-from robosubtask_env.scene import PLACE_RGBA
+from robosubtask_env.scene import PARTICLE_RADIUS, PLACE_RGBA
 from robosubtask_env.task import Region, TaskSpec
 
 __all__ = ["AmbiguousDetection", "Blob", "DiscAppearance", "KindAppearance", "SceneClasses", "hsv_of"]
@@ -139,6 +139,8 @@ class SceneClasses:
     #: Kinds that are colour variants of one family, grouped (the green and the teal bottle), each group of two
     #: or more.
     families: list[list[KindAppearance]] = field(default_factory=list)
+    #: The most table area (m^2) one bottle's liquid can cover: its particles' cross-sections (0: no liquid).
+    liquid_area: float = 0.0
 
     @staticmethod
     def of(spec: TaskSpec, instances: bool | None = None) -> SceneClasses:
@@ -153,6 +155,8 @@ class SceneClasses:
             else (any(n > 1 for n in families.values()) or len(patch_roles) > 1)
         )
         tallest = 0.0
+        liquids = [p.count for p in spec.particle_sets()]
+        out.liquid_area = max(liquids, default=0) * np.pi * PARTICLE_RADIUS**2
         for role, kind in spec.objects.items():
             entry = get_kind(kind)
             out.role_class[role] = kind

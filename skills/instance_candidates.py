@@ -22,7 +22,7 @@ from skills.detector_classes import (
     hue_distance,
 )
 
-__all__ = ["by_hue", "merge_parts", "one_per_family", "top_matches", "variant_candidates"]
+__all__ = ["by_hue", "liquid_sized", "merge_parts", "one_per_family", "top_matches", "variant_candidates"]
 
 #: A scene naming instances: components of one class whose median points lie closer than this many footprint
 #: radii (world x-y) are parts of one object (a mop head cut in two by its handle, a bottle by a finger);
@@ -34,6 +34,20 @@ LIQUID_RGB = (0.2, 0.5, 0.95)
 #: The part of a component's pixels, farthest in hue from the liquid's, whose median hue is the bottle's own.
 OWN_HUE_FRACTION = 0.25
 LIQUID_HUE, _ = hsv_of(LIQUID_RGB)
+
+
+def liquid_sized(blob: Blob, frame, kind: KindAppearance, liquid_area: float) -> bool:
+    """A component of a kind as blue as the liquid (the chain scene's mop head: hue 107 against the particles'
+    108) that covers no more than one bottle's liquid can (``liquid_area``, m^2, at the component's depth): it
+    may be liquid poured into a container or spilled on the table, not the object."""
+    if liquid_area <= 0.0 or float(hue_distance(np.array([kind.hue]), LIQUID_HUE)[0]) > HUE_TOL:
+        return False
+    depth = frame.depth[blob.mask]
+    depth = depth[depth > 0]
+    if depth.size == 0:
+        return False
+    d, intr = float(np.median(depth)), frame.intrinsics
+    return blob.n_pixels * (d / intr.fx) * (d / intr.fy) <= liquid_area
 
 
 def variant_candidates(

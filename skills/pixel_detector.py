@@ -46,7 +46,14 @@ from skills.detector_classes import (
     hsv_of,
     hue_distance,
 )
-from skills.instance_candidates import by_hue, merge_parts, one_per_family, top_matches, variant_candidates
+from skills.instance_candidates import (
+    by_hue,
+    liquid_sized,
+    merge_parts,
+    one_per_family,
+    top_matches,
+    variant_candidates,
+)
 from skills.perception import Detection, Frame, locate_in_frame
 
 __all__ = ["AmbiguousDetection", "Blob", "ColourDepthDetector", "KindAppearance"]
@@ -198,6 +205,7 @@ class ColourDepthDetector:
                     if self._fits(b, elev, kind, frame.intrinsics) and self._big_enough(b, frame, kind.radius)
                 ]
                 if self.instances:
+                    found = [b for b in found if not self._liquid(b, frame, kind)]
                     kept += [(b, kind) for b in found]
                 else:
                     blobs += found[: self.counts[kind.kind]]
@@ -351,6 +359,12 @@ class ColourDepthDetector:
             return False
         expected = np.pi * (radius * intr.fx / float(np.median(depth))) ** 2
         return blob.n_pixels >= MIN_AREA_FRACTION * expected
+
+    def _liquid(self, blob: Blob, frame, kind: KindAppearance) -> bool:
+        """A component of the liquid's hue no bigger than a bottle's liquid (see :func:`liquid_sized`), even one
+        cut off by the border (the servo would centre it, then lose it): a mop seen that little is left to a
+        view that shows more of it."""
+        return liquid_sized(blob, frame, kind, self.scene.liquid_area)
 
     @staticmethod
     def _split_spots(blob: Blob, frame) -> list[Blob]:
