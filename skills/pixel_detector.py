@@ -361,9 +361,13 @@ class ColourDepthDetector:
         return blob.n_pixels >= MIN_AREA_FRACTION * expected
 
     def _liquid(self, blob: Blob, frame, kind: KindAppearance) -> bool:
-        """A component of the liquid's hue no bigger than a bottle's liquid (see :func:`liquid_sized`), even one
-        cut off by the border (the servo would centre it, then lose it): a mop seen that little is left to a
-        view that shows more of it."""
+        """A component of the liquid's hue no bigger than a bottle's liquid (see :func:`liquid_sized`), unless
+        the image border cuts it: a mop head seen only in part at the edge of a view is still an object (an
+        obstacle beside a located one), where liquid in a cup lies whole inside the view that saw it."""
+        x0, y0, x1, y1 = blob.bbox
+        h, w = blob.mask.shape
+        if x0 <= 0 or y0 <= 0 or x1 >= w - 1 or y1 >= h - 1:
+            return False
         return liquid_sized(blob, frame, kind, self.scene.liquid_area)
 
     @staticmethod
