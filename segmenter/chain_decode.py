@@ -267,9 +267,12 @@ def decode_given_chain(
             f"{lp.shape[0]} frames are too few for the chain {list(chain)}: it needs {int(dur[steps].sum())}"
         )
     found = decode_grammar(lp, {"chain": steps}, dur)
-    starts = np.flatnonzero(np.diff(found.labels)) + 1  # one run per step: no two equal steps in a row
+    step_starts = [
+        0,
+        *(np.flatnonzero(np.diff(found.labels)) + 1).tolist(),
+    ]  # one run per step (checked above)
     first_step = np.cumsum([0, *(len(tasks[t]) for t in chain)])[:-1]
-    bounds = [*(([0, *starts.tolist()])[i] for i in first_step), lp.shape[0]]
+    bounds = [*(step_starts[i] for i in first_step), lp.shape[0]]
     return ChainDecoding(
         labels=found.labels,
         tasks=tuple(chain),

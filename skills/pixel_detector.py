@@ -333,9 +333,14 @@ class ColourDepthDetector:
 
     @staticmethod
     def _cut_off(blob: Blob, intr) -> bool:
-        u0, v0, u1, v1 = blob.bbox
         bottom = intr.height - max(BORDER, int(FINGER_ROWS * intr.height))
-        return u0 < BORDER or v0 < BORDER or u1 >= intr.width - BORDER or v1 >= bottom
+        return ColourDepthDetector._at_border(blob, intr) or blob.bbox[3] >= bottom
+
+    @staticmethod
+    def _at_border(blob: Blob, intr) -> bool:
+        """The component's box reaches the image border (within :data:`BORDER` pixels)."""
+        u0, v0, u1, v1 = blob.bbox
+        return u0 < BORDER or v0 < BORDER or u1 >= intr.width - BORDER or v1 >= intr.height - BORDER
 
     def _fits(self, blob: Blob, elev: NDArray, kind: KindAppearance, intr) -> bool:
         """The component's top is at the kind's nominal height (if it has one), or below it when it is cut off."""
@@ -362,11 +367,10 @@ class ColourDepthDetector:
 
     def _liquid(self, blob: Blob, frame, kind: KindAppearance) -> bool:
         """A component of the liquid's hue no bigger than a bottle's liquid (see :func:`liquid_sized`), unless
-        the image border cuts it: a mop head seen only in part at the edge of a view is still an object (an
-        obstacle beside a located one), where liquid in a cup lies whole inside the view that saw it."""
-        x0, y0, x1, y1 = blob.bbox
-        h, w = blob.mask.shape
-        if x0 <= 0 or y0 <= 0 or x1 >= w - 1 or y1 >= h - 1:
+        the image border cuts it (:meth:`_at_border`; the finger rows do not count: liquid in a cup below the
+        gripper lies there): a mop head seen only in part at the edge of a view is still an object (an obstacle
+        beside a located one), where liquid in a cup lies whole inside the view that saw it."""
+        if self._at_border(blob, frame.intrinsics):
             return False
         return liquid_sized(blob, frame, kind, self.scene.liquid_area)
 
