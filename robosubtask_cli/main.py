@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import ctypes
 import importlib
 import sys
 from collections.abc import Sequence
@@ -112,6 +113,14 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _is_interrupt(exc: BaseException) -> bool:
+    """Ctrl-C, also when it lands while ctypes converts a call's argument (e.g. an EGL call while rendering):
+    ctypes then reports it as an ``ArgumentError`` whose text names ``KeyboardInterrupt``."""
+    if isinstance(exc, KeyboardInterrupt):
+        return True
+    return isinstance(exc, ctypes.ArgumentError) and "KeyboardInterrupt" in str(exc)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -120,7 +129,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ValueError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, ctypes.ArgumentError) as exc:
+        if not _is_interrupt(exc):
+            raise
         print(f"\ninterrupted: robosubtask {args.command} stopped by Ctrl-C", file=sys.stderr)
         return EXIT_INTERRUPTED
     return int(code or 0)

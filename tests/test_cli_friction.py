@@ -4,6 +4,7 @@ unreadable checkpoints and cut-off feature files."""
 from __future__ import annotations
 
 import argparse
+import ctypes
 import json
 import os
 import signal
@@ -64,6 +65,26 @@ def test_ctrl_c_in_a_command_is_one_line_and_exit_130(monkeypatch, tmp_path, cap
     err = capsys.readouterr().err.strip()
     assert err.splitlines() == ["interrupted: robosubtask render stopped by Ctrl-C"]
     assert not list(tmp_path.iterdir())
+
+
+def test_ctrl_c_inside_a_ctypes_call_is_an_interrupt_too(monkeypatch, tmp_path, capsys) -> None:
+    # Ctrl-C while ctypes converts an argument (EGL's eglMakeCurrent while a frame renders) reaches Python as
+    # an ArgumentError naming KeyboardInterrupt; CI once saw it as a traceback and exit 1
+    def interrupted(self, **kwargs):
+        raise ctypes.ArgumentError("argument 2: KeyboardInterrupt: ")
+
+    monkeypatch.setattr("robosubtask_env.env.RoboSubtaskEnv.reset", interrupted)
+    assert main(["render", "--task", "cleaning", "--out", str(tmp_path), "--quiet"]) == 130
+    assert capsys.readouterr().err.strip().splitlines() == [
+        "interrupted: robosubtask render stopped by Ctrl-C"
+    ]
+
+    def broken(self, **kwargs):
+        raise ctypes.ArgumentError("argument 1: TypeError: wrong type")
+
+    monkeypatch.setattr("robosubtask_env.env.RoboSubtaskEnv.reset", broken)
+    with pytest.raises(ctypes.ArgumentError):
+        main(["render", "--task", "cleaning", "--out", str(tmp_path), "--quiet"])
 
 
 def test_ctrl_c_as_a_real_signal_in_a_subprocess(tmp_path) -> None:
