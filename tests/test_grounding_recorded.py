@@ -1,6 +1,7 @@
 """Grounding on recorded chain demonstrations (160 x 120 frames of ``generate --chains 1-4 --no-augment``: the
 ``*_heldout`` ones of ``--per-task 3 --seed 7 --variation heldout`` but chain1_0002_heldout, which is of
-``--per-task 4 --seed 22 --variation heldout``; each fixture's
+``--per-task 4 --seed 22 --variation heldout``; ``chval_*`` of the chain validation set (seed 101), ``fin_*`` of
+``--per-task 2 --seed 23``; each fixture's
 ``meta`` names its source; the frames grounding reads kept in tests/fixtures/grounding/ by its make.py): the cases
 main's grounding got wrong or left unsettled. Also the rules behind them on label images."""
 
@@ -124,3 +125,62 @@ def test_a_discs_fringe_is_no_object_but_a_coaster_behind_a_bottle_is_a_coaster(
     assert [c.centre for c in components(labels, box, table, classes.discs)] == [(103.5, 87.5)]
     assert len(components(labels, box, table)) == 2  # without the discs named, both (scene_check's count)
     assert len(components(labels, pink, table, classes.discs)) == 2  # the disc and the rim around the syrup
+
+
+@pytest.mark.parametrize(
+    "name, task, why",
+    [
+        # A fragment of the teal bottle's colour on the lying green bottle (its highlight) flickers: main
+        # "several candidates left their places (teal_bottle, teal_bottle)".
+        ("chval_chain1_0002", 0, "a fragment beside the whole one"),
+        # The teal bottle put on the pink coaster in front of the syrup, which it hides: main "(teal_bottle,
+        # syrup)".
+        ("chval_chain2_0000", 0, "a candidate hidden by the moved one"),
+        # The partner's wrist (its skin of the syrup's colour) changes as it takes the green bottle: main
+        # "(syrup, green_bottle)".
+        ("chval_chain4_0000", 0, "a fragment beside the whole one"),
+        # The blue coaster's purple rim fringe, half hidden behind the red cup, covered by the box put there:
+        # main "(box, box)".
+        ("chval_chain4_0002", 0, "a fragment beside the whole one"),
+        # The blend of the green bottle's top with the red cup behind it takes the syrup's orange: main
+        # "(green_bottle, syrup)".
+        ("fin_chain2_0001", 0, "a fragment beside the whole one"),
+    ],
+)
+def test_one_object_moved_is_not_several(name, task, why):
+    tasks, got = _ground(name)
+    arg = {"pick_place": "object", "pick_give": "object", "pick_pour": "source"}[tasks[task]["task"]]
+    assert not got.tasks[task].unsettled.get(arg), (why, got.tasks[task].unsettled)
+    assert got.tasks[task].args[arg] == tasks[task]["args"][arg]
+
+
+def _labelled(*parts: tuple[int, slice, slice]) -> np.ndarray:
+    labels = np.full((120, 160), -1, np.int8)
+    for cls, ys, xs in parts:
+        labels[ys, xs] = cls
+    return labels
+
+
+def test_left_places_explains_the_extra_changes_by_the_one_moved():
+    from skills.grounding.moved import left_places
+
+    classes = ColourClasses(default_catalogue())
+    table = find_table(_scene((200, 180, 150)))
+    teal, syrup = classes.class_of["teal_bottle"], classes.class_of["syrup"]
+    keep_larger = lambda cands: cands  # noqa: E731 (no family variants here)
+    at_colour = lambda c: classes.classes[c.cls].sat  # noqa: E731
+    start = _labelled((teal, slice(60, 80), slice(40, 48)), (syrup, slice(60, 80), slice(90, 98)))
+    cands = [c for cls in (teal, syrup) for c in components(start, cls, table)]
+    # The teal bottle carried away and put down in front of the syrup: the syrup's pixels show teal.
+    hidden = _labelled((teal, slice(62, 82), slice(88, 100)))
+    assert [cands[i].cls for i in left_places(cands, hidden, classes, keep_larger, at_colour)] == [teal]
+    # Both gone and nothing of either seen where they stood: two objects left, the rules do not decide.
+    empty = _labelled()
+    assert len(left_places(cands, empty, classes, keep_larger, at_colour)) == 2
+    # A small teal fragment (a highlight) beside the whole syrup bottle: the whole one moved.
+    start = _labelled((teal, slice(60, 64), slice(40, 43)), (syrup, slice(60, 80), slice(90, 98)))
+    start[60:80, 20:28] = teal  # the teal bottle itself, standing still
+    cands = [c for cls in (teal, syrup) for c in components(start, cls, table)]
+    still = _labelled((teal, slice(60, 80), slice(20, 28)))
+    gone = left_places(cands, still, classes, keep_larger, at_colour)
+    assert [cands[i].cls for i in gone] == [syrup]

@@ -31,6 +31,7 @@ from skills.grounding.catalogue import Catalogue, default_catalogue
 from skills.grounding.colours import ColourClasses, hue_distance
 from skills.grounding.frames import FrameSource, check_frame
 from skills.grounding.inventory import Candidate, components, dirt_patches, scaled_pixels, spot_mask, whole
+from skills.grounding.moved import left_places
 from skills.grounding.relations import (
     bottle_mouth,
     carried_blob,
@@ -45,8 +46,6 @@ from skills.grounding.table import Table, find_table
 
 __all__ = ["ground_chain"]
 
-#: A candidate has left its place when less than this part of its pixels keep its colour at the task's end.
-GONE = 0.5
 #: A patch was wiped when it lost at least this part of its dirt pixels, and the other patches at most
 #: SECOND_LOST of that part (a patch's region also holds dark marks no wipe removes: a hand's edge nearby).
 WIPED = 0.25
@@ -184,30 +183,21 @@ def _ground_object(
     if not cands:
         out.unsettled[arg] = f"no candidate ({', '.join(allowed)}) seen on the table at frame {start}"
         return None
-    last = reader.labels(end - 1)
-    gone = sorted(((1.0 - kept_fraction(c, last), i) for i, c in enumerate(cands)), reverse=True)
-    if gone[0][0] < GONE:
+    gone = left_places(
+        cands,
+        reader.labels(end - 1),
+        reader.classes,
+        reader.one_object,
+        lambda c: reader.colour(start, c.mask)[1],
+    )
+    if not gone:
         out.unsettled[arg] = f"no candidate left its place between frames {start} and {end - 1}"
         return None
-    gone = [g for g in gone if g[0] >= GONE]
     if len(gone) > 1:
-        # Two touching colour variants both gone are one object moved (a bottle tinted by its liquid).
-        kept = {id(c) for c in reader.one_object([cands[i] for _, i in gone])}
-        gone = [g for g in gone if id(cands[g[1]]) in kept]
-    if len(gone) > 1:
-        # Of several gone, those whose saturation is far further from their colour's than the best fit's are no
-        # instance of it (a partner's hand that took the object, its skin near the syrup's hue).
-        miss = {
-            i: abs(reader.colour(start, cands[i].mask)[1] - reader.classes.classes[cands[i].cls].sat)
-            for _, i in gone
-        }
-        best_miss = min(miss.values())
-        gone = [g for g in gone if miss[g[1]] <= best_miss + SAME_SAT]
-    if len(gone) > 1:
-        a, b = (reader.classes.classes[cands[gone[j][1]].cls].instances[0] for j in (0, 1))
+        a, b = (reader.classes.classes[cands[i].cls].instances[0] for i in gone[:2])
         out.unsettled[arg] = f"several candidates left their places ({a}, {b}, ...)"
         return None
-    cand = cands[gone[0][1]]
+    cand = cands[gone[0]]
     name, why = _name(reader, cand, allowed, start)
     pick = _run(labels, start, end, PICK_LABEL)
     frame = (pick[0] + pick[1]) // 2 if pick else start
