@@ -21,7 +21,7 @@ from robosubtask_env.actions import ACTION_MODES, action_space, decode, validate
 from robosubtask_env.cameras import CameraRig
 from robosubtask_env.dirt import DirtTracker
 from robosubtask_env.human import WITHDRAW_DIRECTION, WITHDRAW_DISTANCE, HumanReceiver
-from robosubtask_env.ik import ArmIK
+from robosubtask_env.joint_reference import JointReference, base_from_world, world_from_base
 from robosubtask_env.observations import OBS_MODES, build_observation, observation_space
 from robosubtask_env.physics import PhysicsHealth, check_health
 from robosubtask_env.placement import apply_layout, place_in_gripper
@@ -42,16 +42,10 @@ CTRL_CHUNKS = 5
 #: Simulated seconds of settling at reset (objects come to rest, particles settle, a held tool is gripped).
 SETTLE_TIME = 0.3
 GRIP_TIME = 0.6
-#: If a joint lags its reference by more than this (rad), e.g. blocked by a contact, the IK reference is
-#: re-synchronised with the measured joints so targets do not wind up.
-RESYNC_TOLERANCE = 0.25
-#: The joint reference is also limited in acceleration (rad/s^2), so that the measured joint speeds, not only
-#: the commanded ones, stay within the Gen3's limits (a jump in commanded speed makes the PD loop overshoot).
-MAX_JOINT_ACCEL = 8.0
 
 
-#: Controller state beyond MuJoCo's that a pickled env carries over.
-_REFERENCE_ATTRS = ("_target_pos", "_target_quat", "_q_ref", "_qd_ref", "_gripper_cmd", "_hand_start")
+#: Controller state beyond MuJoCo's and the joint reference's that a pickled env carries over.
+_REFERENCE_ATTRS = ("_target_pos", "_target_quat", "_gripper_cmd", "_hand_start")
 
 
 class RoboSubtaskEnv(gym.Env):
@@ -158,7 +152,7 @@ class RoboSubtaskEnv(gym.Env):
         self.n_substeps = int(round(steps))
         self.control_dt = self.n_substeps * self.model.opt.timestep
         self.metadata = {**self.metadata, "render_fps": int(round(control_hz))}
-        self.ik = ArmIK(self.control_dt)
+        self.reference = JointReference(self.control_dt)
         self._eq_data0 = self.model.eq_data.copy()
         self._ready_ctrl = self.model.key("ready").ctrl.copy()
         self._receiver = self._make_receiver()
@@ -177,8 +171,6 @@ class RoboSubtaskEnv(gym.Env):
         self.observation_space = observation_space(self.spec_task, obs_mode, self.cameras, self.camera_size)
         self._target_pos = np.zeros(3)
         self._target_quat = np.array([1.0, 0, 0, 0])
-        self._q_ref = np.zeros(7)
-        self._qd_ref = np.zeros(7)
         self._gripper_cmd = 0.0
         self._hand_start = np.zeros(3)
         self._layout = None
@@ -227,16 +219,6 @@ class RoboSubtaskEnv(gym.Env):
             if self._dirt is not None:
                 self._dirt.update(self.model, self.data)
 
-    def _limit_motion(self, q_from: np.ndarray, q_to: np.ndarray) -> np.ndarray:
-        """Clamp the reference step to the joint speed limits and :data:`MAX_JOINT_ACCEL`."""
-        dt = self.control_dt
-        speed = np.clip(
-            (q_to - q_from) / dt, self._qd_ref - MAX_JOINT_ACCEL * dt, self._qd_ref + MAX_JOINT_ACCEL * dt
-        )
-        speed = np.clip(speed, -gen3.VELOCITY_LIMITS, gen3.VELOCITY_LIMITS)
-        self._qd_ref = speed
-        return q_from + speed * dt
-
     def _settle(self, seconds: float, hold_role: str | None = None) -> None:
         n = int(round(seconds / self.model.opt.timestep))
         if hold_role is None:
@@ -275,9 +257,7 @@ class RoboSubtaskEnv(gym.Env):
         self._settle(SETTLE_TIME)
         self.data.time = 0.0
         mujoco.mj_forward(self.model, self.data)
-        self._q_ref = self.data.qpos[self.index.arm_qpos].copy()
-        self._qd_ref = np.zeros(7)
-        self.ik.reset(self._q_ref)
+        self.reference.reset(self.data.qpos[self.index.arm_qpos])
         self._target_pos, self._target_quat = self._ee_world()
         if self._receiver is not None:
             self._hand_start = self.data.mocap_pos[self.index.hand_mocap].copy()
@@ -317,26 +297,23 @@ class RoboSubtaskEnv(gym.Env):
     def step(self, action):
         act = validate_and_clip(action, self.action_space)
         command = decode(self.action_mode, act, self._target_pos, self._target_quat)
-        q_measured = self.data.qpos[self.index.arm_qpos]
-        if np.max(np.abs(q_measured - self._q_ref)) > RESYNC_TOLERANCE:
-            self._q_ref = q_measured.copy()
-            self._qd_ref = np.zeros(7)
-            self.ik.reset(self._q_ref)
-        q_from = self._q_ref.copy()
+        self.reference.resync_if_lagging(self.data.qpos[self.index.arm_qpos])
         if command.joints is not None:
             q_to = command.joints
         else:
             self._target_pos, self._target_quat = command.position, command.quaternion
-            q_to = self.ik.solve(*self._base_from_world(self._target_pos, self._target_quat))
-        q_to = self._limit_motion(q_from, q_to)
-        self.ik.reset(q_to)
+            q_to = self.reference.solve(
+                *base_from_world(self._target_pos, self._target_quat, *self._base_pose())
+            )
+        q_from, q_to = self.reference.step(q_to)
         if command.joints is not None:
-            self._target_pos, self._target_quat = self._world_from_base(*self.ik.pinch_pose())
+            self._target_pos, self._target_quat = world_from_base(
+                *self.reference.pinch_pose(), *self._base_pose()
+            )
         self._gripper_cmd = command.gripper
         if self._receiver is not None:
             self._receiver.pre_step(self.model, self.data, command.gripper, self._hand_start)
         self._run_physics(q_from, q_to, command.gripper, self.n_substeps)
-        self._q_ref = q_to
         health = check_health(self.model, self.data)
         if not health.ok:
             # Restore a consistent state so observations stay finite; the episode is over.
@@ -371,26 +348,7 @@ class RoboSubtaskEnv(gym.Env):
         if self._rig is not None:
             self._rig.close()
 
-    # --------------------------------------------------------------------------------- frames and info
-    def _base_from_world(self, pos: np.ndarray, quat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        base_pos, base_rot = self._base_pose()
-        local_pos = base_rot.T @ (pos - base_pos)
-        base_quat = np.empty(4)
-        mujoco.mju_mat2Quat(base_quat, base_rot.flatten())
-        inv = np.empty(4)
-        mujoco.mju_negQuat(inv, base_quat)
-        local_quat = np.empty(4)
-        mujoco.mju_mulQuat(local_quat, inv, quat)
-        return local_pos, local_quat
-
-    def _world_from_base(self, pos: np.ndarray, quat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        base_pos, base_rot = self._base_pose()
-        base_quat = np.empty(4)
-        mujoco.mju_mat2Quat(base_quat, base_rot.flatten())
-        world_quat = np.empty(4)
-        mujoco.mju_mulQuat(world_quat, base_quat, quat)
-        return base_rot @ pos + base_pos, world_quat
-
+    # -------------------------------------------------------------------------------------------- info
     def _observation(self) -> dict[str, Any]:
         return build_observation(
             self.model,
@@ -436,6 +394,7 @@ class RoboSubtaskEnv(gym.Env):
             "eq_data": self.model.eq_data.copy(),
             "rng": self._np_random.bit_generator.state if self._np_random is not None else None,
             "refs": {name: getattr(self, name) for name in _REFERENCE_ATTRS},
+            "joint_reference": (self.reference.q.copy(), self.reference.qd.copy()),
             "reward": self._reward,
             "layout": self._layout,
             "scene_variation": self.scene_variation,
@@ -459,7 +418,7 @@ class RoboSubtaskEnv(gym.Env):
         if state.get("episode_spec") is not None:
             self.spec_task = state["episode_spec"]
         self._reward = state.get("reward")
-        self.ik.reset(self._q_ref)
+        self.reference.restore(*state["joint_reference"])
 
 
 __all__ = ["RoboSubtaskEnv", "spaces"]
