@@ -61,14 +61,14 @@ def variant_candidates(
         [(hue_distance(hue, k.hue) <= HUE_TOL) & (sat >= k.min_sat) for k in group], axis=0
     )
     out = []
-    for blob in merge_parts(detector._components(mask, group[0].kind, MIN_PIXELS), wx, wy, group[0].radius):
+    for blob in merge_parts(detector.components(mask, group[0].kind, MIN_PIXELS), wx, wy, group[0].radius):
         hues = hue[blob.mask]
         away = hue_distance(hues, LIQUID_HUE)
         own = hues[away >= np.quantile(away, 1.0 - OWN_HUE_FRACTION)]
         own_hue = float(np.median(own))
         kind = min(group, key=lambda k: float(hue_distance(np.array([own_hue]), k.hue)[0]))
         blob = Blob(kind.kind, blob.mask, blob.bbox, blob.n_pixels)
-        if detector._fits(blob, elev, kind, frame.intrinsics) and detector._big_enough(
+        if detector.fits_height(blob, elev, kind, frame.intrinsics) and detector.big_enough(
             blob, frame, kind.radius
         ):
             out.append((blob, kind))

@@ -196,13 +196,14 @@ class ColourDepthDetector:
                     mask &= nearest == i
                 if self.hand:
                     mask &= ~above_hand
-                found = self._components(mask, kind.kind, MIN_PIXELS)
+                found = self.components(mask, kind.kind, MIN_PIXELS)
                 if self.instances:
                     found = merge_parts(found, wx, wy, kind.radius)
                 found = [
                     b
                     for b in found
-                    if self._fits(b, elev, kind, frame.intrinsics) and self._big_enough(b, frame, kind.radius)
+                    if self.fits_height(b, elev, kind, frame.intrinsics)
+                    and self.big_enough(b, frame, kind.radius)
                 ]
                 if self.instances:
                     found = [b for b in found if not self._liquid(b, frame, kind)]
@@ -220,9 +221,9 @@ class ColourDepthDetector:
             white = (
                 low & (sat < min(WHITE_SAT, WHITE_SAT_RATIO * table_s)) & (val >= table_v - WHITE_BELOW_TABLE)
             )
-            found = self._components(white, "place", MIN_PIXELS)
+            found = self.components(white, "place", MIN_PIXELS)
             found = [
-                b for b in found if self._on_table(b, elev) and self._big_enough(b, frame, self._place_radius)
+                b for b in found if self._on_table(b, elev) and self.big_enough(b, frame, self._place_radius)
             ]
             blobs += found if self.instances else found[: len(self.markers)]
         if self.scene.discs:
@@ -240,9 +241,9 @@ class ColourDepthDetector:
                         other = hue_distance(hue[vs, us], h)
                         lose = (other < own) | ((other == own) & (j < i))
                         mask[vs[lose], us[lose]] = False
-                found = self._components(mask, disc.cls, MIN_PIXELS)
+                found = self.components(mask, disc.cls, MIN_PIXELS)
                 blobs += [
-                    b for b in found if self._on_table(b, elev) and self._big_enough(b, frame, disc.radius)
+                    b for b in found if self._on_table(b, elev) and self.big_enough(b, frame, disc.radius)
                 ]
         if self.dirt and flat.any():
             spot_px = 2 * DIRT_RADIUS * frame.intrinsics.fx / float(np.median(frame.depth[flat]))
@@ -257,11 +258,11 @@ class ColourDepthDetector:
             if self.instances:
                 near = cv2.dilate(raised.astype(np.uint8), np.ones((2 * DIRT_CLEAR_PX + 1,) * 2, np.uint8))
                 mask &= near == 0
-            for blob in self._components(mask, "dirt", DIRT_MIN_PIXELS):
+            for blob in self.components(mask, "dirt", DIRT_MIN_PIXELS):
                 if self._on_table(blob, elev):
                     blobs += self._split_spots(blob, frame)
         if self.hand:
-            blobs += self._components(above_hand, "hand", MIN_PIXELS)[:1]
+            blobs += self.components(above_hand, "hand", MIN_PIXELS)[:1]
         return blobs
 
     def detect(self, frame: Frame, role: str, base_pose: tuple[NDArray, NDArray]) -> Detection | None:
@@ -310,9 +311,9 @@ class ColourDepthDetector:
         found = [b for b in self.detect_all(frame) if b.cls == cls]
         return max(found, key=lambda b: b.n_pixels) if found else None
 
-    # --------------------------------------------------------------------------------------------- parts
+    # ------------------------------------------------------- parts (also used by skills.instance_candidates)
     @staticmethod
-    def _components(mask: NDArray[np.bool_], cls: str, min_pixels: int) -> list[Blob]:
+    def components(mask: NDArray[np.bool_], cls: str, min_pixels: int) -> list[Blob]:
         """Connected components (8-neighbour) of ``mask``, largest first."""
         n, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
         out = []
@@ -342,7 +343,7 @@ class ColourDepthDetector:
         u0, v0, u1, v1 = blob.bbox
         return u0 < BORDER or v0 < BORDER or u1 >= intr.width - BORDER or v1 >= intr.height - BORDER
 
-    def _fits(self, blob: Blob, elev: NDArray, kind: KindAppearance, intr) -> bool:
+    def fits_height(self, blob: Blob, elev: NDArray, kind: KindAppearance, intr) -> bool:
         """The component's top is at the kind's nominal height (if it has one), or below it when it is cut off."""
         if kind.top is None:
             return True
@@ -353,7 +354,7 @@ class ColourDepthDetector:
         error = np.percentile(tops, TOP_PERCENTILE) - kind.top
         return -TOP_TOL <= error <= TOP_TOL or (error < 0 and self._cut_off(blob, intr))
 
-    def _big_enough(self, blob: Blob, frame, radius: float) -> bool:
+    def big_enough(self, blob: Blob, frame, radius: float) -> bool:
         """A component not cut off covers a fair part of its footprint's image area."""
         intr = frame.intrinsics
         if self._cut_off(blob, intr):
