@@ -10,9 +10,11 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
 
+from robosubtask_vision import table_surface
 from skills.grounding import default_catalogue, ground_chain
 from skills.grounding.colours import ColourClasses
 from skills.grounding.inventory import components
@@ -184,3 +186,53 @@ def test_left_places_explains_the_extra_changes_by_the_one_moved():
     still = _labelled((teal, slice(60, 80), slice(20, 28)))
     gone = left_places(cands, still, classes, keep_larger, at_colour)
     assert [cands[i].cls for i in gone] == [syrup]
+
+
+def test_the_mops_white_handle_is_no_second_white_coaster():
+    # meas_chain4_0000 (B default, seed 22): the mop's upright handle, lit, shows white pixels scattered along
+    # it that close into a component half a coaster's size, beside the white coaster the teal bottle is put on
+    # (main: "2 candidates of the colour of white_coaster", the place unsettled).
+    tasks, got = _ground("meas_chain4_0000")
+    assert tasks[0]["args"]["place"] == "white_coaster"
+    assert got.settled, [t.unsettled for t in got.tasks]
+    assert got.tasks[0].args == tasks[0]["args"]
+
+
+def test_a_sparse_disc_component_beside_a_solid_one_is_none_but_alone_it_stays():
+    classes = ColourClasses(default_catalogue())
+    table = find_table(_scene((200, 180, 150)))
+    white = classes.class_of["white_coaster"]
+    solid = _labelled((white, slice(60, 68), slice(40, 54)))
+    sparse = _labelled((white, slice(80, 96, 2), slice(100, 110, 2)))  # a quarter of its closed area
+    both = np.where(sparse >= 0, sparse, solid)
+    assert [c.centre for c in components(both, white, table, classes.discs)] == [(46.5, 63.5)]
+    assert len(components(both, white, table)) == 2  # without the discs named, both (scene_check's count)
+    assert len(components(sparse, white, table, classes.discs)) == 1  # a coaster seen as a ring stays one
+
+
+def test_the_outline_takes_a_lit_tables_darker_part_but_not_a_strip_at_its_far_edge():
+    # meas_chain3_0001_heldout (B heldout, seed 22): a bright green table under a spotlight whose fill stops
+    # where the light falls off, leaving the table's left part and the teal bottle lying there outside the
+    # outline (main: the pour's source and target and the give's box unsettled).
+    tasks, got = _ground("meas_chain3_0001_heldout")
+    assert [t["task"] for t in tasks] == ["pick_pour", "pick_give"]
+    assert got.settled, [t.unsettled for t in got.tasks]
+    assert [t.args for t in got.tasks] == [t["args"] for t in tasks]
+
+
+def _hsv_rgb(h: int, s: int, v: int) -> tuple[int, int, int]:
+    return tuple(int(c) for c in cv2.cvtColor(np.uint8([[[h, s, v]]]), cv2.COLOR_HSV2RGB)[0, 0])
+
+
+def test_the_outline_is_widened_by_the_tables_colour_only_where_the_fill_stopped_short():
+    lit, dim = _hsv_rgb(54, 53, 250), _hsv_rgb(54, 53, 170)
+    frame = _scene(lit)
+    frame[0:30] = (60, 60, 60)
+    frame[30:, :70] = dim  # the left part beyond the light: the fill stops at its edge
+    table = find_table(frame)
+    assert table_surface(frame)[60:, :70].sum() == 0
+    assert table.box == (0.0, 30.0, 160.0, 120.0)
+    assert table.outline[40:, :].all()
+    frame[30:, :70] = lit
+    frame[30:34] = dim  # a dim strip at the far edge: widening there would add a few rows only
+    assert find_table(frame).box == (0.0, 36.0, 160.0, 120.0)

@@ -36,6 +36,11 @@ CLOSE_PIXELS = 2
 #: hidden behind a bottle but for a rim around the bottle's foot is a coaster.)
 FRINGE_TOUCH = 0.5
 FRINGE_ENCLOSED = 0.5
+#: A disc is solid: beside a component of its class whose own pixels fill at least this part of its closed
+#: area, a sparser one is no second disc (white pixels scattered along a mop's lit handle or a bottle's cap
+#: close into an area half a coaster's, a third to a half of it their own). Alone it stays a disc: a coaster
+#: with a bottle on it is seen as a ring around the bottle's foot, as sparse.
+DISC_FILL = 0.7
 #: A dirt spot lies on the table: at least this part of a ring around it, from SPOT_GAP to SPOT_RING pixels out
 #: (the table's fill keeps the blur's width off any dark mark), is table surface (an object's or a hand's dark
 #: edge is not).
@@ -66,7 +71,8 @@ def components(
     labels: NDArray[np.int8], cls: int, table: Table, discs: Sequence[int] = ()
 ) -> list[Candidate]:
     """The components of class ``cls`` in a label image (:meth:`ColourClasses.labels`) standing on the table,
-    largest first; with ``discs`` (the flat classes), none that is a fringe of a disc (:data:`FRINGE_TOUCH`)."""
+    largest first; with ``discs`` (the flat classes), none that is a fringe of a disc (:data:`FRINGE_TOUCH`) and,
+    of a disc class, no sparse component beside a solid one (:data:`DISC_FILL`)."""
     mask = (labels == cls).astype(np.uint8)
     k = 2 * scaled_pixels(CLOSE_PIXELS, labels.shape) + 1
     mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((k, k), np.uint8))
@@ -89,6 +95,9 @@ def components(
         if discs and _fringe(comp, xs, ys, other, touching):
             continue
         out.append(Candidate(cls, comp, area, (float(cents[i][0]), float(cents[i][1])), (bx, float(low))))
+    if cls in discs:
+        solid = [c for c in out if np.count_nonzero(c.mask) >= DISC_FILL * c.n_pixels]
+        out = solid or out
     return out
 
 
