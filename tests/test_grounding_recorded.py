@@ -1,7 +1,8 @@
 """Grounding on recorded chain demonstrations (160 x 120 frames of ``generate --chains 1-4 --no-augment``: the
 ``*_heldout`` ones of ``--per-task 3 --seed 7 --variation heldout`` but chain1_0002_heldout, which is of
-``--per-task 4 --seed 22 --variation heldout``; ``chval_*`` of the chain validation set (seed 101), ``fin_*`` of
-``--per-task 2 --seed 23``; each fixture's
+``--per-task 4 --seed 22 --variation heldout``; ``chval_*`` / ``chvalh_*`` of the chain validation set (seed
+101, default / heldout), ``fin_*`` of ``--per-task 2 --seed 23``, ``meas_*`` of ``--per-task 4 --seed 22``
+(default and heldout), ``s31_*`` of ``--per-task 2 --seed 31 --variation heldout``; each fixture's
 ``meta`` names its source; the frames grounding reads kept in tests/fixtures/grounding/ by its make.py): the cases
 main's grounding got wrong or left unsettled. Also the rules behind them on label images."""
 
@@ -236,3 +237,20 @@ def test_the_outline_is_widened_by_the_tables_colour_only_where_the_fill_stopped
     frame[30:, :70] = lit
     frame[30:34] = dim  # a dim strip at the far edge: widening there would add a few rows only
     assert find_table(frame).box == (0.0, 36.0, 160.0, 120.0)
+
+
+@pytest.mark.parametrize(
+    "name, arg, coaster",
+    [
+        # A white table: the white coaster shows no pixel of its own; the syrup put on it (main: the blue
+        # coaster, the nearest seen one, ten of its radii away).
+        ("s31_chain2_0001_heldout", "target", "white_coaster"),
+        # The teal bottle put back on the blue coaster, unseen on its table (main: the white coaster).
+        ("chvalh_chain3_0001_heldout", "place", "blue_coaster"),
+    ],
+)
+def test_an_object_put_on_no_coaster_seen_is_on_the_one_no_pixel_shows(name, arg, coaster):
+    tasks, got = _ground(name)
+    assert tasks[0]["args"][arg] == coaster
+    assert got.settled, [t.unsettled for t in got.tasks]
+    assert got.tasks[0].args == tasks[0]["args"]

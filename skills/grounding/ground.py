@@ -52,6 +52,10 @@ WIPED = 0.25
 SECOND_LOST = 0.5
 #: A coaster was covered when its visible part dropped by at least this much.
 COVERED = 0.25
+#: With no coaster covered, the object was put on none seen when the nearest one's centre lies more than this
+#: many of its radii from where it stands; the coaster is then the one of the allowed that no pixel shows (a
+#: white one on a white table), if exactly one is (a coaster put on: 0.2 radii; on an unseen one: 10.7).
+PUT_FAR = 3.0
 #: A container received the liquid when this many of its pixels (at the reference size) turned its colour.
 LIQUID_PIXELS = 3
 #: Another component of a candidate's class is a second candidate of its colour when its median hue and
@@ -222,24 +226,38 @@ def _ground_coaster(
     order = np.argsort(drop)[::-1]
     best = int(order[0])
     put = carried_blob(carried, last) if carried is not None else None
-    near = None
-    if put is not None:
-        near = int(
-            np.argmin([np.hypot(d.centre[0] - put.bottom[0], d.centre[1] - put.bottom[1]) for d in discs])
-        )
+    dist = (
+        [np.hypot(d.centre[0] - put.bottom[0], d.centre[1] - put.bottom[1]) for d in discs]
+        if put is not None
+        else []
+    )
+    near = int(np.argmin(dist)) if dist else None
+    xy = None
     if drop[best] < COVERED:
-        if near is None:
+        if near is None or put is None:
             out.unsettled[arg] = "no coaster was covered and the object is not seen where it was put"
             return
+        if dist[near] > PUT_FAR * np.sqrt(discs[near].n_pixels / np.pi):
+            (name, why), xy = _unseen(reader, allowed, discs), put.bottom
         best = near
     elif len(order) > 1 and drop[int(order[1])] >= COVERED and near is not None:
         best = near
-    name, why = _name(reader, discs[best], allowed, 0)
+    if xy is None:
+        (name, why), xy = _name(reader, discs[best], allowed, 0), discs[best].centre
     if name is None:
         out.unsettled[arg] = why
         return
     out.args[arg] = name
-    out.evidence[arg] = reader.evidence(end - 1, discs[best].centre)
+    out.evidence[arg] = reader.evidence(end - 1, xy)
+
+
+def _unseen(reader: _Reader, allowed: Sequence[str], discs: list[Candidate]) -> tuple[str | None, str]:
+    """The object was put on no coaster seen: the one allowed coaster no pixel shows (see :data:`PUT_FAR`)."""
+    seen = {c.cls for c in discs}
+    unseen = [n for n in allowed if reader.classes.class_of[n] not in seen]
+    if len(unseen) != 1:
+        return None, f"the object was put where no coaster is seen, and {len(unseen)} are unseen"
+    return unseen[0], ""
 
 
 def _ground_container(
