@@ -7,7 +7,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from robosubtask_cli.segmenter_commands import with_grammar
+from robosubtask.task_grammar import with_grammar
 from robosubtask_io import write_json
 
 #: Low-confidence thresholds (margin per decoded frame) the sweep tries.

@@ -6,16 +6,14 @@ from __future__ import annotations
 
 import argparse
 
-from robosubtask_cli.segmenter_commands import (
-    add_training_options,
+from robosubtask.task_grammar import (
     decoding_payload,
     grammar_mask,
     grammar_sequences,
     load_splits,
-    model_overrides,
-    train_config,
     with_grammar,
 )
+from robosubtask_cli.segmenter_commands import add_training_options, model_overrides, train_config
 from robosubtask_io import write_json
 
 

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from segtest_helpers import LABELS, TASKS, tiny_payload
 
+from robosubtask import task_grammar
 from robosubtask_cli import segmenter_bench_commands, segmenter_commands
 from segmenter.checkpoint import load_checkpoint, save_checkpoint
 from segmenter.decode import decode_grammar, min_durations_from_labels
@@ -207,9 +208,9 @@ def run_cli(argv):
 
 def test_grammar_sequences_follow_the_dataset_names():
     classes = ["background", "Reach", "Pick", "Move", "Place", "Withdraw"]
-    assert segmenter_commands.grammar_sequences(classes) == {"pick_place": [1, 2, 3, 4, 5]}
+    assert task_grammar.grammar_sequences(classes) == {"pick_place": [1, 2, 3, 4, 5]}
     with pytest.raises(ValueError, match="spell no task"):
-        segmenter_commands.grammar_sequences(["background", "reach"])
+        task_grammar.grammar_sequences(["background", "reach"])
 
 
 def test_cli_trains_with_the_grammar_and_segments_and_evaluates_both_ways(tmp_path, capsys):

@@ -7,6 +7,7 @@ import shutil
 import numpy as np
 import pytest
 
+from robosubtask import task_grammar
 from robosubtask_cli import segmenter_bench_commands, segmenter_commands
 from segmenter.data import read_bundle, read_ground_truth, read_mapping, video_stem
 from segmenter.metrics import evaluate
@@ -101,7 +102,7 @@ def test_checkpoint_from_another_label_set_is_refused(workdir):
 
 def test_grammar_mask_maps_author_names_and_frees_background():
     classes = ["background", "Reach", "Pick", "Move", "Tilt", "Place", "Withdraw"]
-    m = segmenter_commands.grammar_mask(classes)
+    m = task_grammar.grammar_mask(classes)
     i = {c: k for k, c in enumerate(classes)}
     assert m[i["Move"], i["Tilt"]] == 0 and m[i["Tilt"], i["Move"]] == 0
     assert m[i["Reach"], i["Withdraw"]] == 1  # no task goes reach -> retract
@@ -125,7 +126,7 @@ def test_benchmark_command(workdir, capsys):
     # Scored as segment/run read a video: under the task grammars, so every prediction spells a task.
     assert report["decoding"] == "grammar"
     classes = read_mapping(workdir / "data" / "mapping.txt")
-    tasks = {tuple(classes[i] for i in seq) for seq in segmenter_commands.grammar_sequences(classes).values()}
+    tasks = {tuple(classes[i] for i in seq) for seq in task_grammar.grammar_sequences(classes).values()}
     for pred in report["example"]["predictions"].values():
         assert tuple(collapse_repetitions(pred)) in tasks
 
