@@ -10,7 +10,8 @@ side unless the -y side is clearly better), falling back to the search below onl
 reach. In a free layout (the chain scene: containers anywhere on the table) the yaw is searched over
 :data:`YAW_CANDIDATES`: a candidate needs its start and its full-tilt pose within reach of the arm
 (:mod:`skills.reachability`, before any transport); among those the one whose bottle start is clearest of
-every known object (and whose gripper sweep over the container is) wins, less a penalty for pouring along the
+every known object (and whose gripper sweep over the container, and the bottle's base swinging out on its own
+side as it tilts, are) wins, less a penalty for pouring along the
 radial line from the arm's base (the single tasks pour across it), a heavy one for tilting towards the base.
 """
 
@@ -74,6 +75,13 @@ MIN_GAP = 0.01
 SWEEP = ((-0.08, 0.05), (-0.16, 0.05))
 #: The full tilt (rad) whose pose the reach check tests (the tilt DMP's demonstration).
 FULL_TILT = 1.65
+#: In a free layout a candidate is clear only if the held bottle's base, which swings out on the bottle's side as
+#: it tilts (at full tilt a bottle's length beyond the mouth's end point: 17-20 cm from the container's centre),
+#: keeps this gap (m) from every other known object's footprint at these fractions of its way out: the start's gap
+#: and :data:`SWEEP` look at the start and the far side only, and a red cup standing on that line 21 cm from the
+#: bowl was knocked over by the bottle's base (chain seed 28).
+BASE_SWING_GAP = 0.005
+BASE_SWING_STEPS = (0.5, 1.0)
 
 
 def _cos_sin(yaw: float) -> tuple[float, float]:
@@ -181,6 +189,26 @@ def _sweep_gap(ctx: ExecutionContext, role: str, cup: ObjectEstimate, yaw: float
     return min(gaps)
 
 
+def _base_swing_clear(ctx: ExecutionContext, role: str, cup: ObjectEstimate, yaw: float) -> bool:
+    """A free layout's candidate whose bottle base, on its way out as the bottle tilts (:data:`BASE_SWING_STEPS`
+    from the start to a bottle's length beyond the mouth's end point), keeps :data:`BASE_SWING_GAP` from every
+    other known object."""
+    bottle = get_kind(ctx.env.spec_task.objects[role])
+    d = pour_direction(yaw)[:2]
+    start = start_offset(ctx, role, cup.role)[0]
+    out = end_offset(ctx, cup.role)[0] + bottle.height * float(np.sin(FULL_TILT))
+    for est in ctx.goals.obstacles(ctx):
+        kind = ctx.env.spec_task.objects.get(est.role)
+        if est.role in (role, cup.role) or kind is None:
+            continue
+        reach = get_kind(kind).footprint_radius + bottle.footprint_radius + BASE_SWING_GAP
+        for f in BASE_SWING_STEPS:
+            point = cup.position[:2] + (start + f * (out - start)) * d
+            if float(np.linalg.norm(point - est.position[:2])) < reach:
+                return False
+    return True
+
+
 def choose_pour_yaw(ctx: ExecutionContext, role: str, cup: ObjectEstimate) -> float:
     """The pour's yaw (see the module docstring).
 
@@ -199,7 +227,8 @@ def choose_pour_yaw(ctx: ExecutionContext, role: str, cup: ObjectEstimate) -> fl
         gap = _sweep_gap(ctx, role, cup, yaw)
         radial = float(pour_direction(yaw)[:2] @ outward)
         score = min(gap, ENOUGH_GAP) - OUTWARD_PENALTY * max(radial, 0.0) - INWARD_PENALTY * max(-radial, 0.0)
-        key = (gap >= MIN_GAP, score, float(yaw))
+        clear = gap >= MIN_GAP and (not ctx.memory.free_layout or _base_swing_clear(ctx, role, cup, yaw))
+        key = (clear, score, float(yaw))
         if (best is None or key[:2] > best[:2]) and _reachable(ctx, role, cup, yaw):
             best = key
     if best is None:
