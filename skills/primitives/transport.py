@@ -19,7 +19,17 @@ from skills.primitives.motion import reachable_lift, transport_to
 from skills.primitives.pour_pose import pour_start
 from skills.reachability import reachable
 
-__all__ = ["RISE_STEP", "SAFE_HEIGHT", "Give", "Move", "Retract", "carry_height", "rise_and_cross"]
+__all__ = [
+    "RISE_STEP",
+    "SAFE_HEIGHT",
+    "Give",
+    "Move",
+    "Retract",
+    "carry_height",
+    "hold_still",
+    "off_the_edge",
+    "rise_and_cross",
+]
 
 #: How much lower (m) than the hand's grasp point ``give`` may present an object whose usual pose is out of
 #: reach (the hand takes an object whose base is within 8 cm of that point).
@@ -29,6 +39,22 @@ RISE_STEP = 0.01
 #: The carried object's base height (m) on the way, clear of the objects standing around (``move``'s
 #: ``safe_height``; in a free layout the travel height above every standing object, :func:`carry_height`).
 SAFE_HEIGHT = 0.13
+#: In a free layout the pour start is come down to this many times slower than a carry, from above it held until
+#: the arm is still (joints below :data:`STILL_SPEED` rad/s, at most :data:`STILL_STEPS` control steps): a start at
+#: the far edge of the reach, 18 mm beside the bowl's rim, was come down to while the arm still swung 1.5 cm from
+#: the crossing, and the bottle's base landed on the rim (the bowl tipped 70 degrees, chain seed 6).
+DESCENT_SLOWDOWN = 0.5
+STILL_SPEED = 0.05
+STILL_STEPS = 30
+#: ... and where the pose above it had to come down for reach, the carry crosses at its height to the farthest of
+#: these fractions of the way that is within reach before it descends, not on a slope from the lift: a start at
+#: the far edge had the bottle's base sink to the rim of a cup 5 cm beside the way (chain seed 30).
+CROSS_FRACTIONS = (0.9, 0.8, 0.7, 0.6, 0.5)
+#: ... and a carry that starts where its object cannot be lifted straight up to the safe height (a pour start at
+#: the far edge of the reach) first rises on a slant towards the arm's base, by the first of these horizontal
+#: distances (m) whose end is within reach: crossed at the pour start's height, the bottle's base swept a cup
+#: 6 cm aside on its way to the next coaster (chain seed 30).
+EDGE_STEPS = (0.02, 0.04, 0.06, 0.08, 0.1, 0.12)
 
 
 def _located(ctx: ExecutionContext, role: str):
@@ -87,8 +113,46 @@ def rise_and_cross(
         above = goal.copy()
         above[2] = max(goal[2], safe + grasp_height(kind))
         if reach_down:
+            level = above[2]
             above[2] = goal[2] + _reachable_rise(goal, quat, above[2] - goal[2])
+            if above[2] < level - RISE_STEP / 2:
+                _cross_level(ctx, dmp, goal, quat, speed)
         transport_to(ctx, dmp, above, quat, speed=speed, gripper=1.0)
+
+
+def off_the_edge(ctx: ExecutionContext, dmp, kind, safe: float, speed: float) -> None:
+    """Where the held object cannot be lifted straight up to ``safe`` (its base height, m), rise to it on a slant
+    towards the arm's base (:data:`EDGE_STEPS`; none within reach: stay, the carry's own fallback follows)."""
+    here = ctx.target_pos.copy()
+    lift = safe - (here[2] - grasp_height(kind))
+    if lift <= 0.0 or reachable(here + [0.0, 0.0, lift], ctx.target_quat).reachable:
+        return
+    inward = -here[:2] / max(float(np.linalg.norm(here[:2])), 1e-6)  # the arm's base is at the origin
+    for step in EDGE_STEPS:
+        point = here + np.array([*(step * inward), lift])
+        if reachable(point, ctx.target_quat).reachable:
+            transport_to(ctx, dmp, point, None, speed=speed, gripper=1.0, tolerance=0.01)
+            return
+
+
+def _cross_level(ctx: ExecutionContext, dmp, goal: np.ndarray, quat, speed: float) -> None:
+    """Carry at the current height to the farthest of :data:`CROSS_FRACTIONS` of the way to above ``goal`` that
+    is within reach (none: stay; the check before the transport)."""
+    here = ctx.target_pos.copy()
+    for f in CROSS_FRACTIONS:
+        point = here + f * (goal - here)
+        point[2] = here[2]
+        if reachable(point, quat).reachable:
+            transport_to(ctx, dmp, point, quat, speed=speed, gripper=1.0, tolerance=0.01)
+            return
+
+
+def hold_still(ctx: ExecutionContext, gripper: float | None = None) -> None:
+    """Hold the current target until every joint is slower than :data:`STILL_SPEED` (at most :data:`STILL_STEPS`)."""
+    for _ in range(STILL_STEPS):
+        if np.max(np.abs(ctx.obs["robot"]["qvel"])) <= STILL_SPEED:
+            return
+        ctx.act(ctx.target_pos, ctx.target_quat, gripper)
 
 
 class Move(Skill):
@@ -118,6 +182,10 @@ class Move(Skill):
         else:
             goal = est.position + np.array([0.0, 0.0, grasp_height(kind) + self.params["clearance"]])
             quat = None
+        if ctx.memory.free_layout:
+            off_the_edge(
+                ctx, self.dmps["transport"], kind, float(self.params["safe_height"]), self.params["speed"]
+            )
         safe = carry_height(ctx, kind, goal, quat, float(self.params["safe_height"]))
         rise_and_cross(
             ctx,
@@ -130,7 +198,11 @@ class Move(Skill):
             cross=pours or ctx.memory.free_layout,
             reach_down=pours and ctx.memory.free_layout,
         )
-        transport_to(ctx, self.dmps["transport"], goal, quat, speed=self.params["speed"], gripper=1.0)
+        speed = float(self.params["speed"])
+        if pours and ctx.memory.free_layout:
+            hold_still(ctx, gripper=1.0)
+            speed *= DESCENT_SLOWDOWN
+        transport_to(ctx, self.dmps["transport"], goal, quat, speed=speed, gripper=1.0)
         require_held(ctx, role)
 
 
