@@ -37,6 +37,8 @@ __all__ = ["PERCEPTION_MODES", "ExecutionResult", "ThroughWrappers", "execute_pl
 
 #: In a free layout a carried object's base travels this far (m) above the tallest standing object.
 TRAVEL_MARGIN = 0.03
+#: The chain env's task (:func:`~skills.plan.chain_plan`'s plans): its scene is a free layout.
+CHAIN_TASK = "chain"
 
 #: Steps whose retry starts by replaying the plan's reach (their start pose and their goal come from it).
 RETRY_AFTER_REACH = ("pick", "wipe")
@@ -182,7 +184,10 @@ def execute_plan(
         before_step=before_step,
     )
     ctx.memory.survey_dmp = library.get("reach").dmps["transport"]
-    if plan.chain is not None:  # objects anywhere on the table, among the others
+    # Objects anywhere on the table, among the others: the chain scene, also when the plan names the chain env's
+    # task without its chain (labels of an episode whose chain was given at reset): carried at the single tasks'
+    # safe height, the syrup swept a 15.6 cm bottle over (test_chain_rewards' chain on seeds 3 and 4).
+    if plan.chain is not None or plan.task == CHAIN_TASK:
         ctx.memory.free_layout = True
         ctx.memory.travel_height = TRAVEL_MARGIN + max(
             get_kind(k).height for k in env.spec_task.objects.values()

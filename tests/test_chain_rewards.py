@@ -271,11 +271,11 @@ def test_along_the_skill_librarys_execution_each_stage_is_paid_in_its_own_subtas
 
     chain = "pick_place(syrup, pink_coaster); pick_give(box)"
     env = Recording("chain", action_mode="ee_abs", reward_type="staged", task_options={"chain": chain})
-    # Seed 5: in the withdrawn-zone layouts of seeds 3 and 4 this chain knocks the teal bottle over (a side
-    # effect, measured by the chain rollouts, not this test's subject: the staged reward along an execution).
-    env.reset(seed=5)  # the chain's spec, whose labels and bindings the executor runs
+    # Seed 3: a plan of the chain env's task without its chain is a free layout too (carried at the single tasks'
+    # safe height, the syrup knocked the teal bottle over on this layout).
+    env.reset(seed=3)  # the chain's spec, whose labels and bindings the executor runs
     labels = env.spec_task.subtasks
-    result = execute_plan(env, Plan("chain", labels, ()), seed=5, perception="ground_truth")
+    result = execute_plan(env, Plan("chain", labels, ()), seed=3, perception="ground_truth")
     assert result.success, result.failure
     rewards = np.array(env.rewards)
     paid = np.flatnonzero(rewards)
