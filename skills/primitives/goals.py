@@ -53,6 +53,9 @@ PATCH_MARGIN = 0.03
 #: survey views' height, from which a whole patch fits in the image.
 CENTRE_VIEWS = 2
 CENTRE_VIEW_HEIGHT = 0.42
+#: ... then, while fewer than the patch's spots are found, from beside that middle (offsets, m): the mop hangs
+#: under the camera, and from above the patch its head hid 5 of the 8 spots (chain seed 24, half the patch wiped).
+SIDE_VIEWS = ((-0.1, 0.0), (0.0, 0.1), (0.0, -0.1), (0.1, 0.0))
 #: Give up servoing after this many control steps.
 SERVO_STEPS = 60
 #: Servoing fails after this many consecutive frames without the object.
@@ -365,7 +368,8 @@ class CameraGoals(GoalResolver):
         self, ctx: ExecutionContext, prefix: str, count: int, found: dict[str, NDArray]
     ) -> None:
         """A free layout's patch may lie between the survey views, each of which then sees part of it: look
-        again from above the middle of the spots found so far, until a view adds none (at most CENTRE_VIEWS)."""
+        again from above the middle of the spots found so far, until a view adds none (at most CENTRE_VIEWS),
+        then from beside it (SIDE_VIEWS) while fewer than ``count`` are found."""
         for _ in range(CENTRE_VIEWS):
             if not found:
                 return
@@ -375,7 +379,15 @@ class CameraGoals(GoalResolver):
                 return
             transport_to(ctx, _survey_dmp(ctx), pose, None, speed=0.3, tolerance=0.02)
             if self._view_group(ctx, prefix, count, found)[1] == 0:
+                break
+        for offset in SIDE_VIEWS:
+            if not found or len(found) >= count:
                 return
+            middle = np.median(np.array(list(found.values())), axis=0)
+            pose = np.array([middle[0] + offset[0], middle[1] + offset[1], CENTRE_VIEW_HEIGHT])
+            if reachable(pose, ctx.target_quat).reachable:
+                transport_to(ctx, _survey_dmp(ctx), pose, None, speed=0.3, tolerance=0.02)
+                self._view_group(ctx, prefix, count, found)
 
     def _on_patch(self, ctx: ExecutionContext, prefix: str, det: Detection) -> bool:
         """A spot is the patch ``prefix``'s in a one-patch scene, else where its side says (see

@@ -1,0 +1,54 @@
+"""A free layout's dirt search looks from beside the patch while it has found fewer than the patch's spots
+(skills.primitives.goals.SIDE_VIEWS): the mop hangs under the wrist camera, and from above chain seed 24's
+dirt_right its head hid 5 of the 8 spots, so the wipe covered half the patch."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from robosubtask_env.catalog import get_kind  # noqa: E402
+from robosubtask_env.env import RoboSubtaskEnv  # noqa: E402
+from skills.executor import TRAVEL_MARGIN  # noqa: E402
+from skills.library import default_library  # noqa: E402
+from skills.primitives import ExecutionContext  # noqa: E402
+from skills.primitives import goals as goals_module  # noqa: E402
+
+
+def _spots_found(seed: int) -> int:
+    """The spots the chain's cleaning reach finds on the seed's layout (camera), run alone."""
+    env = RoboSubtaskEnv("chain", action_mode="ee_abs")
+    try:
+        obs, info = env.reset(seed=seed, options={"chain_length": 3})
+        library = default_library()
+        ctx = ExecutionContext(
+            env=env, goals=goals_module.CameraGoals(env), obs=obs, info=info, max_steps=3000
+        )
+        ctx.memory.survey_dmp = library.get("reach").dmps["transport"]
+        ctx.memory.free_layout = True
+        ctx.memory.travel_height = TRAVEL_MARGIN + max(
+            get_kind(k).height for k in env.spec_task.objects.values()
+        )
+        step = next(
+            i
+            for i, (s, b) in enumerate(zip(env.spec_task.subtasks, env.spec_task.bindings, strict=True))
+            if s == "reach" and b.object == "dirt_right"
+        )
+        assert library.get("reach").execute(ctx, env.spec_task.bindings[step]).ok
+        return ctx.memory.patch_spots
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("side_views", [True, False])
+def test_the_patch_hidden_under_the_mop_is_found_from_beside_it(side_views, monkeypatch) -> None:
+    if not side_views:
+        monkeypatch.setattr(goals_module, "SIDE_VIEWS", ())
+    found = _spots_found(24)
+    if side_views:
+        assert found == 8
+    else:  # what the views from above alone find: the reason for the side views
+        assert found < 8
