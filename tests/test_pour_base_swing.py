@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from robosubtask_env.catalog import get_kind
 from robosubtask_env.env import RoboSubtaskEnv
 from skills.primitives import ExecutionContext, GroundTruthGoals
 from skills.primitives.memory import ObjectEstimate
@@ -29,9 +30,13 @@ def ctx():
     env.close()
 
 
+def _kind(ctx, role: str):
+    return get_kind(ctx.env.spec_task.objects[role])
+
+
 def _base_out(ctx, cup, yaw: float) -> np.ndarray:
-    """Where the bottle's base is at full tilt (xy)."""
-    along = end_offset(ctx, cup.role)[0] + 0.156 * np.sin(FULL_TILT)  # the bottles' height
+    """Where the teal bottle's base is at full tilt (xy)."""
+    along = end_offset(ctx, cup.role)[0] + _kind(ctx, "teal_bottle").height * np.sin(FULL_TILT)
     return cup.position[:2] + along * pour_direction(yaw)[:2]
 
 
@@ -39,9 +44,11 @@ def test_an_object_where_the_base_swings_out_rules_the_yaw_out(ctx) -> None:
     bowl = ctx.goals.locate(ctx, "yellow_bowl")
     yaw = choose_pour_yaw(ctx, "teal_bottle", bowl)
     assert _base_swing_clear(ctx, "teal_bottle", bowl, yaw)
-    for est in ctx.goals.obstacles(ctx):  # the chosen base keeps clear of every other object
+    bottle = _kind(ctx, "teal_bottle").footprint_radius
+    for est in ctx.goals.obstacles(ctx):  # the chosen base keeps clear of every other object's footprint
         if est.role not in ("teal_bottle", "yellow_bowl"):
-            assert np.linalg.norm(_base_out(ctx, bowl, yaw) - est.position[:2]) > 0.031 + 0.02
+            gap = np.linalg.norm(_base_out(ctx, bowl, yaw) - est.position[:2])
+            assert gap > _kind(ctx, est.role).footprint_radius + bottle
     # Put the red cup (as the resolver knows it) where that base would swing: the yaw is no longer clear.
     where = _base_out(ctx, bowl, yaw)
     known = ctx.goals.obstacles
@@ -66,6 +73,7 @@ def test_seed_28s_red_cup_is_on_the_base_line_of_the_yaw_chosen_before(ctx) -> N
     bowl = ctx.goals.locate(ctx, "yellow_bowl")
     cup = ctx.goals.locate(ctx, "red_cup")
     before = np.deg2rad(225.0)
-    assert np.linalg.norm(_base_out(ctx, bowl, before) - cup.position[:2]) < 0.046 + 0.031
+    touching = _kind(ctx, "red_cup").footprint_radius + _kind(ctx, "teal_bottle").footprint_radius
+    assert np.linalg.norm(_base_out(ctx, bowl, before) - cup.position[:2]) < touching
     assert not _base_swing_clear(ctx, "teal_bottle", bowl, before)
     assert choose_pour_yaw(ctx, "teal_bottle", bowl) != before
