@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from robosubtask_env.catalog import get_kind
 from skills.camera_pose import WristCameraPose
 from skills.dmp import CartesianDMP
 from skills.perception import Detection, Frame, SegmentationDetector, WristCamera
@@ -294,7 +295,18 @@ class CameraGoals(GoalResolver):
 
     def _note_neighbours(self, ctx: ExecutionContext, role: str, frame: Frame) -> None:
         """Record in ``ctx.memory.neighbours`` the other objects seen in ``frame`` (the view centred on
-        ``role``): a cut-off or ambiguous view of one is still where something stands."""
+        ``role``): a cut-off or ambiguous view of one is still where something stands. One seen within the
+        footprint of a located container (or of ``role``, one) is its contents: chain seed 1's bowl of poured
+        liquid, seen beside a coaster, was read as the mop, and no pour yaw beside the bowl was clear of it.
+        A sighting replaces one seen nearer the view's middle only from as near (``memory.neighbour_range``):
+        seed 13's mop, seen 17 cm off a later view's middle, was put 5 cm from where it stood (3.5 cm before)."""
+        located = {e.role: e.position for e in ctx.memory.estimates.values()}
+        located[role] = self._to_world(ctx, self.last_detection.position)
+        containers = [
+            (p[:2], get_kind(ctx.env.spec_task.objects[r]).footprint_radius)
+            for r, p in located.items()
+            if r in ctx.env.spec_task.objects and get_kind(ctx.env.spec_task.objects[r]).container is not None
+        ]
         for other in ctx.env.spec_task.objects:
             if other == role or other == ctx.memory.held:
                 continue
@@ -302,11 +314,14 @@ class CameraGoals(GoalResolver):
                 seen = [self.detector.detect(frame, other, self._base_pose(ctx))]
             except AmbiguousDetection as err:
                 seen = list(err.candidates)
-            for k, det in enumerate(d for d in seen if d is not None):
+            where = [self._to_world(ctx, d.position) for d in seen if d is not None]
+            where = [p for p in where if all(np.linalg.norm(p[:2] - c) >= r for c, r in containers)]
+            for k, position in enumerate(where):
                 name = other if k == 0 else f"{other}#{k}"
-                ctx.memory.neighbours[name] = ObjectEstimate(
-                    other, self._to_world(ctx, det.position), None, self.source
-                )
+                distance = float(np.linalg.norm(position[:2] - ctx.ee_pos[:2]))
+                if distance <= ctx.memory.neighbour_range.get(name, np.inf):
+                    ctx.memory.neighbours[name] = ObjectEstimate(other, position, None, self.source)
+                    ctx.memory.neighbour_range[name] = distance
 
     def obstacles(self, ctx: ExecutionContext) -> list[ObjectEstimate]:
         """The objects located so far and, in a free layout, the others seen beside them (not re-located

@@ -75,6 +75,8 @@ class SkillMemory:
         tool_home: where a tool fetched from the table (the chain scene's mop) stood, to put it back there.
         neighbours: in a free layout, the other objects the camera saw in its final view of a located role
             (obstacles the pour keeps clear of; never goals).
+        neighbour_range: per neighbour, how far (m, horizontally) from the view's pinch site it was seen: a
+            later sighting replaces it only from as near (far off the image's middle an estimate is worse).
     """
 
     estimates: dict[str, ObjectEstimate] = field(default_factory=dict)
@@ -90,6 +92,7 @@ class SkillMemory:
     travel_height: float | None = None
     tool_home: ObjectEstimate | None = None
     neighbours: dict[str, ObjectEstimate] = field(default_factory=dict)
+    neighbour_range: dict[str, float] = field(default_factory=dict)
 
     def moved(self, role: str, where: NDArray[np.float64] | None) -> None:
         """The robot has moved ``role``: where the camera saw it no longer holds. Its estimate becomes
@@ -98,6 +101,7 @@ class SkillMemory:
         checks (the pour's side, :meth:`~skills.primitives.base.GoalResolver.obstacles`) then see it where
         it now is; a later step that needs it as a goal locates it again."""
         self.neighbours = {k: e for k, e in self.neighbours.items() if e.role != role}
+        self.neighbour_range = {k: d for k, d in self.neighbour_range.items() if k in self.neighbours}
         if where is None:
             self.estimates.pop(role, None)
         else:
