@@ -10,12 +10,13 @@ from skills.primitives.base import (
     StepBudgetExceeded,
     TaskDone,
 )
-from skills.primitives.goals import CameraGoals, GroundTruthGoals
+from skills.primitives.goals import CameraGoals
 from skills.primitives.grasping import Pick, Place, Reach
 from skills.primitives.memory import DirtPatch, ObjectEstimate, PourStart, SkillMemory
 from skills.primitives.motion import fit_transport_dmp, transport_path, transport_to
 from skills.primitives.tools import Pour, Wipe, fit_tilt_dmp, fit_wipe_dmp
 from skills.primitives.transport import Give, Move, Retract
+from skills.primitives.truth_goals import GroundTruthGoals
 
 __all__ = [
     "Binding",

@@ -6,8 +6,8 @@ distance (or until the arm cannot get closer), then take its deprojected 3-D poi
 as the goal. Its default ``camera`` mode sees what a robot sees (RGB, sensor-model depth, the camera pose from
 the joint angles; :class:`~skills.pixel_detector.ColourDepthDetector`); its ``oracle`` mode reads exact
 depth, the segmentation buffer and the simulator's camera and base poses (ablations, auto-labelling).
-:class:`GroundTruthGoals` reads the simulator's object poses instead (a baseline and a debugging aid). All
-return :class:`ObjectEstimate`.
+:class:`~skills.primitives.truth_goals.GroundTruthGoals` reads the simulator's object poses instead (a baseline
+and a debugging aid). All return :class:`ObjectEstimate`.
 
 Roles are a task's roles (``object``, ``place``, ``hand``, ``dirt`` ...) or, in a scene naming instances (the
 chain scene), its instance names: an object (``teal_bottle``), a coaster (``pink_coaster``), a dirt patch
@@ -29,10 +29,11 @@ from skills.pixel_detector import AmbiguousDetection, ColourDepthDetector
 from skills.primitives.base import ExecutionContext, GoalResolver, SkillFailure
 from skills.primitives.memory import ObjectEstimate
 from skills.primitives.motion import transport_to
+from skills.primitives.truth_goals import patch_spots
 from skills.reachability import reachable
 from skills.servo import ServoGains, servo_velocity
 
-__all__ = ["HAND_OFFSET", "SURVEY_POSES", "AmbiguousGoal", "CameraGoals", "GroundTruthGoals", "patch_spots"]
+__all__ = ["HAND_OFFSET", "SURVEY_POSES", "AmbiguousGoal", "CameraGoals"]
 
 #: Pinch-site positions (world, m) the camera looks from when a role is not in view, in order; the tool points
 #: down from each. Together they cover the table's reach band.
@@ -77,15 +78,6 @@ class AmbiguousGoal(SkillFailure):
         self.candidates = candidates
 
 
-def patch_spots(spec, prefix: str) -> tuple[int, int] | None:
-    """(first index into the scene's dirt spots, count) of the patch ``prefix`` (``dirt`` for a single task's
-    patch, a patch instance such as ``dirt_left``); ``None`` if ``spec`` has no such patch."""
-    for patch in spec.dirt_sets():
-        if patch.role == prefix:
-            return patch.start, patch.count
-    return None
-
-
 def _within_patch(found: dict[str, NDArray], radius: float | None) -> dict[str, NDArray]:
     """The spots within the task's patch radius (plus PATCH_MARGIN) of their median: a stain elsewhere on the
     table is not part of the patch."""
@@ -128,46 +120,6 @@ def _stalled(trail: list[NDArray]) -> bool:
         len(trail) > STALL_STEPS
         and float(np.linalg.norm(trail[-1] - trail[-1 - STALL_STEPS])) < STALL_DISTANCE
     )
-
-
-class GroundTruthGoals(GoalResolver):
-    """Poses straight from the simulator state."""
-
-    source = "ground_truth"
-
-    def locate(self, ctx: ExecutionContext, role: str) -> ObjectEstimate:
-        env = ctx.env
-        if role == "hand":
-            if env.index.hand_grasp_site < 0:
-                raise SkillFailure("this scene has no human hand")
-            return ObjectEstimate(
-                role, env.data.site_xpos[env.index.hand_grasp_site].copy(), None, self.source
-            )
-        if role not in ctx.obs["objects"]:
-            raise SkillFailure(f"unknown role {role!r}")
-        pose = ctx.obs["objects"][role]
-        yaw = None
-        # The long axis of the box is its local y axis, of the mop's head its local x axis.
-        turn = {"box": np.pi / 2, "mop": 0.0}.get(env.spec_task.objects.get(role, ""))
-        if turn is not None:
-            q = pose[3:]
-            yaw = float(np.arctan2(2 * (q[0] * q[3] + q[1] * q[2]), 1 - 2 * (q[2] ** 2 + q[3] ** 2))) + turn
-        return ObjectEstimate(role, pose[:3].copy(), yaw, self.source)
-
-    def locate_group(self, ctx: ExecutionContext, prefix: str, count: int) -> list[ObjectEstimate]:
-        """The spots of the dirt patch ``prefix`` (``dirt`` in the single task, a patch instance such as
-        ``dirt_left`` in the chain scene)."""
-        env = ctx.env
-        where = patch_spots(env.spec_task, prefix)
-        if where is None:
-            raise SkillFailure(f"no group {prefix!r}")
-        start, n = where
-        pts = env.data.mocap_pos[env.index.dirt_mocap[start : start + n]]
-        return [ObjectEstimate(f"{prefix}{i}", p.copy(), None, self.source) for i, p in enumerate(pts)]
-
-    def obstacles(self, ctx: ExecutionContext) -> list[ObjectEstimate]:
-        """Every object of the scene (ground truth knows them all)."""
-        return [self.locate(ctx, role) for role in ctx.env.spec_task.objects]
 
 
 class CameraGoals(GoalResolver):
