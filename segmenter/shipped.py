@@ -22,10 +22,12 @@ __all__ = [
 
 #: Where the shipped checkpoint lives (package data of ``segmenter``).
 DEFAULT_CHECKPOINT = Path(__file__).resolve().parent / "weights" / "default.pt"
-#: The checkpoint that reads chain videos: the recipe with chain demonstrations beside the single tasks
-#: (``make-checkpoint --per-task 20 --chains-per-length 4 --train-seed 1``, docs/benchmarks.md "training on
-#: chains"). It reads chains far better than the single-task one (11/12 against 5/12 chains) but one held-out
-#: single-task split one plan worse (15/16 against 16/16), so single-task videos keep DEFAULT_CHECKPOINT.
+#: The checkpoint that reads chain videos: the recipe with chain demonstrations beside the single tasks, on the
+#: chain scene's current layouts (``make-checkpoint --per-task 20 --chains-per-length 8 --train-seed 1
+#: --budget-minutes 25``, docs/benchmarks.md "chain.pt retrained on the current chain layouts"). It reads chains
+#: far better than the single-task one (12/12 against 4/12 chains on chval2); its single-task plans are level
+#: with it on the splits measured, but its frame accuracy is up to 1.4 points lower, so single-task videos keep
+#: DEFAULT_CHECKPOINT.
 CHAIN_CHECKPOINT = Path(__file__).resolve().parent / "weights" / "chain.pt"
 #: The frame encoder of the ``cnn`` extractor (package data too; ``robosubtask train-encoder`` made it).
 DEFAULT_ENCODER = Path(__file__).resolve().parent / "weights" / "encoder.pt"
@@ -61,7 +63,7 @@ def chain_checkpoint() -> Path:
         CHAIN_CHECKPOINT,
         "chain segmenter checkpoint",
         "pass --chain-checkpoint, or rebuild it with "
-        "`robosubtask make-checkpoint --chains-per-length 4 --out segmenter/weights/chain.pt`",
+        "`robosubtask make-checkpoint --per-task 20 --chains-per-length 8 --train-seed 1 --out segmenter/weights/chain.pt`",
     )
 
 
