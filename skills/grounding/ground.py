@@ -13,7 +13,7 @@ Per task (its frame span [start, end) and per-frame sub-task labels), from a han
   the one whose rim (raised, :func:`~skills.grounding.relations.rim`) is nearest the tilted bottle's mouth in the
   middle of the pour;
 - the **patch** wiped (``cleaning.patch``): of the first frame's dirt spots, grouped into the catalogue's
-  patches from the image's left, the group that lost its spots.
+  patches from the image's left, the group that lost its spots (:mod:`skills.grounding.wiped`).
 
 What the frames do not settle is returned as unsettled with the reason, never guessed.
 """
@@ -30,26 +30,21 @@ from numpy.typing import NDArray
 from skills.grounding.catalogue import Catalogue, default_catalogue
 from skills.grounding.colours import ColourClasses, hue_distance
 from skills.grounding.frames import FrameSource, check_frame
-from skills.grounding.inventory import Candidate, components, dirt_patches, scaled_pixels, spot_mask, whole
+from skills.grounding.inventory import Candidate, components, scaled_pixels, spot_mask, whole
 from skills.grounding.moved import left_places
 from skills.grounding.relations import (
     bottle_mouth,
     carried_blob,
     grow,
     kept_fraction,
-    region_of,
     rim,
-    spots_in,
 )
 from skills.grounding.result import ChainGrounding, Evidence, TaskGrounding
 from skills.grounding.table import Table, find_table
+from skills.grounding.wiped import ground_patch
 
 __all__ = ["ground_chain"]
 
-#: A patch was wiped when it lost at least this part of its dirt pixels, and the other patches at most
-#: SECOND_LOST of that part (a patch's region also holds dark marks no wipe removes: a hand's edge nearby).
-WIPED = 0.25
-SECOND_LOST = 0.5
 #: A coaster was covered when its visible part dropped by at least this much.
 COVERED = 0.25
 #: With no coaster covered, the object was put on none seen when the nearest one's centre lies more than this
@@ -315,33 +310,6 @@ def _box(mask: NDArray[np.bool_]) -> tuple[slice, slice]:
     return slice(int(ys.min()), int(ys.max()) + 1), slice(int(xs.min()), int(xs.max()) + 1)
 
 
-def _ground_patch(reader: _Reader, start: int, end: int, out: TaskGrounding):
-    arg = "patch"
-    allowed = reader.catalogue.options("cleaning", arg)
-    patches = sorted((reader.catalogue.of(n) for n in allowed), key=lambda a: a.side or 0)
-    groups = dirt_patches(reader.spots(0), len(patches))
-    if len(groups) != len(patches):
-        out.unsettled[arg] = (
-            f"{len(groups)} groups of dirt spots seen where the scene has {len(patches)} patches"
-        )
-        return
-    regions = [region_of(g, reader.shape) for g in groups]
-    before = [spots_in(r, reader.spots(start)) for r in regions]
-    after = [spots_in(r, reader.spots(end - 1)) for r in regions]
-    lost = [(b - a) / max(b, 1) for b, a in zip(before, after, strict=True)]
-    order = np.argsort(lost)[::-1]
-    if lost[int(order[0])] < WIPED:
-        out.unsettled[arg] = f"no patch lost its spots between frames {start} and {end - 1}"
-        return
-    if len(order) > 1 and lost[int(order[1])] > SECOND_LOST * lost[int(order[0])]:
-        out.unsettled[arg] = "several patches lost their spots"
-        return
-    k = int(order[0])
-    out.args[arg] = patches[k].name
-    centre = groups[k].mean(axis=0)
-    out.evidence[arg] = reader.evidence(end - 1, (float(centre[0]), float(centre[1])))
-
-
 def ground_chain(
     frames: FrameSource,
     tasks: Sequence[str],
@@ -394,6 +362,6 @@ def ground_chain(
         if task == "pick_pour":
             _ground_container(reader, s, e, labels, carried, g)
         if task == "cleaning":
-            _ground_patch(reader, s, e, g)
+            ground_patch(reader, s, e, g)
         out.append(g)
     return ChainGrounding(out, time.process_time() - t0)

@@ -1,0 +1,74 @@
+"""The wiped patch's second look (``skills.grounding.wiped``): dark dots seen at the task's start and gone at its
+end. Recorded chain demonstrations (160 x 120 frames of ``generate --chains 1-4 --no-augment``, their frames kept
+by tests/fixtures/grounding/make.py; each fixture's ``meta`` names its source): ``chval_*`` of the chain
+validation set (seed 101), ``fin_*`` / ``finh_*`` of ``--per-task 2 --seed 23`` (default / ``--variation
+heldout``), ``a_*`` of ``--per-task 5 --seed 7``: the patches main left unsettled. Also the rule on drawn
+frames."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from skills.grounding.table import find_table
+from skills.grounding.wiped import dark_dots, gone_dots
+from tests.test_grounding_recorded import _ground
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        # a beige table of the hands' colour: the partner's resting hand and a bottle's shaded edges pass the
+        # spot test inside the wiped patch's region, so its count barely drops ("no patch lost its spots")
+        "chval_chain4_0001",
+        "a_chain1_0000",
+        # a dim grey heldout table: the spot test finds few of the spots ("no patch lost its spots")
+        "finh_chain4_0001_heldout",
+        # spots of the patch not wiped missed by the spot test at the end ("several patches lost their spots")
+        "fin_chain3_0001",
+        "finh_chain1_0000_heldout",
+    ],
+)
+def test_the_wiped_patch_is_the_one_whose_dots_are_gone(name):
+    tasks, got = _ground(name)
+    cleaning = [(t, g) for t, g in zip(tasks, got.tasks, strict=True) if t["task"] == "cleaning"]
+    assert cleaning
+    for t, g in cleaning:
+        assert not g.unsettled, g.unsettled
+        assert g.args == t["args"]
+        assert g.evidence["patch"].frame == t["span"][1] - 1
+
+
+def _table_frame() -> np.ndarray:
+    frame = np.zeros((120, 160, 3), np.uint8)
+    frame[30:, :] = (190, 170, 140)
+    return frame
+
+
+def test_a_dot_is_small_and_compact_and_darker_than_around_it():
+    frame = _table_frame()
+    frame[60:62, 40:42] = (80, 55, 30)  # a spot
+    frame[50:62, 100] = (80, 55, 30)  # a shaded edge, 12 pixels long
+    frame[90:98, 60:68] = (60, 60, 60)  # a dark object
+    dark, dots = dark_dots(frame, find_table(frame))
+    assert dots[60:62, 40:42].all()
+    assert dark[50:62, 100].all() and not dots[50:62, 100].any()
+    assert not dots[90:98, 60:68].any()
+    assert not dots[70:85, 20:150].any()
+
+
+def test_dots_gone_are_the_ones_with_no_dark_pixel_left_beside_them():
+    before = _table_frame()
+    for x in (30, 36, 42):  # a patch wiped
+        before[60:62, x : x + 2] = (80, 55, 30)
+    for x in (110, 116):  # a patch left, seen one pixel further at the end (a camera's shimmer)
+        before[80:82, x : x + 2] = (80, 55, 30)
+    before[50:54, 70] = (80, 55, 30)  # a short edge that stays
+    after = _table_frame()
+    for x in (111, 117):
+        after[80:82, x : x + 2] = (80, 55, 30)
+    after[50:54, 70] = (80, 55, 30)
+    gone = gone_dots(before, after, find_table(before))
+    assert np.count_nonzero(gone) == 12
+    assert gone[60:62, 30:44].sum() == 12
+    assert not gone[:, 60:].any()
