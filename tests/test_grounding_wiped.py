@@ -1,7 +1,7 @@
 """The wiped patch's second look (``skills.grounding.wiped``): dark dots seen at the task's start and gone at its
 end. Recorded chain demonstrations (160 x 120 frames of ``generate --chains 1-4 --no-augment``, their frames kept
 by tests/fixtures/grounding/make.py; each fixture's ``meta`` names its source): ``chval_*`` of the chain
-validation set (seed 101), ``fin_*`` / ``finh_*`` of ``--per-task 2 --seed 23`` (default / ``--variation
+validation set (seed 101; ``chvalh_*`` its ``--variation heldout``), ``fin_*`` / ``finh_*`` of ``--per-task 2 --seed 23`` (default / ``--variation
 heldout``), ``a_*`` of ``--per-task 5 --seed 7``: the patches main left unsettled. Also the rule on drawn
 frames."""
 
@@ -25,6 +25,8 @@ from tests.test_grounding_recorded import _ground
         # a dim grey heldout table: the spot test finds few of the spots ("no patch lost its spots")
         "finh_chain4_0001_heldout",
         # spots of the patch not wiped missed by the spot test at the end ("several patches lost their spots")
+        # a dark brown table: the dots are barely darker than it, 5 pixels of them gone
+        "chvalh_chain2_0000_heldout",
         "fin_chain3_0001",
         "finh_chain1_0000_heldout",
     ],
