@@ -42,8 +42,9 @@ DOT_DARK = 0.8
 DOT_LOCAL = 9
 DOT_PIXELS, DOT_SIDE = 12, 4
 #: The wiped patch's region holds at least this many pixels of dots gone (at the reference size): more than one
-#: spot's (a spot is 4-7 pixels). Over the 120 benchmark videos a wiped patch's region had 4-64, with 5 on a
-#: dark brown table where the dots are barely darker than it; a patch's region not wiped 0-1.
+#: spot's (a spot is 4-7 pixels). Over the 75 cleaning tasks of the 120 benchmark videos a wiped patch's region
+#: had 8-64 where the wipe shows (5 on a dark brown table, the dots barely darker than it), a region not wiped 0-2
+#: (more only where the first frame's groups split one patch in two, and then both lost dots).
 GONE_PIXELS = 5
 
 
