@@ -8,54 +8,23 @@ main's grounding got wrong or left unsettled. Also the rules behind them on labe
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 import cv2
 import numpy as np
 import pytest
+from recorded_grounding import ground_fixture
 
 from robosubtask_vision import table_surface
-from skills.grounding import default_catalogue, ground_chain
+from skills.grounding import default_catalogue
 from skills.grounding.colours import ColourClasses
 from skills.grounding.inventory import components
 from skills.grounding.table import find_table
-
-FIXTURES = Path(__file__).parent / "fixtures" / "grounding"
-
-
-class _Recorded:
-    """The frames a fixture kept, by their index in the video (any other index is an error)."""
-
-    def __init__(self, path: Path) -> None:
-        data = np.load(path)
-        self.meta = json.loads(str(data["meta"]))
-        self.kept = {int(k): f for k, f in zip(data["index"], data["frames"], strict=True)}
-
-    def __len__(self) -> int:
-        return int(self.meta["frames"])
-
-    def __getitem__(self, k: int) -> np.ndarray:
-        if int(k) not in self.kept:
-            raise IndexError(f"frame {k} is not in the fixture")
-        return self.kept[int(k)]
-
-    def labels(self) -> list[str]:
-        return [lab for lab, n in self.meta["labels"] for _ in range(n)]
-
-
-def _ground(name: str):
-    rec = _Recorded(FIXTURES / f"{name}.npz")
-    tasks = rec.meta["tasks"]
-    got = ground_chain(rec, [t["task"] for t in tasks], [tuple(t["span"]) for t in tasks], rec.labels())
-    return tasks, got
 
 
 def test_a_white_coaster_on_a_dark_table_and_a_box_beside_a_coasters_rim():
     # chain4_0001_heldout: a dark brown table under a dim light (the white coaster is seen at value ~140, below
     # the bright-white threshold; main read the syrup's white coaster as the pink one nearest it), and the box
     # put on the blue coaster whose rim's purple fringe was a second "box" gone (main: unsettled).
-    tasks, got = _ground("chain4_0001_heldout")
+    tasks, got = ground_fixture("chain4_0001_heldout")
     assert [t["args"] for t in tasks] == [
         {"object": "syrup", "target": "white_coaster"},
         {"object": "box", "target": "blue_coaster"},
@@ -67,7 +36,7 @@ def test_a_white_coaster_on_a_dark_table_and_a_box_beside_a_coasters_rim():
 def test_the_box_is_not_doubled_by_the_pink_coasters_rim():
     # chain3_0002_heldout: the pink coaster's blended rim labelled box-purple counted as a second box (main:
     # "2 candidates of the colour of box", unsettled).
-    tasks, got = _ground("chain3_0002_heldout")
+    tasks, got = ground_fixture("chain3_0002_heldout")
     assert got.settled, [t.unsettled for t in got.tasks]
     assert got.tasks[0].args == tasks[0]["args"] == {"object": "box", "target": "white_coaster"}
 
@@ -77,7 +46,7 @@ def test_the_wiped_patch_on_heldout_tables(name):
     # chain3_0001_heldout: a brown table of the dirt's own hue, too dark for the spots to be darker (they are
     # more saturated); chain4_0002_heldout: a green table whose far patch's one-pixel spots take a hue blended
     # with the table's. Main: "no patch lost its spots" / "several patches lost their spots".
-    tasks, got = _ground(name)
+    tasks, got = ground_fixture(name)
     assert [t["task"] for t in tasks] == ["cleaning", "cleaning"]
     assert got.settled, [t.unsettled for t in got.tasks]
     assert [t.args for t in got.tasks] == [t["args"] for t in tasks]
@@ -87,7 +56,7 @@ def test_the_wiped_patch_on_heldout_tables(name):
 def test_dirt_on_a_lamp_lit_dark_table():
     # chain1_0002_heldout: a dark green table (median value 65) lit to ~175 in its middle, where the spots are
     # seen at 90-116: darker than the table there, not than its median (main: "no patch lost its spots").
-    tasks, got = _ground("chain1_0002_heldout")
+    tasks, got = ground_fixture("chain1_0002_heldout")
     assert got.settled, [t.unsettled for t in got.tasks]
     assert got.tasks[0].args == tasks[0]["args"] == {"patch": "dirt_left"}
 
@@ -151,7 +120,7 @@ def test_a_discs_fringe_is_no_object_but_a_coaster_behind_a_bottle_is_a_coaster(
     ],
 )
 def test_one_object_moved_is_not_several(name, task, why):
-    tasks, got = _ground(name)
+    tasks, got = ground_fixture(name)
     arg = {"pick_place": "object", "pick_give": "object", "pick_pour": "source"}[tasks[task]["task"]]
     assert not got.tasks[task].unsettled.get(arg), (why, got.tasks[task].unsettled)
     assert got.tasks[task].args[arg] == tasks[task]["args"][arg]
@@ -193,7 +162,7 @@ def test_the_mops_white_handle_is_no_second_white_coaster():
     # meas_chain4_0000 (B default, seed 22): the mop's upright handle, lit, shows white pixels scattered along
     # it that close into a component half a coaster's size, beside the white coaster the teal bottle is put on
     # (main: "2 candidates of the colour of white_coaster", the place unsettled).
-    tasks, got = _ground("meas_chain4_0000")
+    tasks, got = ground_fixture("meas_chain4_0000")
     assert tasks[0]["args"]["place"] == "white_coaster"
     assert got.settled, [t.unsettled for t in got.tasks]
     assert got.tasks[0].args == tasks[0]["args"]
@@ -215,7 +184,7 @@ def test_the_outline_takes_a_lit_tables_darker_part_but_not_a_strip_at_its_far_e
     # meas_chain3_0001_heldout (B heldout, seed 22): a bright green table under a spotlight whose fill stops
     # where the light falls off, leaving the table's left part and the teal bottle lying there outside the
     # outline (main: the pour's source and target and the give's box unsettled).
-    tasks, got = _ground("meas_chain3_0001_heldout")
+    tasks, got = ground_fixture("meas_chain3_0001_heldout")
     assert [t["task"] for t in tasks] == ["pick_pour", "pick_give"]
     assert got.settled, [t.unsettled for t in got.tasks]
     assert [t.args for t in got.tasks] == [t["args"] for t in tasks]
@@ -250,7 +219,7 @@ def test_the_outline_is_widened_by_the_tables_colour_only_where_the_fill_stopped
     ],
 )
 def test_an_object_put_on_no_coaster_seen_is_on_the_one_no_pixel_shows(name, arg, coaster):
-    tasks, got = _ground(name)
+    tasks, got = ground_fixture(name)
     assert tasks[0]["args"][arg] == coaster
     assert got.settled, [t.unsettled for t in got.tasks]
     assert got.tasks[0].args == tasks[0]["args"]

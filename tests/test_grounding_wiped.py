@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from recorded_grounding import ground_fixture
 
 from skills.grounding.table import find_table
 from skills.grounding.wiped import dark_dots, gone_dots
-from tests.test_grounding_recorded import _ground
 
 
 @pytest.mark.parametrize(
@@ -32,7 +32,7 @@ from tests.test_grounding_recorded import _ground
     ],
 )
 def test_the_wiped_patch_is_the_one_whose_dots_are_gone(name):
-    tasks, got = _ground(name)
+    tasks, got = ground_fixture(name)
     cleaning = [(t, g) for t, g in zip(tasks, got.tasks, strict=True) if t["task"] == "cleaning"]
     assert cleaning
     for t, g in cleaning:
