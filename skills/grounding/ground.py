@@ -23,24 +23,22 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 
-import cv2
 import numpy as np
 from numpy.typing import NDArray
 
 from skills.grounding.catalogue import Catalogue, default_catalogue
-from skills.grounding.colours import ColourClasses, hue_distance
-from skills.grounding.frames import FrameSource, check_frame
-from skills.grounding.inventory import Candidate, components, scaled_pixels, spot_mask, whole
+from skills.grounding.colours import hue_distance
+from skills.grounding.frames import FrameSource
+from skills.grounding.inventory import Candidate, scaled_pixels, whole
 from skills.grounding.moved import left_places
+from skills.grounding.reader import FrameReader
 from skills.grounding.relations import (
     bottle_mouth,
     carried_blob,
-    grow,
     kept_fraction,
     rim,
 )
-from skills.grounding.result import ChainGrounding, Evidence, TaskGrounding
-from skills.grounding.table import Table, find_table
+from skills.grounding.result import ChainGrounding, TaskGrounding
 from skills.grounding.wiped import ground_patch
 
 __all__ = ["ground_chain"]
@@ -60,86 +58,11 @@ SAME_HUE, SAME_SAT = 6.0, 30.0
 #: The pour target is the container whose rim is nearest the tilted bottle's mouth by at least this many pixels more than
 #: the next one.
 MOUTH_MARGIN = 1.0
-#: Components of two colour variants of one family this close (pixels at the reference size) are one object.
-TOUCH_PIXELS = 2
 #: The argument naming the carried object, per task; the coaster it is released on; the pour target.
 OBJECT_ARG = {"pick_place": "object", "pick_pour": "source", "pick_give": "object"}
 COASTER_ARG = {"pick_place": "target", "pick_pour": "place"}
 #: The labels whose middle frame is a task's pick / pour evidence.
 PICK_LABEL, POUR_LABEL = "pick", "pour"
-
-
-class _Reader:
-    """The frames looked at, their label images and the table (from the first frame)."""
-
-    def __init__(self, frames: FrameSource, catalogue: Catalogue) -> None:
-        self.frames = frames
-        self.classes = ColourClasses(catalogue)
-        self.catalogue = catalogue
-        first = check_frame(frames[0], 0)
-        self.shape = first.shape[:2]
-        self.table: Table = find_table(first)
-        self._labels: dict[int, NDArray[np.int8]] = {}
-        self._spots: dict[int, NDArray[np.bool_]] = {}
-        self._first: dict[int, list[Candidate]] = {}
-        self._hsv: dict[int, NDArray[np.uint8]] = {}
-
-    def frame(self, k: int) -> NDArray[np.uint8]:
-        f = check_frame(self.frames[k], k)
-        if f.shape[:2] != self.shape:
-            raise ValueError(
-                f"frame {k} is {f.shape[1]} x {f.shape[0]}, frame 0 {self.shape[1]} x {self.shape[0]}"
-            )
-        return f
-
-    def labels(self, k: int) -> NDArray[np.int8]:
-        if k not in self._labels:
-            self._labels[k] = self.classes.labels(self.frame(k), self.table, self.spots(k))
-        return self._labels[k]
-
-    def spots(self, k: int) -> NDArray[np.bool_]:
-        if k not in self._spots:
-            self._spots[k] = spot_mask(self.frame(k), self.classes, self.table)
-        return self._spots[k]
-
-    def candidates(self, k: int, names: Sequence[str]) -> list[Candidate]:
-        """Components of the classes of ``names`` in frame ``k``."""
-        classes = sorted({self.classes.class_of[n] for n in names if n in self.classes.class_of})
-        return [c for cls in classes for c in components(self.labels(k), cls, self.table, self.classes.discs)]
-
-    def one_object(self, cands: list[Candidate]) -> list[Candidate]:
-        """Of touching candidates of colour variants of one family (a green bottle whose liquid tints its lower
-        part teal), the larger one."""
-        grown = [grow(c.mask, scaled_pixels(TOUCH_PIXELS, self.shape)) for c in cands]
-        family = [self.catalogue.of(self.classes.classes[c.cls].instances[0]).family for c in cands]
-        return [
-            c
-            for i, c in enumerate(cands)
-            if not any(
-                j != i
-                and family[j] == family[i]
-                and o.cls != c.cls
-                and (o.n_pixels, -j) > (c.n_pixels, -i)
-                and np.any(grown[j] & c.mask)
-                for j, o in enumerate(cands)
-            )
-        ]
-
-    def first_of(self, cls: int) -> list[Candidate]:
-        """The class's components in the first frame."""
-        if cls not in self._first:
-            self._first[cls] = components(self.labels(0), cls, self.table, self.classes.discs)
-        return self._first[cls]
-
-    def colour(self, k: int, mask: NDArray[np.bool_]) -> tuple[float, float]:
-        """Median hue and saturation of a mask's pixels in frame ``k``."""
-        if k not in self._hsv:
-            self._hsv[k] = cv2.cvtColor(self.frame(k), cv2.COLOR_RGB2HSV)
-        hsv = self._hsv[k][mask].astype(np.float32)
-        return float(np.median(hsv[:, 0])), float(np.median(hsv[:, 1]))
-
-    def evidence(self, k: int, xy: tuple[float, float]) -> Evidence:
-        return Evidence(int(k), (float(xy[0]), float(xy[1])), self.table.table_xy(xy))
 
 
 def _run(labels: Sequence[str], start: int, end: int, name: str) -> tuple[int, int] | None:
@@ -154,7 +77,7 @@ def _run(labels: Sequence[str], start: int, end: int, name: str) -> tuple[int, i
     return a, b + 1
 
 
-def _name(reader: _Reader, cand: Candidate, allowed: Sequence[str], frame: int) -> tuple[str | None, str]:
+def _name(reader: FrameReader, cand: Candidate, allowed: Sequence[str], frame: int) -> tuple[str | None, str]:
     """The instance a candidate (a component of ``frame``) is, or (None, why not)."""
     cls = reader.classes.classes[cand.cls]
     names = [n for n in cls.instances if n in allowed]
@@ -175,7 +98,7 @@ def _name(reader: _Reader, cand: Candidate, allowed: Sequence[str], frame: int) 
 
 
 def _ground_object(
-    reader: _Reader, task: str, arg: str, start: int, end: int, labels: Sequence[str], out: TaskGrounding
+    reader: FrameReader, task: str, arg: str, start: int, end: int, labels: Sequence[str], out: TaskGrounding
 ):
     allowed = reader.catalogue.options(task, arg)
     cands = reader.candidates(start, allowed)
@@ -209,7 +132,13 @@ def _ground_object(
 
 
 def _ground_coaster(
-    reader: _Reader, task: str, arg: str, start: int, end: int, carried: Candidate | None, out: TaskGrounding
+    reader: FrameReader,
+    task: str,
+    arg: str,
+    start: int,
+    end: int,
+    carried: Candidate | None,
+    out: TaskGrounding,
 ):
     allowed = reader.catalogue.options(task, arg)
     discs = reader.candidates(0, allowed)
@@ -246,7 +175,7 @@ def _ground_coaster(
     out.evidence[arg] = reader.evidence(end - 1, xy)
 
 
-def _unseen(reader: _Reader, allowed: Sequence[str], discs: list[Candidate]) -> tuple[str | None, str]:
+def _unseen(reader: FrameReader, allowed: Sequence[str], discs: list[Candidate]) -> tuple[str | None, str]:
     """The object was put on no coaster seen: the one allowed coaster no pixel shows (see :data:`PUT_FAR`)."""
     seen = {c.cls for c in discs}
     unseen = [n for n in allowed if reader.classes.class_of[n] not in seen]
@@ -256,7 +185,7 @@ def _unseen(reader: _Reader, allowed: Sequence[str], discs: list[Candidate]) -> 
 
 
 def _ground_container(
-    reader: _Reader,
+    reader: FrameReader,
     start: int,
     end: int,
     labels: Sequence[str],
@@ -350,7 +279,7 @@ def ground_chain(
                 if run:
                     wanted.add((run[0] + run[1]) // 2)
         frames.prefetch(sorted(wanted))
-    reader = _Reader(frames, catalogue)
+    reader = FrameReader(frames, catalogue)
     out = []
     for task, (s, e) in zip(tasks, spans, strict=True):
         g = TaskGrounding(task, dict.fromkeys(catalogue.args_of(task)))

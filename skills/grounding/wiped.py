@@ -15,19 +15,15 @@ Two looks, the second only where the first does not settle it:
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import cv2
 import numpy as np
 from numpy.typing import NDArray
 
 from skills.grounding.inventory import dirt_patches, scaled_pixels
+from skills.grounding.reader import FrameReader
 from skills.grounding.relations import region_of, spots_in
 from skills.grounding.result import TaskGrounding
 from skills.grounding.table import Table
-
-if TYPE_CHECKING:
-    from skills.grounding.ground import _Reader
 
 __all__ = ["dark_dots", "ground_patch", "gone_dots"]
 
@@ -84,7 +80,7 @@ def _one(lost: list[float], least: float) -> int | None:
     return top
 
 
-def ground_patch(reader: _Reader, start: int, end: int, out: TaskGrounding) -> None:
+def ground_patch(reader: FrameReader, start: int, end: int, out: TaskGrounding) -> None:
     """Ground ``cleaning.patch`` of the task spanning [start, end) (see the module docstring)."""
     arg = "patch"
     allowed = reader.catalogue.options("cleaning", arg)
