@@ -225,7 +225,7 @@ class Segmenter:
         decoding = self._resolve(decoding)
         lp = self.log_probs(features, name)
         own = self._median(lp, features.shape[1], median_window)
-        checked = check_input(features, self.mean, self.std, self.input_bounds)
+        checked = check_input(features, self.mean, self.std, self.input_bounds, self.extractor)
         if decoding == "median":
             names = [self.classes[i] for i in own]
             return Segmentation(names, [str(x) for x in collapse_repetitions(names)], input_check=checked)
@@ -299,7 +299,7 @@ class Segmenter:
                 f"{name}: {exc} (at the model's rate, 1 in {self.sample_rate} video frames)"
             ) from exc
         own = self._median(lp, length, median_window)
-        checked = check_input(features, self.mean, self.std, self.input_bounds)
+        checked = check_input(features, self.mean, self.std, self.input_bounds, self.extractor)
         return chain_segmentation(found, self.classes, self.sample_rate, length, own, checked)
 
     def predict_videos(

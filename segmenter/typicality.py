@@ -33,6 +33,10 @@ TYPICALITY_FACTOR = 4.0
 #: Refused above this multiple of the training videos' largest activity: warped and re-rendered copies reach
 #: 1.45x (grid) and 0.96x (hand), noise 8.1x (grid) and 2.5x (hand).
 ACTIVITY_FACTOR = 2.0
+#: ... per extractor where that differs. Hand features: the chain checkpoint (trained on sped-up chains too, so
+#: its largest training activity is higher) sees its never-trained chain videos at up to 1.08x and a noise video
+#: at 1.70x (default.pt: real single tasks 0.96x, noise 2.45x); 1.4 lies between.
+ACTIVITY_FACTORS = {"hand": 1.4}
 #: Without stored bounds (checkpoints trained before them), a fixed typicality limit and no activity limit.
 FALLBACK_MAX_TYPICALITY = 10.0
 
@@ -77,10 +81,15 @@ def _measure(features: np.ndarray, mean: np.ndarray, std: np.ndarray) -> tuple[f
 
 
 def check_input(
-    features: np.ndarray, mean: np.ndarray, std: np.ndarray, bounds: Mapping[str, float] | None = None
+    features: np.ndarray,
+    mean: np.ndarray,
+    std: np.ndarray,
+    bounds: Mapping[str, float] | None = None,
+    extractor: str = "grid",
 ) -> InputCheck:
     """The :class:`InputCheck` of (D, T) ``features`` against per-channel training ``mean`` and ``std`` (D,)
-    and the training videos' ``bounds`` (:func:`input_bounds`; ``None``: the fallback limit).
+    and the training videos' ``bounds`` (:func:`input_bounds`; ``None``: the fallback limit), for features of
+    ``extractor`` (its :data:`ACTIVITY_FACTORS` entry).
 
     Raises:
         ValueError: if the shapes do not fit or the video has no frame.
@@ -92,7 +101,7 @@ def check_input(
         typicality,
         activity,
         round(TYPICALITY_FACTOR * float(bounds["typicality"]), 4),
-        round(ACTIVITY_FACTOR * float(bounds["activity"]), 4),
+        round(ACTIVITY_FACTORS.get(extractor, ACTIVITY_FACTOR) * float(bounds["activity"]), 4),
     )
 
 

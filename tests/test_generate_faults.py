@@ -26,6 +26,9 @@ SMALL = ["--per-task", "1", "--width", "32", "--height", "24", "--quiet"]
 RAY_AGENTS = ("ray::DashboardAgent", "ray::RuntimeEnvAgent")
 #: How long the workers may outlive a kill -9 of the command (the fault was ~12 s of rendering on).
 GRACE_S = {"local": 2.0, "ray": 6.0}
+#: multiprocessing's resource tracker renders nothing: it exits once its pipe closes, after unlinking what the
+#: dead workers left; on a loaded machine that took over 2 s (CI, load ~5), so it gets longer.
+RESOURCE_TRACKER, TRACKER_GRACE_S = "multiprocessing.resource_tracker", 15.0
 
 
 def _stat(pid: int) -> tuple[int, str] | None:
@@ -88,10 +91,12 @@ def test_kill_9_of_generate_ends_its_workers_and_a_second_run_is_refused(tmp_pat
         proc.send_signal(signal.SIGKILL)
         proc.wait()
     watched = {pid for pid in workers if not _cmdline(pid).startswith(RAY_AGENTS)}
-    deadline = time.monotonic() + GRACE_S[backend]
-    while (alive := {pid for pid in watched if _stat(pid) is not None}) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert not alive, f"still running {GRACE_S[backend]} s after kill -9: {[_cmdline(p)[:80] for p in alive]}"
+    trackers = {pid for pid in watched if RESOURCE_TRACKER in _cmdline(pid)}
+    for grace, pids in ((GRACE_S[backend], watched - trackers), (TRACKER_GRACE_S, trackers)):
+        deadline = time.monotonic() + grace
+        while (alive := {pid for pid in pids if _stat(pid) is not None}) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not alive, f"still running {grace} s after kill -9: {[_cmdline(p)[:80] for p in alive]}"
     with folder_lock(out):  # the kernel released the dead run's lock
         pass
 

@@ -5,6 +5,7 @@ import pytest
 
 from segmenter.typicality import (
     ACTIVITY_FACTOR,
+    ACTIVITY_FACTORS,
     FALLBACK_MAX_TYPICALITY,
     MIN_ACTIVITY,
     TYPICALITY_FACTOR,
@@ -72,6 +73,16 @@ def test_features_that_change_far_more_than_in_training_are_refused():
     assert check.typicality < check.max_typicality < check.activity
     assert "change far more" in check.problem
     assert check_input(flicker, MEAN, STD).problem is None  # no stored bounds: no activity limit
+
+
+def test_the_activity_limit_is_the_extractors_own():
+    bounds = input_bounds([_like_training()], MEAN, STD)
+    moving = _like_training()
+    moving *= 1.6  # 1.6x the training video's activity: within the grid factor, beyond the hand one
+    grid, hand = check_input(moving, MEAN, STD, bounds), check_input(moving, MEAN, STD, bounds, "hand")
+    assert hand.max_activity == pytest.approx(ACTIVITY_FACTORS["hand"] * bounds["activity"], abs=1e-3)
+    assert hand.max_activity < grid.activity == hand.activity < grid.max_activity
+    assert grid.problem is None and "change far more" in hand.problem
 
 
 def test_no_training_videos_is_an_error():
