@@ -13,7 +13,7 @@ out):
 
 Training stores the largest of each over its training videos in the checkpoint (``input_bounds``); a video is
 refused when nothing moves, or when it is more than :data:`TYPICALITY_FACTOR` / :data:`ACTIVITY_FACTOR` times
-beyond them. Measured for the grid and hand checkpoints in docs/benchmarks.md ("Is it a demonstration?").
+beyond them (the activity factor per extractor where :data:`ACTIVITY_FACTORS` names one). Measured for the grid and hand checkpoints in docs/benchmarks.md ("Is it a demonstration?").
 """
 
 from __future__ import annotations
