@@ -149,7 +149,7 @@ class Pipeline:
         video_options: ``max_seconds`` / ``allow_partial`` for reading a given video (:func:`video_limits`;
             segmenter.extract.video.load_video's defaults otherwise).
         chain_segmenter: the segmenter that reads chain videos (:mod:`robosubtask.chain_episode`); default
-            ``segmenter`` (the CLI gives the shipped chain checkpoint, segmenter.shipped.CHAIN_CHECKPOINT).
+            ``segmenter`` (the CLI's ``--chain-checkpoint``; the shipped checkpoint reads both kinds).
     """
 
     def __init__(

@@ -59,13 +59,12 @@ def add_chain_checkpoint_argument(parser: Any) -> None:
     parser.add_argument(
         "--chain-checkpoint",
         default=None,
-        help="segmenter checkpoint that reads chain videos (default: --checkpoint if given, else the shipped "
-        "chain checkpoint)",
+        help="segmenter checkpoint that reads chain videos (default: --checkpoint if given, else the shipped one)",
     )
 
 
 def chain_checkpoint_of(args: Any) -> str:
     """The chain reader's checkpoint: ``--chain-checkpoint``, else ``--checkpoint``, else the shipped one."""
-    from segmenter.shipped import chain_checkpoint
+    from segmenter.shipped import default_checkpoint
 
-    return str(args.chain_checkpoint or args.checkpoint or chain_checkpoint())
+    return str(args.chain_checkpoint or args.checkpoint or default_checkpoint())

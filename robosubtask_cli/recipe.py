@@ -42,13 +42,13 @@ CHAINS_SUBFOLDER = "chains"
 class Recipe:
     """Everything that decides the shipped checkpoint (model-size fields ``None`` = the model's default)."""
 
-    per_task: int = 40
+    per_task: int = 20
     data_seed: int = 0
     extractor: str = "hand"
     model: str = "robosubtasknet"
     loss: str = "ce"
     sample_rate: int = 2
-    train_seed: int = 0
+    train_seed: int = 1
     epochs: int = 50
     stages: int | None = None
     layers: int | None = None
@@ -58,10 +58,11 @@ class Recipe:
     speed_copy: tuple[float, float] | None = SPEED_COPY
     #: Chain demonstrations (chain scene, ``generate --chains``) per chain length, beside the single tasks;
     #: 0: single tasks only. They go to WORK/chains with the same seed, split fractions and copies.
-    chains_per_length: int = 0
+    chains_per_length: int = 8
     chain_lengths: tuple[int, ...] = CHAIN_LENGTHS
     #: Training time budget in minutes (``train --budget-minutes``; ``None``: none): for a run that must fit a
-    #: deadline, reported as such (the shipped recipe has none).
+    #: deadline, reported as such. The shipped checkpoint was trained with 25 on the project's 2-core VM (stopped
+    #: after epoch 30 of 50); without a budget the recipe trains all 50 epochs.
     budget_minutes: float | None = None
 
     def features_dir(self, work: Path) -> Path:
@@ -117,7 +118,12 @@ class Recipe:
 
 
 #: Named recipes: ``default`` is what ships; ``paper`` is the paper's loss (CE + T-MSE + transition).
-PRESETS: dict[str, Recipe] = {"default": Recipe(), "paper": Recipe(loss="full")}
+#: ``single``: the recipe of the single-task checkpoint shipped before chains (no chain demonstrations).
+PRESETS: dict[str, Recipe] = {
+    "default": Recipe(),
+    "paper": Recipe(loss="full"),
+    "single": Recipe(per_task=40, chains_per_length=0),
+}
 
 
 def build_checkpoint(
@@ -213,7 +219,7 @@ def register(subparsers: Any) -> None:
         "--chains-per-length",
         type=int,
         default=None,
-        help="override: chain demonstrations per chain length beside the single tasks (default 0: none)",
+        help="override: chain demonstrations per chain length beside the single tasks (default 8; 0: none)",
     )
     p.add_argument(
         "--chain-lengths",
@@ -226,7 +232,7 @@ def register(subparsers: Any) -> None:
     p.add_argument(
         "--budget-minutes", type=float, default=None, help="override: training time budget (default none)"
     )
-    p.add_argument("--train-seed", type=int, default=None, help="override: training seed (default 0)")
+    p.add_argument("--train-seed", type=int, default=None, help="override: training seed (default 1)")
     p.add_argument("--stages", type=int, default=None, help="override: model stages")
     p.add_argument("--layers", type=int, default=None, help="override: layers per stage")
     p.add_argument("--channels", type=int, default=None, help="override: channels per layer")

@@ -33,7 +33,7 @@ MAX_CHAIN_TASKS = 4
 #: Fields of a partial-path hypothesis: its score and its chain prefix code (exact in float64 below 2**53).
 SCORE, CODE = 0, 1
 #: A chain reading whose margin over the runner-up chain is below this (log-likelihood per decoded frame) is
-#: low-confidence. Chosen on the chain checkpoint's (``chain.pt``) readings of 44 chain videos, default and
+#: low-confidence. Chosen on the shipped checkpoint's (then ``chain.pt``) readings of 44 chain videos, default and
 #: heldout: every right one lies above (lowest 0.122), 6 of the 12 wrong ones below; 0.3, chosen before on the
 #: single-task checkpoint, flagged 7 right ones (docs/benchmarks.md, "The runner-up check"). Synthetic
 #: probabilities, less peaked than a model's, separate near 0.03 instead.

@@ -11,24 +11,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = [
-    "CHAIN_CHECKPOINT",
-    "DEFAULT_CHECKPOINT",
-    "DEFAULT_ENCODER",
-    "chain_checkpoint",
-    "default_checkpoint",
-    "default_encoder",
-]
+__all__ = ["DEFAULT_CHECKPOINT", "DEFAULT_ENCODER", "default_checkpoint", "default_encoder"]
 
-#: Where the shipped checkpoint lives (package data of ``segmenter``).
+#: Where the shipped checkpoint lives (package data of ``segmenter``). One checkpoint reads single-task and chain
+#: videos alike: the recipe with chain demonstrations beside the single tasks (``make-checkpoint --per-task 20
+#: --chains-per-length 8 --train-seed 1 --budget-minutes 25``, docs/benchmarks.md "chain.pt retrained on the
+#: current chain layouts" and "One shipped checkpoint"): from-video single tasks 50/50 per task (default profile),
+#: 49, 49, 48, 50 of 50 (heldout); chains on chval2 12/12 (the single-task recipe's: 4/12).
 DEFAULT_CHECKPOINT = Path(__file__).resolve().parent / "weights" / "default.pt"
-#: The checkpoint that reads chain videos: the recipe with chain demonstrations beside the single tasks, on the
-#: chain scene's current layouts (``make-checkpoint --per-task 20 --chains-per-length 8 --train-seed 1
-#: --budget-minutes 25``, docs/benchmarks.md "chain.pt retrained on the current chain layouts"). It reads chains
-#: far better than the single-task one (12/12 against 4/12 chains on chval2); its single-task plans are level
-#: with it on the splits measured, but its frame accuracy is up to 1.4 points lower, so single-task videos keep
-#: DEFAULT_CHECKPOINT.
-CHAIN_CHECKPOINT = Path(__file__).resolve().parent / "weights" / "chain.pt"
 #: The frame encoder of the ``cnn`` extractor (package data too; ``robosubtask train-encoder`` made it).
 DEFAULT_ENCODER = Path(__file__).resolve().parent / "weights" / "encoder.pt"
 
@@ -49,21 +39,8 @@ def default_checkpoint() -> Path:
     return _packaged(
         DEFAULT_CHECKPOINT,
         "segmenter checkpoint",
-        "pass --checkpoint, or rebuild it with `robosubtask make-checkpoint --out segmenter/weights/default.pt`",
-    )
-
-
-def chain_checkpoint() -> Path:
-    """Path of the shipped chain checkpoint (:data:`CHAIN_CHECKPOINT`).
-
-    Raises:
-        FileNotFoundError: if the installed package lacks it.
-    """
-    return _packaged(
-        CHAIN_CHECKPOINT,
-        "chain segmenter checkpoint",
-        "pass --chain-checkpoint, or rebuild it with "
-        "`robosubtask make-checkpoint --per-task 20 --chains-per-length 8 --train-seed 1 --out segmenter/weights/chain.pt`",
+        "pass --checkpoint, or rebuild it with `robosubtask make-checkpoint --per-task 20 --chains-per-length 8 "
+        "--train-seed 1 --out segmenter/weights/default.pt`",
     )
 
 

@@ -33,9 +33,10 @@ TYPICALITY_FACTOR = 4.0
 #: Refused above this multiple of the training videos' largest activity: warped and re-rendered copies reach
 #: 1.45x (grid) and 0.96x (hand), noise 8.1x (grid) and 2.5x (hand).
 ACTIVITY_FACTOR = 2.0
-#: ... per extractor where that differs. Hand features: the chain checkpoint (trained on sped-up chains too, so
-#: its largest training activity is higher) sees its never-trained chain videos at up to 1.08x and a noise video
-#: at 1.70x (default.pt: real single tasks 0.96x, noise 2.45x); 1.4 lies between.
+#: ... per extractor where that differs. Hand features: the shipped checkpoint (trained on sped-up chains too, so
+#: its largest training activity is higher) sees its never-trained chain videos at up to 1.08x, single tasks at
+#: up to 0.68x and a noise video at 1.70x (the single-task checkpoint before it: real single tasks 0.96x, noise
+#: 2.45x); 1.4 lies between.
 ACTIVITY_FACTORS = {"hand": 1.4}
 #: Without stored bounds (checkpoints trained before them), a fixed typicality limit and no activity limit.
 FALLBACK_MAX_TYPICALITY = 10.0

@@ -32,7 +32,9 @@ def test_recipe_trains_a_tiny_checkpoint_that_records_itself(tmp_path, monkeypat
     monkeypatch.setattr(
         segmenter.checkpoint, "save_checkpoint", lambda *a: saves.append(a[0]) or real_save(*a)
     )
-    recipe = Recipe(per_task=2, epochs=2, stages=1, layers=2, channels=8, speed_copy=(0.7, 1.4))
+    recipe = Recipe(
+        per_task=2, epochs=2, stages=1, layers=2, channels=8, speed_copy=(0.7, 1.4), chains_per_length=0
+    )
     out = build_checkpoint(recipe, tmp_path / "data", tmp_path / "tiny.pt")
     assert [Path(p) for p in saves] == [out]  # written once, with the training time already in it
     payload = load_checkpoint(out)
@@ -96,14 +98,16 @@ def test_make_checkpoint_overrides_reach_the_recipe(tmp_path, monkeypatch):
     assert main(argv + ["--per-task", "0"]) == 2 and len(seen) == 4  # bad size: an error, nothing built
     assert main(argv + ["--chains-per-length", "3", "--chain-lengths", "2-3"]) == 0
     assert seen[4].chains_per_length == 3 and seen[4].chain_lengths == (2, 3)
-    assert seen[2].chains_per_length == 0  # the default recipe: single tasks only
+    assert seen[2].chains_per_length == 8 and seen[2].train_seed == 1  # the default recipe: the shipped one
     assert main(argv + ["--chains-per-length", "-1"]) == 2 and len(seen) == 5
     assert main(argv + ["--budget-minutes", "20"]) == 0 and seen[5].budget_minutes == 20.0
     assert seen[5].train_argv(Path("d"), Path("o.pt"), 1)[-2:] == ["--budget-minutes", "20.0"]
     assert "--length-batches" in seen[4].train_argv(Path("d"), Path("o.pt"), 1)
-    assert "--length-batches" not in seen[5].train_argv(Path("d"), Path("o.pt"), 1)
     with pytest.raises(SystemExit):  # argparse: the two speed options exclude each other
         main(argv + ["--no-speed-copy", "--speed-copy", "0.5", "2"])
+    assert main(argv + ["--preset", "single"]) == 0  # the single-task recipe shipped before chains
+    assert seen[-1].chains_per_length == 0 and seen[-1].per_task == 40
+    assert "--length-batches" not in seen[-1].train_argv(Path("d"), Path("o.pt"), 1)  # no chains: one batch
 
 
 def test_a_recipe_with_chains_trains_on_both_folders_merged(tmp_path):
