@@ -11,7 +11,7 @@ Per task (its frame span [start, end) and per-frame sub-task labels), from a han
   now stands;
 - the **container** poured into (``pick_pour.target``): the one whose region gained the liquid's colour, else
   the one whose rim (raised, :func:`~skills.grounding.relations.rim`) is nearest the tilted bottle's mouth in the
-  middle of the pour;
+  middle of the pour (the bottle's pixels, not a sleeve of its colour: :mod:`skills.grounding.alike`);
 - the **patch** wiped (``cleaning.patch``): of the first frame's dirt spots, grouped into the catalogue's
   patches from the image's left, the group that lost its spots (:mod:`skills.grounding.wiped`).
 
@@ -26,6 +26,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from skills.grounding.alike import look_alike
 from skills.grounding.catalogue import Catalogue, default_catalogue
 from skills.grounding.colours import hue_distance
 from skills.grounding.frames import FrameSource
@@ -214,7 +215,10 @@ def _ground_container(
         if gain[int(order[0])] >= least and (len(order) == 1 or gain[int(order[1])] < least):
             best = int(order[0])
     if best is None and carried is not None:
-        held = carried_blob(carried, reader.labels(mid))
+        sleeve = look_alike(
+            carried, reader.labels(start), reader.frame(start), reader.labels(mid), reader.frame(mid)
+        )
+        held = carried_blob(carried, reader.labels(mid), sleeve)
         mouth = None if held is None else bottle_mouth(held, reader.frame(start), reader.frame(mid), carried)
         if mouth is not None:
             gap = [float(np.hypot(*(np.subtract(rim(c), mouth)))) for c in cups]

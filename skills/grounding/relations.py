@@ -42,10 +42,15 @@ def grow(mask: NDArray[np.bool_], pixels: int) -> NDArray[np.bool_]:
     return cv2.dilate(mask.astype(np.uint8), np.ones((k, k), np.uint8)) > 0
 
 
-def carried_blob(cand: Candidate, labels: NDArray[np.int8]) -> Candidate | None:
-    """The candidate's colour in another frame away from where it stood (the largest such component): the
-    object carried, poured or put down elsewhere; ``None`` if none is seen."""
+def carried_blob(
+    cand: Candidate, labels: NDArray[np.int8], not_it: NDArray[np.bool_] | None = None
+) -> Candidate | None:
+    """The candidate's colour in another frame away from where it stood (the largest such component), leaving
+    out the pixels ``not_it`` (a look-alike's, :func:`skills.grounding.alike.look_alike`): the object carried,
+    poured or put down elsewhere; ``None`` if none is seen."""
     away = (labels == cand.cls) & ~grow(cand.mask, scaled_pixels(AWAY_PIXELS, labels.shape))
+    if not_it is not None:
+        away &= ~not_it
     n, lab, stats, cents = cv2.connectedComponentsWithStats(away.astype(np.uint8), connectivity=8)
     if n <= 1:
         return None

@@ -1,0 +1,71 @@
+"""The pour target and the demonstrator's sleeve of the poured bottle's colour (``skills.grounding.alike``).
+Recorded chain demonstrations (160 x 120 frames of ``generate --chains 1-4 --no-augment``, their frames kept by
+tests/fixtures/grounding/make.py; each fixture's ``meta`` names its source): ``b_chain3_0001`` of ``--per-task 4
+--seed 22``, ``chvalh_chain2_0001_heldout`` of the chain validation set (seed 101, ``--variation heldout``), the
+two pour targets main's grounding named wrong: the teal sleeve beside the teal bottle in the pour's middle frame
+was taken for the bottle, and the mouth sought at its end. Also the rule on drawn frames."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+from recorded_grounding import ground_fixture
+
+from skills.grounding.alike import look_alike
+from skills.grounding.inventory import Candidate
+
+
+@pytest.mark.parametrize("name", ["b_chain3_0001", "chvalh_chain2_0001_heldout"])
+def test_the_pour_target_is_read_at_the_bottles_mouth_not_the_sleeves_end(name):
+    tasks, got = ground_fixture(name)
+    pours = [(t, g) for t, g in zip(tasks, got.tasks, strict=True) if t["task"] == "pick_pour"]
+    assert pours
+    for t, g in pours:
+        assert "target" not in g.unsettled, g.unsettled
+        assert g.args["target"] == t["args"]["target"]
+
+
+CLS = 3
+
+
+def _rgb(h: float, s: float, v: float) -> tuple[int, int, int]:
+    px = cv2.cvtColor(np.uint8([[[h, s, v]]]), cv2.COLOR_HSV2RGB)[0, 0]
+    return int(px[0]), int(px[1]), int(px[2])
+
+
+def _scene(parts):
+    """Label and RGB images with rectangles (y0, y1, x0, x1, saturation) of class CLS at hue 88 on grey."""
+    labels = np.full((120, 160), -1, np.int8)
+    rgb = np.full((120, 160, 3), 120, np.uint8)
+    for y0, y1, x0, x1, sat in parts:
+        labels[y0:y1, x0:x1] = CLS
+        rgb[y0:y1, x0:x1] = _rgb(88, sat, 150)
+    return labels, rgb
+
+
+def _bottle(y0, y1, x0, x1) -> Candidate:
+    mask = np.zeros((120, 160), bool)
+    mask[y0:y1, x0:x1] = True
+    ys, xs = np.nonzero(mask)
+    return Candidate(
+        CLS, mask, int(mask.sum()), (float(xs.mean()), float(ys.mean())), (float(xs.mean()), float(y1 - 1))
+    )
+
+
+def test_a_part_of_the_sleeves_colour_is_the_sleeves_and_one_of_the_bottles_is_the_bottles():
+    # start: the bottle standing (saturation 207), the sleeve resting beyond the table (183)
+    start_lab, start_rgb = _scene([(60, 75, 70, 76, 207), (16, 24, 24, 46, 183)])
+    bottle = _bottle(60, 75, 70, 76)
+    # the pour: the sleeve reaching in, as large as the bottle beside it, which is held tilted
+    lab, rgb = _scene([(28, 36, 50, 62, 185), (42, 47, 62, 72, 214)])
+    alike = look_alike(bottle, start_lab, start_rgb, lab, rgb)
+    assert alike[28:36, 50:62].all()
+    assert not alike[42:47, 62:72].any()
+
+
+def test_with_no_large_other_component_at_the_start_nothing_is_a_look_alike():
+    start_lab, start_rgb = _scene([(60, 75, 70, 76, 207), (16, 18, 24, 26, 183)])  # a 4-pixel fleck
+    bottle = _bottle(60, 75, 70, 76)
+    lab, rgb = _scene([(28, 36, 50, 62, 183), (42, 47, 62, 72, 214)])
+    assert not look_alike(bottle, start_lab, start_rgb, lab, rgb).any()
