@@ -2,8 +2,9 @@
 end. Recorded chain demonstrations (160 x 120 frames of ``generate --chains 1-4 --no-augment``, their frames kept
 by tests/fixtures/grounding/make.py; each fixture's ``meta`` names its source): ``chval_*`` of the chain
 validation set (seed 101; ``chvalh_*`` its ``--variation heldout``), ``fin_*`` / ``finh_*`` of ``--per-task 2 --seed 23`` (default / ``--variation
-heldout``), ``a_*`` of ``--per-task 5 --seed 7``: the patches main left unsettled. Also the rule on drawn
-frames."""
+heldout``), ``a_*`` of ``--per-task 5 --seed 7`` (``ah_*`` of ``--per-task 3 --seed 7 --variation heldout``),
+``meas_*`` of ``--per-task 4 --seed 22 --variation heldout``: the patches main left unsettled. Also the rules on
+drawn frames."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ import pytest
 from recorded_grounding import ground_fixture
 
 from skills.grounding.table import find_table
-from skills.grounding.wiped import dark_dots, gone_dots
+from skills.grounding.wiped import dark_dots, gone_dots, spot_like
 
 
 @pytest.mark.parametrize(
@@ -39,6 +40,40 @@ def test_the_wiped_patch_is_the_one_whose_dots_are_gone(name):
         assert not g.unsettled, g.unsettled
         assert g.args == t["args"]
         assert g.evidence["patch"].frame == t["span"][1] - 1
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        # a dim grey table: the dirt colour finds only the patch not wiped, split in two groups
+        "chvalh_chain3_0001_heldout_clean",
+        # a dim blue-grey table: no spot passes the ring test ("0 groups")
+        "meas_chain4_0000_heldout",
+        # the first frame's groups are two single spots of one patch ("several patches lost their spots")
+        "meas_chain4_0001_heldout",
+        # a lamp-lit white table: the far patch's spots fail the dirt colour, the near one is split in two
+        "ah_chain4_0000_heldout",
+    ],
+)
+def test_the_wiped_patch_where_the_dirt_colour_misses_a_patch(name):
+    tasks, got = ground_fixture(name)
+    ((t, g),) = [(t, g) for t, g in zip(tasks, got.tasks, strict=True) if t["task"] == "cleaning"]
+    assert not g.unsettled, g.unsettled
+    assert g.args == t["args"]
+
+
+def test_a_dot_looks_like_a_spot_on_bare_table_not_at_an_edge_nor_the_frames_border():
+    frame = _table_frame()
+    frame[60:62, 40:42] = (80, 55, 30)  # a spot on bare table
+    frame[60:62, 70:72] = (80, 55, 30)  # and one beside it, 6 pixels off: both spots
+    frame[80:96, 100:112] = (200, 40, 40)  # a red object
+    frame[88:90, 98:100] = (60, 40, 30)  # a dark dot at its edge
+    frame[70:72, 0:2] = (80, 55, 30)  # a dot at the frame's border
+    like = spot_like(frame, find_table(frame))
+    assert like[60:62, 40:42].all() and like[60:62, 70:72].all()
+    assert not like[88:90, 98:100].any()
+    assert not like[70:72, 0:2].any()
+    assert np.count_nonzero(like) == 8
 
 
 def _table_frame() -> np.ndarray:
