@@ -3,7 +3,9 @@ Recorded chain demonstrations (160 x 120 frames of ``generate --chains 1-4 --no-
 tests/fixtures/grounding/make.py; each fixture's ``meta`` names its source): ``b_chain3_0001`` of ``--per-task 4
 --seed 22``, ``chvalh_chain2_0001_heldout`` of the chain validation set (seed 101, ``--variation heldout``), the
 two pour targets main's grounding named wrong: the teal sleeve beside the teal bottle in the pour's middle frame
-was taken for the bottle, and the mouth sought at its end. Also the rule on drawn frames."""
+was taken for the bottle, and the mouth sought at its end; ``meas_pour_chain4_0001_heldout`` (``--per-task 4
+--seed 22 --variation heldout``), the coaster main named wrong: at the task's end the resting green sleeve was
+taken for the green bottle put down, and the coaster nearest it chosen. Also the rule on drawn frames."""
 
 from __future__ import annotations
 
@@ -24,6 +26,13 @@ def test_the_pour_target_is_read_at_the_bottles_mouth_not_the_sleeves_end(name):
     for t, g in pours:
         assert "target" not in g.unsettled, g.unsettled
         assert g.args["target"] == t["args"]["target"]
+
+
+def test_the_coaster_is_the_one_the_bottle_stands_on_not_the_one_nearest_the_resting_sleeve():
+    tasks, got = ground_fixture("meas_pour_chain4_0001_heldout")
+    ((t, g),) = [(t, g) for t, g in zip(tasks, got.tasks, strict=True) if t["task"] == "pick_pour"]
+    assert "place" not in g.unsettled, g.unsettled
+    assert g.args["place"] == t["args"]["place"]
 
 
 CLS = 3
@@ -69,3 +78,14 @@ def test_with_no_large_other_component_at_the_start_nothing_is_a_look_alike():
     bottle = _bottle(60, 75, 70, 76)
     lab, rgb = _scene([(28, 36, 50, 62, 183), (42, 47, 62, 72, 214)])
     assert not look_alike(bottle, start_lab, start_rgb, lab, rgb).any()
+
+
+def test_at_rest_only_a_part_where_the_sleeve_rested_is_the_sleeves():
+    start_lab, start_rgb = _scene([(60, 75, 70, 76, 207), (16, 24, 24, 46, 183)])
+    bottle = _bottle(60, 75, 70, 76)
+    # the end: the sleeve back at rest; the bottle put down on a coaster, its colour shifted towards the sleeve's
+    lab, rgb = _scene([(16, 24, 24, 46, 184), (80, 95, 110, 116, 186)])
+    alike = look_alike(bottle, start_lab, start_rgb, lab, rgb, resting=True)
+    assert alike[16:24, 24:46].all()
+    assert not alike[80:95, 110:116].any()
+    assert look_alike(bottle, start_lab, start_rgb, lab, rgb)[80:95, 110:116].all()

@@ -8,7 +8,7 @@ Per task (its frame span [start, end) and per-frame sub-task labels), from a han
   gone, and its colour must be one instance's in the catalogue and one component's in the first frame;
 - the **coaster** it was released on (``pick_place.target``, ``pick_pour.place``): the disc (first frame's
   components) covered between the task's start and end, checked against the disc nearest where the object
-  now stands;
+  now stands (its pixels, not a resting sleeve of its colour: :mod:`skills.grounding.alike`);
 - the **container** poured into (``pick_pour.target``): the one whose region gained the liquid's colour, else
   the one whose rim (raised, :func:`~skills.grounding.relations.rim`) is nearest the tilted bottle's mouth in the
   middle of the pour (the bottle's pixels, not a sleeve of its colour: :mod:`skills.grounding.alike`);
@@ -150,7 +150,10 @@ def _ground_coaster(
     drop = [kept_fraction(d, first) - kept_fraction(d, last) for d in discs]
     order = np.argsort(drop)[::-1]
     best = int(order[0])
-    put = carried_blob(carried, last) if carried is not None else None
+    put = None
+    if carried is not None:
+        sleeve = look_alike(carried, first, reader.frame(start), last, reader.frame(end - 1), resting=True)
+        put = carried_blob(carried, last, sleeve)
     dist = (
         [np.hypot(d.centre[0] - put.bottom[0], d.centre[1] - put.bottom[1]) for d in discs]
         if put is not None
