@@ -8,10 +8,10 @@ Per task (its frame span [start, end) and per-frame sub-task labels), from a han
   gone, and its colour must be one instance's in the catalogue and one component's in the first frame;
 - the **coaster** it was released on (``pick_place.target``, ``pick_pour.place``): the disc (first frame's
   components) covered between the task's start and end, checked against the disc nearest where the object
-  now stands;
+  now stands (its pixels, not a resting sleeve of its colour: :mod:`skills.grounding.alike`);
 - the **container** poured into (``pick_pour.target``): the one whose region gained the liquid's colour, else
   the one whose rim (raised, :func:`~skills.grounding.relations.rim`) is nearest the tilted bottle's mouth in the
-  middle of the pour;
+  middle of the pour (the bottle's pixels, not a sleeve of its colour: :mod:`skills.grounding.alike`);
 - the **patch** wiped (``cleaning.patch``): of the first frame's dirt spots, grouped into the catalogue's
   patches from the image's left, the group that lost its spots (:mod:`skills.grounding.wiped`).
 
@@ -26,6 +26,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from skills.grounding.alike import look_alike
 from skills.grounding.catalogue import Catalogue, default_catalogue
 from skills.grounding.colours import hue_distance
 from skills.grounding.frames import FrameSource
@@ -149,7 +150,10 @@ def _ground_coaster(
     drop = [kept_fraction(d, first) - kept_fraction(d, last) for d in discs]
     order = np.argsort(drop)[::-1]
     best = int(order[0])
-    put = carried_blob(carried, last) if carried is not None else None
+    put = None
+    if carried is not None:
+        sleeve = look_alike(carried, first, reader.frame(start), last, reader.frame(end - 1), resting=True)
+        put = carried_blob(carried, last, sleeve)
     dist = (
         [np.hypot(d.centre[0] - put.bottom[0], d.centre[1] - put.bottom[1]) for d in discs]
         if put is not None
@@ -214,7 +218,10 @@ def _ground_container(
         if gain[int(order[0])] >= least and (len(order) == 1 or gain[int(order[1])] < least):
             best = int(order[0])
     if best is None and carried is not None:
-        held = carried_blob(carried, reader.labels(mid))
+        sleeve = look_alike(
+            carried, reader.labels(start), reader.frame(start), reader.labels(mid), reader.frame(mid)
+        )
+        held = carried_blob(carried, reader.labels(mid), sleeve)
         mouth = None if held is None else bottle_mouth(held, reader.frame(start), reader.frame(mid), carried)
         if mouth is not None:
             gap = [float(np.hypot(*(np.subtract(rim(c), mouth)))) for c in cups]
