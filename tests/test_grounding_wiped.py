@@ -3,8 +3,9 @@ end. Recorded chain demonstrations (160 x 120 frames of ``generate --chains 1-4 
 by tests/fixtures/grounding/make.py; each fixture's ``meta`` names its source): ``chval_*`` of the chain
 validation set (seed 101; ``chvalh_*`` its ``--variation heldout``), ``fin_*`` / ``finh_*`` of ``--per-task 2 --seed 23`` (default / ``--variation
 heldout``), ``a_*`` of ``--per-task 5 --seed 7`` (``ah_*`` of ``--per-task 3 --seed 7 --variation heldout``),
-``meas_*`` of ``--per-task 4 --seed 22 --variation heldout``: the patches main left unsettled. Also the rules on
-drawn frames."""
+``meas_*`` of ``--per-task 4 --seed 22 --variation heldout``: the patches main left unsettled; ``bench3_*``: a
+demonstration of ``benchmark --chain 3 --episodes 50 --seed 0`` (episode seed in the name; its decoded labels and
+spans, the truth's arguments). Also the rules on drawn frames."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ import pytest
 from recorded_grounding import ground_fixture
 
 from skills.grounding.table import find_table
-from skills.grounding.wiped import dark_dots, gone_dots, spot_like
+from skills.grounding.wiped import compact, dark_dots, gone_dots, spot_like
 
 
 @pytest.mark.parametrize(
@@ -60,6 +61,31 @@ def test_the_wiped_patch_where_the_dirt_colour_misses_a_patch(name):
     ((t, g),) = [(t, g) for t, g in zip(tasks, got.tasks, strict=True) if t["task"] == "cleaning"]
     assert not g.unsettled, g.unsettled
     assert g.args == t["args"]
+
+
+def test_a_cups_shaded_foot_is_no_patch():
+    # a lamp-lit beige table: the near patch's spots fail the dirt spots' ring test (outside the table's fill),
+    # and the red cup's shaded foot (a 10 x 5 arc) passes: grouped as a patch, the far patch was named dirt_left
+    # for the second wipe (a wrong answer)
+    tasks, got = ground_fixture("bench3_21")
+    assert [t["args"] for t in tasks] == [{"patch": "dirt_left"}, {"patch": "dirt_right"}]
+    for t, g in zip(tasks, got.tasks, strict=True):
+        assert not g.unsettled, g.unsettled
+        assert g.args == t["args"]
+
+
+def test_only_compact_spots_are_grouped_into_patches():
+    spots = np.zeros((120, 160), bool)
+    spots[40:42, 40:42] = True  # a spot
+    spots[50:53, 60:64] = True  # a near spot, 4 across
+    spots[70, 100:110] = True  # an arc under a cup's rim, 10 across
+    spots[66:71, 100] = True
+    kept = compact(spots)
+    assert kept[40:42, 40:42].all() and kept[50:53, 60:64].all()
+    assert not kept[66:71, 100:110].any()
+    # sizes scale with the frame: the same marks at twice the size
+    big = compact(np.kron(spots, np.ones((2, 2), bool)))
+    assert big[80:84, 80:84].all() and not big[132:142, 200:220].any()
 
 
 def test_a_dot_looks_like_a_spot_on_bare_table_not_at_an_edge_nor_the_frames_border():

@@ -33,7 +33,7 @@ from skills.grounding.relations import region_of, spots_in
 from skills.grounding.result import TaskGrounding
 from skills.grounding.table import Table
 
-__all__ = ["dark_dots", "ground_patch", "gone_dots", "spot_like"]
+__all__ = ["compact", "dark_dots", "ground_patch", "gone_dots", "spot_like"]
 
 #: A patch was wiped when it lost at least this part of its dirt pixels, and the other patches at most
 #: SECOND_LOST of that part (a patch's region also holds dark marks no wipe removes: a hand's edge nearby).
@@ -58,6 +58,11 @@ GONE_PIXELS = 5
 SPOT_LIKE = 0.7
 RING_GAP, RING_OUT = 2, 4
 LIKE_VALUE, LIKE_SAT, LIKE_HUE, GREY_SAT = 0.2, 35.0, 12.0, 30.0
+
+#: The first frame's dirt spots are grouped into patches of only its compact components, at most SPOT_SIDE pixels
+#: across (at the reference size; a spot is 2-4): a cup's shaded foot on a lamp-lit table passes the dirt colour
+#: as a thin arc (10 x 5 pixels, 14 of them), and counted as a patch it names the patches from the left wrongly.
+SPOT_SIDE = 6
 
 
 def _odd(n: float) -> int:
@@ -85,6 +90,16 @@ def gone_dots(before: NDArray[np.uint8], after: NDArray[np.uint8], table: Table)
     dark_after, _ = dark_dots(after, table)
     near = cv2.dilate(dark_after.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
     return dots & ~near
+
+
+def compact(spots: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """The components of a spot mask at most :data:`SPOT_SIDE` across."""
+    scale = float(np.sqrt(scaled_pixels(100, spots.shape) / 100))
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(spots.astype(np.uint8), connectivity=8)
+    side = np.maximum(stats[:, cv2.CC_STAT_WIDTH], stats[:, cv2.CC_STAT_HEIGHT])
+    keep = side <= max(1.0, SPOT_SIDE * scale)
+    keep[0] = False
+    return keep[lab]
 
 
 def spot_like(frame: NDArray[np.uint8], table: Table) -> NDArray[np.bool_]:
@@ -147,7 +162,7 @@ def ground_patch(reader: FrameReader, start: int, end: int, out: TaskGrounding) 
     allowed = reader.catalogue.options("cleaning", arg)
     patches = sorted((reader.catalogue.of(n) for n in allowed), key=lambda a: a.side or 0)
     least = scaled_pixels(GONE_PIXELS, reader.shape)
-    groups = dirt_patches(reader.spots(0), len(patches))
+    groups = dirt_patches(compact(reader.spots(0)), len(patches))
     k, why, gone = None, "", None
     if len(groups) != len(patches):
         why = f"{len(groups)} groups of dirt spots seen where the scene has {len(patches)} patches"
