@@ -3,8 +3,9 @@
 ``--per-task 4 --seed 22 --variation heldout``; ``chval_*`` / ``chvalh_*`` of the chain validation set (seed
 101, default / heldout), ``fin_*`` of ``--per-task 2 --seed 23``, ``meas_*`` of ``--per-task 4 --seed 22``
 (default and heldout), ``s31_*`` of ``--per-task 2 --seed 31 --variation heldout``; each fixture's
-``meta`` names its source; the frames grounding reads kept in tests/fixtures/grounding/ by its make.py): the cases
-main's grounding got wrong or left unsettled. Also the rules behind them on label images."""
+``meta`` names its source; the frames grounding reads kept in tests/fixtures/grounding/ by its make.py; ``bench*_*``:
+a demonstration of ``benchmark --chain L --episodes 50 --seed 0``, its decoded labels and spans): the cases main's
+grounding got wrong or left unsettled. Also the rules behind them on label images."""
 
 from __future__ import annotations
 
@@ -188,6 +189,16 @@ def test_the_outline_takes_a_lit_tables_darker_part_but_not_a_strip_at_its_far_e
     assert [t["task"] for t in tasks] == ["pick_pour", "pick_give"]
     assert got.settled, [t.unsettled for t in got.tasks]
     assert [t.args for t in got.tasks] == [t["args"] for t in tasks]
+
+
+def test_the_outline_takes_a_lamp_lit_beige_tables_dim_third():
+    # benchmark chain-1 seed 23: the fill takes the lamp-lit middle of a beige table; its widening by the table's
+    # colour is 1.44 times its hull (main took it from 1.5), and the teal bottle lying in the dim left third was
+    # outside the outline ("no candidate left its place")
+    tasks, got = ground_fixture("bench1_23")
+    assert got.settled, [t.unsettled for t in got.tasks]
+    assert [t.args for t in got.tasks] == [t["args"] for t in tasks]
+    assert tasks[0]["args"]["source"] == "teal_bottle"
 
 
 def _hsv_rgb(h: int, s: int, v: int) -> tuple[int, int, int]:
