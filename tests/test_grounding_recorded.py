@@ -159,6 +159,37 @@ def test_left_places_explains_the_extra_changes_by_the_one_moved():
     assert [cands[i].cls for i in gone] == [syrup]
 
 
+def test_the_syrups_pixels_taken_for_dirt_at_the_end_stay_the_syrups():
+    # benchmark chain-1 seed 24: the syrup stands still while the teal bottle is given; at the task's end 25 of its
+    # 48 pixels pass the dirt spot test (none at the start), so it "left its place" beside the teal bottle
+    tasks, got = ground_fixture("bench1_24")
+    assert got.settled, [t.unsettled for t in got.tasks]
+    assert got.tasks[0].args == tasks[0]["args"] == {"object": "teal_bottle"}
+
+
+def test_new_dirt_spots_are_kept_pixels_only_of_a_dirt_coloured_object():
+    from skills.grounding.moved import left_places
+
+    classes = ColourClasses(default_catalogue())
+    table = find_table(_scene((200, 180, 150)))
+    teal, syrup = classes.class_of["teal_bottle"], classes.class_of["syrup"]
+    keep_larger = lambda cands: cands  # noqa: E731
+    at_colour = lambda c: classes.classes[c.cls].sat  # noqa: E731
+    start = _labelled((teal, slice(60, 80), slice(40, 48)), (syrup, slice(60, 80), slice(90, 98)))
+    cands = [c for cls in (teal, syrup) for c in components(start, cls, table)]
+    # the teal bottle taken; the syrup's lower part now labelled none, dirt spots that were none at the start
+    end = _labelled((syrup, slice(60, 68), slice(90, 98)))
+    spots = np.zeros(end.shape, bool)
+    spots[68:80, 90:98] = True
+    assert len(left_places(cands, end, classes, keep_larger, at_colour)) == 2
+    gone = left_places(cands, end, classes, keep_larger, at_colour, spots)
+    assert [cands[i].cls for i in gone] == [teal]
+    # new spots where the teal bottle stood do not keep it (no teal pixel is of the dirt's colour)
+    spots[60:80, 40:48] = True
+    gone = left_places(cands, end, classes, keep_larger, at_colour, spots)
+    assert [cands[i].cls for i in gone] == [teal]
+
+
 def test_the_mops_white_handle_is_no_second_white_coaster():
     # meas_chain4_0000 (B default, seed 22): the mop's upright handle, lit, shows white pixels scattered along
     # it that close into a component half a coaster's size, beside the white coaster the teal bottle is put on

@@ -112,6 +112,7 @@ def _ground_object(
         reader.classes,
         reader.one_object,
         lambda c: reader.colour(start, c.mask)[1],
+        reader.spots(end - 1) & ~reader.spots(start),
     )
     if not gone:
         out.unsettled[arg] = f"no candidate left its place between frames {start} and {end - 1}"
