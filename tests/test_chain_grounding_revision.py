@@ -1,6 +1,7 @@
 """The grounding stage's check against the runner-up chain (robosubtask.chain_grounding): the best chain is
 kept whenever the video settles it; the runner-up is taken only when the video settles every one of its
-arguments and not the best's; otherwise the best chain's unsettled arguments are the failure."""
+arguments and not the best's; else, with one task contradicted, the one chain with another task in its place
+that the video settles; otherwise the best chain's unsettled arguments are the failure."""
 
 from dataclasses import dataclass, field
 
@@ -9,6 +10,7 @@ import pytest
 
 import skills.grounding
 from robosubtask.chain_grounding import ground_reading, unsettled_reason
+from robosubtask_env.subtasks import TASK_NAMES
 from skills.grounding import ChainGrounding, TaskGrounding
 
 
@@ -76,7 +78,7 @@ def test_the_runner_up_is_taken_when_only_it_is_settled(ground_as):
 
 @pytest.mark.parametrize("runner_up", [("pick_give",), None])
 def test_the_best_chains_failure_stands_when_the_runner_up_does_not_settle_or_is_absent(ground_as, runner_up):
-    ground_as({"pick_place": False, "pick_give": False})
+    ground_as(dict.fromkeys(TASK_NAMES, False))
     best = Reading(("pick_place",), runner_up)
     read = ground_reading(None, FEATS, best, Segmenter(), 3, "v")
     assert read.segmentation is best and read.revised is None
@@ -117,3 +119,28 @@ def test_contradicted_means_every_unsettled_argument_shows_nothing():
     both = {**nothing, "target": "several candidates left their places (a, b, ...)"}
     assert not TaskGrounding("pick_place", {"object": None, "target": None}, unsettled=both).contradicted
     assert not TaskGrounding("pick_place", {"object": "box"}).contradicted
+
+
+def test_a_contradicted_task_is_re_read_as_the_one_other_task_the_video_settles(ground_as):
+    # a second wipe read as a pour (nothing left its place), its runner-up a pick & place: only a wipe settles
+    ground_as({"cleaning": True, "pick_pour": False, "pick_place": False, "pick_give": False})
+    seg = Segmenter()
+    best = Reading(("cleaning", "pick_pour"), ("cleaning", "pick_place"), spans=((0, 5), (5, 10)))
+    read = ground_reading(None, FEATS, best, seg, 3, "v")
+    assert seg.asked[0] == ("cleaning", "pick_place")
+    assert set(seg.asked[1:]) == {("cleaning", "pick_give"), ("cleaning", "cleaning")}
+    assert read.segmentation.tasks == ("cleaning", "cleaning")
+    assert read.revised["taken"] == ["cleaning", "cleaning"] and "task 1 re-read" in read.revised["why"]
+
+
+def test_no_re_read_when_several_tasks_settle_in_its_place_or_two_tasks_are_contradicted(ground_as):
+    # a pour's frames settle a pick & place and a give as well: the video leaves the choice open
+    ground_as({"cleaning": False, "pick_pour": True, "pick_place": True, "pick_give": True})
+    best = Reading(("pick_give", "cleaning"), None, spans=((0, 5), (5, 10)))
+    read = ground_reading(None, FEATS, best, Segmenter(), 3, "v")
+    assert read.segmentation is best and read.revised is None
+    ground_as({"cleaning": True, "pick_pour": False, "pick_place": False, "pick_give": False})
+    seg = Segmenter()
+    best = Reading(("pick_pour", "pick_place"), None, spans=((0, 5), (5, 10)))
+    read = ground_reading(None, FEATS, best, seg, 3, "v")
+    assert read.segmentation is best and seg.asked == []
