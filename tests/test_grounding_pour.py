@@ -5,7 +5,10 @@ tests/fixtures/grounding/make.py; each fixture's ``meta`` names its source): ``b
 two pour targets main's grounding named wrong: the teal sleeve beside the teal bottle in the pour's middle frame
 was taken for the bottle, and the mouth sought at its end; ``meas_pour_chain4_0001_heldout`` (``--per-task 4
 --seed 22 --variation heldout``), the coaster main named wrong: at the task's end the resting green sleeve was
-taken for the green bottle put down, and the coaster nearest it chosen. Also the rule on drawn frames."""
+taken for the green bottle put down, and the coaster nearest it chosen; ``bench3_52`` and ``bench3_57``, the second
+pour of two of ``benchmark --chain 3 --episodes 50 --seed 0`` (episode seeds 52 and 57, decoded spans), named the
+yellow bowl main's grounding read: the first pour's liquid in it, there at the task's start, kept moving and showed
+more of its pixels at the end, while the red cup poured into shows none. Also the rule on drawn frames."""
 
 from __future__ import annotations
 
@@ -26,6 +29,15 @@ def test_the_pour_target_is_read_at_the_bottles_mouth_not_the_sleeves_end(name):
     for t, g in pours:
         assert "target" not in g.unsettled, g.unsettled
         assert g.args["target"] == t["args"]["target"]
+
+
+@pytest.mark.parametrize("name", ["bench3_52", "bench3_57"])
+def test_liquid_an_earlier_pour_left_in_a_container_is_not_the_second_pours(name):
+    tasks, got = ground_fixture(name)
+    ((t, g),) = zip(tasks, got.tasks, strict=True)
+    assert t["args"]["target"] == "red_cup"
+    assert "target" not in g.unsettled, g.unsettled
+    assert g.args["target"] == "red_cup"
 
 
 def test_the_coaster_is_the_one_the_bottle_stands_on_not_the_one_nearest_the_resting_sleeve():

@@ -9,7 +9,8 @@ Per task (its frame span [start, end) and per-frame sub-task labels), from a han
 - the **coaster** it was released on (``pick_place.target``, ``pick_pour.place``): the disc (first frame's
   components) covered between the task's start and end, checked against the disc nearest where the object
   now stands (its pixels, not a resting sleeve of its colour: :mod:`skills.grounding.alike`);
-- the **container** poured into (``pick_pour.target``): the one whose region gained the liquid's colour, else
+- the **container** poured into (``pick_pour.target``): the one whose region gained the liquid's colour (and
+  showed none at the task's start: an earlier pour's liquid keeps moving and shows more of itself), else
   the one whose rim (raised, :func:`~skills.grounding.relations.rim`) is nearest the tilted bottle's mouth in the
   middle of the pour (the bottle's pixels, not a sleeve of its colour: :mod:`skills.grounding.alike`);
 - the **patch** wiped (``cleaning.patch``): of the first frame's dirt spots, grouped into the catalogue's
@@ -50,7 +51,8 @@ COVERED = 0.25
 #: many of its radii from where it stands; the coaster is then the one of the allowed that no pixel shows (a
 #: white one on a white table), if exactly one is (a coaster put on: 0.2 radii; on an unseen one: 10.7).
 PUT_FAR = 3.0
-#: A container received the liquid when this many of its pixels (at the reference size) turned its colour.
+#: A container received the liquid when this many of its pixels (at the reference size) turned its colour; one
+#: that shows any at the task's start (an earlier pour's, still settling) is left to the bottle's mouth.
 LIQUID_PIXELS = 3
 #: Another component of a candidate's class is a second candidate of its colour when its median hue and
 #: saturation lie this close to the candidate's (OpenCV units): two bottles of one colour do, a resting hand
@@ -210,9 +212,9 @@ def _ground_container(
     if liquid is not None:
         first, last = reader.labels(start), reader.labels(end - 1)
         boxes = [_box(c.mask) for c in cups]
+        # Liquid there at the start is an earlier pour's, still moving: what more of it shows is no new pour.
         gain = [
-            int(np.count_nonzero(last[b] == liquid)) - int(np.count_nonzero(first[b] == liquid))
-            for b in boxes
+            int(np.count_nonzero(last[b] == liquid)) if not np.any(first[b] == liquid) else 0 for b in boxes
         ]
         order = np.argsort(gain)[::-1]
         least = scaled_pixels(LIQUID_PIXELS, reader.shape)
