@@ -7,6 +7,7 @@ scenes keep the per-pixel nearest-hue split and the largest components of each c
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 from numpy.typing import NDArray
 
@@ -22,12 +23,25 @@ from skills.detector_classes import (
     hue_distance,
 )
 
-__all__ = ["by_hue", "liquid_sized", "merge_parts", "one_per_family", "top_matches", "variant_candidates"]
+__all__ = [
+    "by_hue",
+    "fringes_dropped",
+    "hand_skin_dropped",
+    "liquid_sized",
+    "merge_parts",
+    "one_per_family",
+    "top_matches",
+    "variant_candidates",
+]
 
 #: A scene naming instances: components of one class whose median points lie closer than this many footprint
 #: radii (world x-y) are parts of one object (a mop head cut in two by its handle, a bottle by a finger);
 #: distinct objects stand at least two radii plus the layout clearance apart.
 SAME_OBJECT_RADII = 1.0
+#: A component touching the hand's blob whose median hue and saturation lie this near the blob's own (OpenCV
+#: hue, 0-180; saturation, 0-255) is the hand's skin: its lower edge, below the hand threshold.
+SKIN_HUE_TOL = 4.0
+SKIN_SAT_TOL = 25.0
 #: The liquid particles' colour (RGB; :func:`robosubtask_env.parts.add_particles`): seen through a bottle's
 #: wall it shifts the bottle's hue towards its own (the green bottle holding liquid reads teal).
 LIQUID_RGB = (0.2, 0.5, 0.95)
@@ -73,6 +87,55 @@ def variant_candidates(
         ):
             out.append((blob, kind))
     return out
+
+
+def fringes_dropped(
+    found: list[tuple[Blob, KindAppearance]], small: list[tuple[Blob, KindAppearance]], elev: NDArray
+) -> list[tuple[Blob, KindAppearance]]:
+    """``found`` without the components that fit their kind's height only as a cut-off view may (top below
+    the nominal one, at the image border or in the finger rows) and touch or share pixels with a component of
+    another kind whose top matches its own nominal height (one of ``found``, or of ``small``: those dropped as
+    too small to be their object, :func:`liquid_sized`). Such a component is the fringe of that object, not an
+    object of its own: chain layouts 474811825 and 2436793100 (and rollout seed 1023) read the bluest pixels of
+    the mop head in the bottom rows (hue 99, top 25 mm: the head's 24 mm) as a cut-off teal bottle (hue 88,
+    156 mm); layout 1338218241 read the pixels at the edge of a teal bottle standing on the pink coaster,
+    blended in colour (hue 122-130) and depth (flying pixels 1-8 cm high beyond the wall), as a cut-off box.
+    The servo drove towards each until its whole view was in sight and the ghost vanished ("lost sight of X
+    while servoing")."""
+    whole = [
+        (cv2.dilate(b.mask.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0, b.cls)
+        for b, k in [*found, *small]
+        if k.top is not None and top_matches(b, elev, k)
+    ]
+    return [
+        (b, k)
+        for b, k in found
+        if top_matches(b, elev, k) or not any(cls != b.cls and np.any(near & b.mask) for near, cls in whole)
+    ]
+
+
+def hand_skin_dropped(
+    found: list[tuple[Blob, KindAppearance]], hand: Blob | None, hue: NDArray, sat: NDArray
+) -> list[tuple[Blob, KindAppearance]]:
+    """``found`` without the components that touch the hand's blob (its pixels above the hand threshold) and
+    have its colour (median hue within SKIN_HUE_TOL, median saturation within SKIN_SAT_TOL of the blob's): the
+    hand's lower edge, whose pixels the depth sensor smears between the hand and the table. Chain layout
+    3254438724 read that edge (hue 12, saturation 100, 9-12 cm high) as a second syrup bottle (hue 14-22,
+    saturation 175 where a real one stands) and refused to guess. A syrup bottle beside the hand keeps its own,
+    far more saturated colour and stays."""
+    if hand is None:
+        return found
+    near = cv2.dilate(hand.mask.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+    skin_hue, skin_sat = float(np.median(hue[hand.mask])), float(np.median(sat[hand.mask]))
+    return [
+        (b, k)
+        for b, k in found
+        if not (
+            np.any(near & b.mask)
+            and float(hue_distance(np.array([np.median(hue[b.mask])]), skin_hue)[0]) <= SKIN_HUE_TOL
+            and abs(float(np.median(sat[b.mask])) - skin_sat) <= SKIN_SAT_TOL
+        )
+    ]
 
 
 def by_hue(

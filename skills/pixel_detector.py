@@ -21,7 +21,7 @@ the two bottles are two classes by hue (green, teal), the coloured coasters are 
 (flat pixels near the marker's hue), the standing mop is found by its blue head (the catalogue's ``colour_top``),
 and the hand threshold rises above the mop's handle. A scene naming instances keeps every candidate of a class:
 parts of one object are joined by their world positions, and more candidates than the scene has objects of the
-class is an :class:`AmbiguousDetection`.
+class is an :class:`AmbiguousDetection`; a candidate that is the fringe of another object (or of the hand) is none.
 
 It never reads the simulator's segmentation. Its cost on a 128 x 128 frame is a few milliseconds
 (``robosubtask bench-perception``).
@@ -48,6 +48,8 @@ from skills.detector_classes import (
 )
 from skills.instance_candidates import (
     by_hue,
+    fringes_dropped,
+    hand_skin_dropped,
     liquid_sized,
     merge_parts,
     one_per_family,
@@ -180,8 +182,10 @@ class ColourDepthDetector:
             low = flat | np.isnan(elev)
             above_hand = elev > self.scene.hand_elevation
         self._elev = elev  # the last frame's heights, for detect's tie-breaks
+        hand_blob = next(iter(self.components(above_hand, "hand", MIN_PIXELS)), None) if self.hand else None
         blobs: list[Blob] = []
         kept: list[tuple[Blob, KindAppearance]] = []
+        liquid: list[tuple[Blob, KindAppearance]] = []  # too small to be their object: competitors only
         if self.kinds:
             dist = [hue_distance(hue, k.hue) for k in self.kinds]
             nearest = None if self.instances else np.argmin(np.stack(dist), axis=0)
@@ -206,8 +210,8 @@ class ColourDepthDetector:
                     and self.big_enough(b, frame, kind.radius)
                 ]
                 if self.instances:
-                    found = [b for b in found if not self._liquid(b, frame, kind)]
-                    kept += [(b, kind) for b in found]
+                    for b in found:
+                        (liquid if self._liquid(b, frame, kind) else kept).append((b, kind))
                 else:
                     blobs += found[: self.counts[kind.kind]]
             if self.instances:
@@ -215,6 +219,7 @@ class ColourDepthDetector:
                     kept += variant_candidates(
                         self, group, raised & ~above_hand, hue, sat, elev, wx, wy, frame
                     )
+                kept = hand_skin_dropped(fringes_dropped(kept, liquid, elev), hand_blob, hue, sat)
                 blobs += one_per_family(by_hue(kept, hue, elev), wx, wy)
         if self.markers and flat.any():
             table_s, table_v = float(np.median(sat[flat])), float(np.median(val[flat]))
@@ -262,7 +267,7 @@ class ColourDepthDetector:
                 if self._on_table(blob, elev):
                     blobs += self._split_spots(blob, frame)
         if self.hand:
-            blobs += self.components(above_hand, "hand", MIN_PIXELS)[:1]
+            blobs += [hand_blob] if hand_blob is not None else []
         return blobs
 
     def detect(self, frame: Frame, role: str, base_pose: tuple[NDArray, NDArray]) -> Detection | None:
