@@ -33,7 +33,7 @@ from skills.primitives.truth_goals import patch_spots
 from skills.reachability import reachable
 from skills.servo import ServoGains, servo_velocity
 
-__all__ = ["HAND_OFFSET", "SURVEY_POSES", "AmbiguousGoal", "CameraGoals"]
+__all__ = ["EDGE_POSES", "HAND_OFFSET", "SURVEY_POSES", "AmbiguousGoal", "CameraGoals"]
 
 #: Pinch-site positions (world, m) the camera looks from when a role is not in view, in order; the tool points
 #: down from each. Together they cover the table's reach band.
@@ -45,6 +45,11 @@ SURVEY_POSES: tuple[tuple[float, float, float], ...] = (
     (0.36, 0.3, 0.42),
     (0.4, -0.36, 0.48),  # the highest view of the hand-over zone the arm reaches with the tool down
 )
+#: In a free layout, views of the table's lateral edge (world, m) looked from only when no survey pose saw the role
+#: at all: an instance may stand out to |y| 0.5 m, and the survey poses' views end at y 0.47 m on the left (chain
+#: execution layout 2631409861: the syrup at (0.40, 0.50) was "not detected from any survey pose"). The right edge
+#: is in the hand-over zone's view (the last survey pose).
+EDGE_POSES: tuple[tuple[float, float, float], ...] = ((0.4, 0.44, 0.42),)
 #: From the centroid of the hand's top points (the fingertips) to where it takes an object (world, m).
 HAND_OFFSET = np.array([0.0, 0.02, -0.06])
 #: Dirt detections within this distance of an earlier one are the same spot (m); a spot is 24 mm wide.
@@ -182,20 +187,25 @@ class CameraGoals(GoalResolver):
         return base_rot @ point + base_pos
 
     def _find(self, ctx: ExecutionContext, role: str) -> Detection:
-        """Look from the current pose, then from the survey poses, for a view of ``role`` clear of the image
-        border; a view cut off by the border is the fallback (servoing then centres it)."""
+        """Look from the current pose, then from the survey poses (in a free layout, then from EDGE_POSES if
+        none saw it at all), for a view of ``role`` clear of the image border; a view cut off by the border is
+        the fallback (servoing then centres it)."""
         det, _ = self._look(ctx, role)
         if det is not None and not det.touches_border:
             return det
         partial = None if det is None else (ctx.target_pos.copy(), det)
         dmp = _survey_dmp(ctx)
-        for pose in _survey_order(ctx, SURVEY_POSES):
-            transport_to(ctx, dmp, np.asarray(pose), ctx.ready_quat, speed=0.4, tolerance=0.02)
-            det, _ = self._look(ctx, role)
-            if det is not None and not det.touches_border:
-                return det
-            if det is not None and (partial is None or det.n_pixels > partial[1].n_pixels):
-                partial = (ctx.target_pos.copy(), det)
+        tours = [_survey_order(ctx, SURVEY_POSES), *([EDGE_POSES] if ctx.memory.free_layout else [])]
+        for k, tour in enumerate(tours):
+            if k > 0 and partial is not None:
+                break
+            for pose in tour:
+                transport_to(ctx, dmp, np.asarray(pose), ctx.ready_quat, speed=0.4, tolerance=0.02)
+                det, _ = self._look(ctx, role)
+                if det is not None and not det.touches_border:
+                    return det
+                if det is not None and (partial is None or det.n_pixels > partial[1].n_pixels):
+                    partial = (ctx.target_pos.copy(), det)
         if partial is None:
             raise SkillFailure(f"{role} not detected by the wrist camera from any survey pose")
         transport_to(ctx, dmp, partial[0], ctx.ready_quat, speed=0.4, tolerance=0.01)
