@@ -85,3 +85,44 @@ def test_the_edge_is_looked_from_only_when_the_survey_saw_nothing(monkeypatch, f
     visited, found = _find(monkeypatch, {tuple(SURVEY_POSES[2]): True, edge: False}, free_layout)
     assert edge not in visited and visited[-1] == tuple(SURVEY_POSES[2])
     assert found.touches_border
+
+
+class _Spots(SimpleNamespace):
+    """A resolver whose camera sees one spot of the patch from the poses in ``sights``."""
+
+    source = "camera"
+    _group_complete = staticmethod(CameraGoals._group_complete)
+
+    def _view_group(self, ctx, prefix, count, found):
+        if tuple(np.round(ctx.target_pos, 3)) in self.sights:
+            found[f"{prefix}{len(found)}"] = np.array([0.33, 0.45, 0.0])
+            return [SimpleNamespace(touches_border=False)], 1
+        return [], 0
+
+    def _centre_on_group(self, ctx, prefix, count, found):
+        pass
+
+
+@pytest.mark.parametrize("survey", [SURVEY_POSES, ((0.36, 0.0, 0.42),)])
+def test_a_patch_no_table_wide_view_sees_is_looked_for_from_the_edge(monkeypatch, survey) -> None:
+    visited: list = []
+
+    def transport(ctx, dmp, pose, quat, speed, tolerance):
+        visited.append(tuple(np.round(pose, 3)))
+        ctx.target_pos = np.asarray(pose, dtype=float)
+
+    monkeypatch.setattr(goals, "transport_to", transport)
+    memory = SkillMemory(free_layout=True)
+    memory.survey_dmp, memory.group_survey = object(), survey
+    spec = SimpleNamespace(dirt_sets=lambda: [], dirt_patches={}, markers={})
+    ctx = SimpleNamespace(
+        memory=memory, target_pos=np.array([0.3, 0.0, 0.3]), env=SimpleNamespace(spec_task=spec)
+    )
+    resolver = _Spots(sights={tuple(EDGE_POSES[0])})
+    if survey == SURVEY_POSES:  # the table-wide search: the edge view is its last
+        spots = CameraGoals.locate_group(resolver, ctx, "dirt_left", 8)
+        assert visited == [*map(tuple, SURVEY_POSES), tuple(EDGE_POSES[0])] and len(spots) == 1
+    else:  # the single task's patch views first: no edge view (the table-wide search follows them)
+        with pytest.raises(goals.SkillFailure, match="no dirt_left detected"):
+            CameraGoals.locate_group(resolver, ctx, "dirt_left", 8)
+        assert visited == list(survey)

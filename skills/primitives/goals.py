@@ -45,10 +45,11 @@ SURVEY_POSES: tuple[tuple[float, float, float], ...] = (
     (0.36, 0.3, 0.42),
     (0.4, -0.36, 0.48),  # the highest view of the hand-over zone the arm reaches with the tool down
 )
-#: In a free layout, views of the table's lateral edge (world, m) looked from only when no survey pose saw the role
-#: at all: an instance may stand out to |y| 0.5 m, and the survey poses' views end at y 0.47 m on the left (chain
-#: execution layout 2631409861: the syrup at (0.40, 0.50) was "not detected from any survey pose"). The right edge
-#: is in the hand-over zone's view (the last survey pose).
+#: In a free layout, views of the table's lateral edge (world, m), looked from only when no survey pose saw the
+#: role (or no spot of a patch, in the table-wide survey) at all: an instance may stand out to |y| 0.5 m, and the
+#: survey views end at y ~0.47 m on the left (chain execution layout 2631409861: the syrup at (0.40, 0.50) was
+#: "not detected from any survey pose"; rollout seed 1031: dirt_left centred at (0.33, 0.45)). The right edge is
+#: in the hand-over zone's view (the last survey pose).
 EDGE_POSES: tuple[tuple[float, float, float], ...] = ((0.4, 0.44, 0.42),)
 #: From the centroid of the hand's top points (the fingertips) to where it takes an object (world, m).
 HAND_OFFSET = np.array([0.0, 0.02, -0.06])
@@ -309,6 +310,10 @@ class CameraGoals(GoalResolver):
             dets, new = self._view_group(ctx, prefix, count, found)
             if len(found) == count if self.source == "oracle" else self._group_complete(dets, new, pose):
                 break
+        table_wide = survey is None or survey == SURVEY_POSES
+        for pose in EDGE_POSES if ctx.memory.free_layout and table_wide and not found else ():
+            transport_to(ctx, _survey_dmp(ctx), np.asarray(pose), None, speed=0.3, tolerance=0.02)
+            self._view_group(ctx, prefix, count, found)
         if self.source == "camera" and ctx.memory.free_layout:
             self._centre_on_group(ctx, prefix, count, found)
         if self.source == "camera":
