@@ -12,6 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robosubtask_env.catalog import get_kind
+from robosubtask_env.human import SKIN_RGBA
 from skills.detector_classes import (
     HUE_TOL,
     MIN_PIXELS,
@@ -117,25 +118,31 @@ def fringes_dropped(
 def hand_skin_dropped(
     found: list[tuple[Blob, KindAppearance]], hand: Blob | None, hue: NDArray, sat: NDArray
 ) -> list[tuple[Blob, KindAppearance]]:
-    """``found`` without the components that touch the hand's blob (its pixels above the hand threshold) and
-    have its colour (median hue within SKIN_HUE_TOL, median saturation within SKIN_SAT_TOL of the blob's): the
-    hand's lower edge, whose pixels the depth sensor smears between the hand and the table. Chain layout
-    3254438724 read that edge (hue 12, saturation 100, 9-12 cm high) as a second syrup bottle (hue 14-22,
-    saturation 175 where a real one stands) and refused to guess. A syrup bottle beside the hand keeps its own,
-    far more saturated colour and stays."""
-    if hand is None:
-        return found
-    near = cv2.dilate(hand.mask.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
-    skin_hue, skin_sat = float(np.median(hue[hand.mask])), float(np.median(sat[hand.mask]))
-    return [
-        (b, k)
-        for b, k in found
-        if not (
-            np.any(near & b.mask)
-            and float(hue_distance(np.array([np.median(hue[b.mask])]), skin_hue)[0]) <= SKIN_HUE_TOL
-            and abs(float(np.median(sat[b.mask])) - skin_sat) <= SKIN_SAT_TOL
+    """``found`` (of a scene with a hand) without the components of the hand's skin colour: median hue within
+    SKIN_HUE_TOL and median saturation within SKIN_SAT_TOL of the hand's blob's (its pixels above the hand
+    threshold, when in view) where they touch it, or of the skin's known colour (``SKIN_RGBA``) anywhere, unless
+    their kind's own colour is as unsaturated as skin. Chain layout 3254438724 read the hand's lower edge, whose
+    depth the sensor smears between hand and table (hue 12, saturation 100, 9-12 cm high), as a second syrup bottle
+    (hue 14, saturation 175-230 where a real one stands) and refused to guess; the length-1 benchmark's layout
+    of seed 20 did so with the hand held low beside the syrup, no part of it above the threshold. A syrup bottle
+    beside the hand keeps its own, far more saturated colour and stays."""
+    near = None if hand is None else cv2.dilate(hand.mask.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+    skins = [hsv_of(SKIN_RGBA)]
+    if hand is not None:
+        skins.append((float(np.median(hue[hand.mask])), float(np.median(sat[hand.mask]))))
+
+    def is_skin(blob: Blob, kind: KindAppearance) -> bool:
+        h, s = float(np.median(hue[blob.mask])), float(np.median(sat[blob.mask]))
+        if abs(hsv_of(get_kind(kind.kind).rgba)[1] - skins[0][1]) <= 2 * SKIN_SAT_TOL:
+            return False
+        return any(
+            float(hue_distance(np.array([h]), sh)[0]) <= SKIN_HUE_TOL
+            and abs(s - ss) <= SKIN_SAT_TOL
+            and (i == 0 or np.any(near & blob.mask))
+            for i, (sh, ss) in enumerate(skins)
         )
-    ]
+
+    return [(b, k) for b, k in found if not is_skin(b, k)]
 
 
 def by_hue(

@@ -219,7 +219,8 @@ class ColourDepthDetector:
                     kept += variant_candidates(
                         self, group, raised & ~above_hand, hue, sat, elev, wx, wy, frame
                     )
-                kept = hand_skin_dropped(fringes_dropped(kept, liquid, elev), hand_blob, hue, sat)
+                kept = fringes_dropped(kept, liquid, elev)
+                kept = hand_skin_dropped(kept, hand_blob, hue, sat) if self.hand else kept
                 blobs += one_per_family(by_hue(kept, hue, elev), wx, wy)
         if self.markers and flat.any():
             table_s, table_v = float(np.median(sat[flat])), float(np.median(val[flat]))

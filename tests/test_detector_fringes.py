@@ -28,6 +28,9 @@ BOX_GHOST = (1338218241, SURVEY_POSES[3])
 #: frames the edge stands clear of the image border).
 HAND_SKIN = (3254438724, (0.2888, -0.3018, 0.4020))
 NOISE_SEEDS = range(6)
+#: The length-1 benchmark's execution layout of seed 20 (981449939): the pick's view right above the syrup, the
+#: hand held low beside it (none of it above the hand threshold): its skin read as a second syrup.
+LOW_HAND = (981449939, (0.317, -0.416, 0.146))
 
 
 @pytest.fixture(scope="module")
@@ -85,4 +88,11 @@ def test_the_hands_skin_is_no_second_syrup_bottle(world) -> None:
         env, detector, frame, base = _view(world, *HAND_SKIN, noise=noise)
         assert detector.detect(frame, "hand", base) is not None
         syrup = detector.detect(frame, "syrup", base)  # raised AmbiguousDetection before (noise seed 2)
+        assert syrup is not None and np.linalg.norm(_world_xy(base, syrup) - _truth(env, "syrup")) < 0.03
+
+
+def test_a_hand_held_low_is_no_second_syrup_bottle(world) -> None:
+    for noise in range(3):
+        env, detector, frame, base = _view(world, *LOW_HAND, noise=noise)
+        syrup = detector.detect(frame, "syrup", base)  # raised AmbiguousDetection before (every noise seed)
         assert syrup is not None and np.linalg.norm(_world_xy(base, syrup) - _truth(env, "syrup")) < 0.03
