@@ -7,10 +7,12 @@ scenes keep the per-pixel nearest-hue split and the largest components of each c
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 from numpy.typing import NDArray
 
 from robosubtask_env.catalog import get_kind
+from robosubtask_env.human import SKIN_RGBA
 from skills.detector_classes import (
     HUE_TOL,
     MIN_PIXELS,
@@ -22,12 +24,25 @@ from skills.detector_classes import (
     hue_distance,
 )
 
-__all__ = ["by_hue", "liquid_sized", "merge_parts", "one_per_family", "top_matches", "variant_candidates"]
+__all__ = [
+    "by_hue",
+    "fringes_dropped",
+    "hand_skin_dropped",
+    "liquid_sized",
+    "merge_parts",
+    "one_per_family",
+    "top_matches",
+    "variant_candidates",
+]
 
 #: A scene naming instances: components of one class whose median points lie closer than this many footprint
 #: radii (world x-y) are parts of one object (a mop head cut in two by its handle, a bottle by a finger);
 #: distinct objects stand at least two radii plus the layout clearance apart.
 SAME_OBJECT_RADII = 1.0
+#: A component touching the hand's blob whose median hue and saturation lie this near the blob's own (OpenCV
+#: hue, 0-180; saturation, 0-255) is the hand's skin: its lower edge, below the hand threshold.
+SKIN_HUE_TOL = 4.0
+SKIN_SAT_TOL = 25.0
 #: The liquid particles' colour (RGB; :func:`robosubtask_env.parts.add_particles`): seen through a bottle's
 #: wall it shifts the bottle's hue towards its own (the green bottle holding liquid reads teal).
 LIQUID_RGB = (0.2, 0.5, 0.95)
@@ -73,6 +88,61 @@ def variant_candidates(
         ):
             out.append((blob, kind))
     return out
+
+
+def fringes_dropped(
+    found: list[tuple[Blob, KindAppearance]], small: list[tuple[Blob, KindAppearance]], elev: NDArray
+) -> list[tuple[Blob, KindAppearance]]:
+    """``found`` without the components that fit their kind's height only as a cut-off view may (top below
+    the nominal one, at the image border or in the finger rows) and touch or share pixels with a component of
+    another kind whose top matches its own nominal height (one of ``found``, or of ``small``: those dropped as
+    too small to be their object, :func:`liquid_sized`). Such a component is the fringe of that object, not an
+    object of its own: chain layouts 474811825 and 2436793100 (and rollout seed 1023) read the bluest pixels of
+    the mop head in the bottom rows (hue 99, top 25 mm: the head's 24 mm) as a cut-off teal bottle (hue 88,
+    156 mm); layout 1338218241 read the pixels at the edge of a teal bottle standing on the pink coaster,
+    blended in colour (hue 122-130) and depth (flying pixels 1-8 cm high beyond the wall), as a cut-off box.
+    The servo drove towards each until its whole view was in sight and the ghost vanished ("lost sight of X
+    while servoing")."""
+    whole = [
+        (cv2.dilate(b.mask.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0, b.cls)
+        for b, k in [*found, *small]
+        if k.top is not None and top_matches(b, elev, k)
+    ]
+    return [
+        (b, k)
+        for b, k in found
+        if top_matches(b, elev, k) or not any(cls != b.cls and np.any(near & b.mask) for near, cls in whole)
+    ]
+
+
+def hand_skin_dropped(
+    found: list[tuple[Blob, KindAppearance]], hand: Blob | None, hue: NDArray, sat: NDArray
+) -> list[tuple[Blob, KindAppearance]]:
+    """``found`` (of a scene with a hand) without the components of the hand's skin colour: median hue within
+    SKIN_HUE_TOL and median saturation within SKIN_SAT_TOL of the hand's blob's (its pixels above the hand
+    threshold, when in view) where they touch it, or of the skin's known colour (``SKIN_RGBA``) anywhere, unless
+    their kind's own colour is as unsaturated as skin. Chain layout 3254438724 read the hand's lower edge, whose
+    depth the sensor smears between hand and table (hue 12, saturation 100, 9-12 cm high), as a second syrup bottle
+    (hue 14, saturation 175-230 where a real one stands) and refused to guess; the length-1 benchmark's layout
+    of seed 20 did so with the hand held low beside the syrup, no part of it above the threshold. A syrup bottle
+    beside the hand keeps its own, far more saturated colour and stays."""
+    near = None if hand is None else cv2.dilate(hand.mask.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+    skins = [hsv_of(SKIN_RGBA)]
+    if hand is not None:
+        skins.append((float(np.median(hue[hand.mask])), float(np.median(sat[hand.mask]))))
+
+    def is_skin(blob: Blob, kind: KindAppearance) -> bool:
+        h, s = float(np.median(hue[blob.mask])), float(np.median(sat[blob.mask]))
+        if abs(hsv_of(get_kind(kind.kind).rgba)[1] - skins[0][1]) <= 2 * SKIN_SAT_TOL:
+            return False
+        return any(
+            float(hue_distance(np.array([h]), sh)[0]) <= SKIN_HUE_TOL
+            and abs(s - ss) <= SKIN_SAT_TOL
+            and (i == 0 or np.any(near & blob.mask))
+            for i, (sh, ss) in enumerate(skins)
+        )
+
+    return [(b, k) for b, k in found if not is_skin(b, k)]
 
 
 def by_hue(
