@@ -1,6 +1,9 @@
 """A free layout's dirt search looks from beside the patch while it has found fewer than the patch's spots
 (skills.primitives.goals.SIDE_VIEWS): the mop hangs under the wrist camera, and from above chain seed 24's
-dirt_right its head hid 5 of the 8 spots, so the wipe covered half the patch."""
+dirt_right its head hid 5 of the 8 spots, so the wipe covered half the patch. A patch found in part is looked at
+again from above and beside its middle from the highest pinch the arm reaches there
+(skills.primitives.dirt_patch.COMPLETE_VIEWS): the search's own views above the middle are at the survey height
+only, which the arm does not reach over a patch 0.6 m out."""
 
 from __future__ import annotations
 
@@ -15,10 +18,11 @@ from robosubtask_env.env import RoboSubtaskEnv  # noqa: E402
 from skills.executor import TRAVEL_MARGIN  # noqa: E402
 from skills.library import default_library  # noqa: E402
 from skills.primitives import ExecutionContext  # noqa: E402
+from skills.primitives import dirt_patch as dirt_patch_module  # noqa: E402
 from skills.primitives import goals as goals_module  # noqa: E402
 
 
-def _spots_found(seed: int) -> int:
+def _spots_found(seed: int, patch: str = "dirt_right") -> int:
     """The spots the chain's cleaning reach finds on the seed's layout (camera), run alone."""
     env = RoboSubtaskEnv("chain", action_mode="ee_abs")
     try:
@@ -35,7 +39,7 @@ def _spots_found(seed: int) -> int:
         step = next(
             i
             for i, (s, b) in enumerate(zip(env.spec_task.subtasks, env.spec_task.bindings, strict=True))
-            if s == "reach" and b.object == "dirt_right"
+            if s == "reach" and b.object == patch
         )
         assert library.get("reach").execute(ctx, env.spec_task.bindings[step]).ok
         return ctx.memory.patch_spots
@@ -45,10 +49,24 @@ def _spots_found(seed: int) -> int:
 
 @pytest.mark.parametrize("side_views", [True, False])
 def test_the_patch_hidden_under_the_mop_is_found_from_beside_it(side_views, monkeypatch) -> None:
+    monkeypatch.setattr(dirt_patch_module, "COMPLETE_VIEWS", ())  # the search's own views alone
     if not side_views:
         monkeypatch.setattr(goals_module, "SIDE_VIEWS", ())
     found = _spots_found(24)
     if side_views:
         assert found == 8
     else:  # what the views from above alone find: the reason for the side views
+        assert found < 8
+
+
+@pytest.mark.parametrize("complete", [True, False])
+def test_a_patch_beyond_the_survey_height_reach_is_completed_from_lower_views(complete, monkeypatch) -> None:
+    """Chain seed 1012's dirt_left lies 0.55-0.70 m out: its two far spots are seen only at the image border
+    from the survey views, and the search's views above the patch's middle are out of reach."""
+    if not complete:
+        monkeypatch.setattr(dirt_patch_module, "COMPLETE_VIEWS", ())
+    found = _spots_found(1012, "dirt_left")
+    if complete:
+        assert found == 8
+    else:
         assert found < 8

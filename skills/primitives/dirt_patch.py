@@ -13,16 +13,34 @@ from numpy.typing import NDArray
 from robosubtask_env.catalog import MOP_SHAPE, get_kind
 from robosubtask_env.task import SINGLE_DIRT_ROLE
 from skills.primitives.base import ExecutionContext, Skill, SkillFailure, StepBudgetExceeded
-from skills.primitives.goals import SURVEY_POSES
-from skills.primitives.memory import DirtPatch
+from skills.primitives.goals import SURVEY_POSES, CameraGoals, _within_patch
+from skills.primitives.memory import DirtPatch, ObjectEstimate
 from skills.primitives.motion import reachable_lift, transport_to, yaw_rotation
+from skills.reachability import reachable
 
-__all__ = ["HEAD_REACH", "PATCH_SURVEY", "fit_patch", "locate_patch", "patch_to_world", "reach_patch"]
+__all__ = [
+    "COMPLETE_HEIGHTS",
+    "COMPLETE_VIEWS",
+    "HEAD_REACH",
+    "PATCH_SURVEY",
+    "complete_patch",
+    "fit_patch",
+    "locate_patch",
+    "patch_to_world",
+    "reach_patch",
+]
 
 #: Camera views (pinch positions, world m) that the dirt search tries after the current view.
 PATCH_SURVEY = ((0.36, 0.0, 0.42), (0.36, 0.14, 0.42), (0.36, -0.14, 0.42), (0.46, 0.0, 0.45))
 #: How far the sweep's ends stop short of the outermost spots (m): the mop head's half length less 1 cm.
 HEAD_REACH = MOP_SHAPE.head_half[0] - 0.01
+#: A free layout's patch of which the camera search found fewer than its spots is looked at again from above the
+#: middle of those found and from beside it (offsets, m), each from the highest of :data:`COMPLETE_HEIGHTS` (pinch,
+#: m) the arm reaches there. The search's own views from above the middle are at the survey height only and it
+#: gives up when the arm does not reach that: a patch 0.6 m out (chain seed 1012, exec layout 2436793100) had its
+#: two far spots seen only at the image border, 6 of 8 found, a quarter of the patch never wiped.
+COMPLETE_VIEWS = ((0.0, 0.0), (-0.1, 0.0), (0.0, 0.1), (0.0, -0.1), (0.1, 0.0))
+COMPLETE_HEIGHTS = (0.42, 0.38, 0.34, 0.30)
 
 
 def fit_patch(points: NDArray) -> DirtPatch:
@@ -77,11 +95,36 @@ def locate_patch(ctx: ExecutionContext, role: str, count: int) -> list:
     return ctx.goals.locate_group(ctx, role, count)
 
 
+def complete_patch(ctx: ExecutionContext, role: str, count: int, spots: list) -> list:
+    """The spots of the patch ``role`` with those the camera adds from :data:`COMPLETE_VIEWS` while fewer than
+    ``count`` are known (a free layout's camera search only; else ``spots`` as they are), kept within the patch's
+    radius of their median like the search's own."""
+    goals = ctx.goals
+    if not (ctx.memory.free_layout and isinstance(goals, CameraGoals) and goals.source == "camera"):
+        return spots
+    if not spots or len(spots) >= count:
+        return spots
+    found = {f"{role}{i}": np.asarray(s.position, dtype=float) for i, s in enumerate(spots)}
+    for offset in COMPLETE_VIEWS:
+        if len(found) >= count:
+            break
+        middle = np.median(np.array(list(found.values())), axis=0)
+        for height in COMPLETE_HEIGHTS:
+            pose = np.array([middle[0] + offset[0], middle[1] + offset[1], height])
+            if reachable(pose, ctx.target_quat).reachable:
+                transport_to(ctx, ctx.memory.survey_dmp, pose, None, speed=0.3, tolerance=0.02)
+                goals._view_group(ctx, role, count, found)
+                break
+    found = _within_patch(found, ctx.env.spec_task.markers.get(role))
+    return [ObjectEstimate(r, p, None, goals.source) for r, p in found.items()]
+
+
 def reach_patch(ctx: ExecutionContext, skill: Skill, role: str = SINGLE_DIRT_ROLE) -> None:
     """Cleaning's reach: find every spot of the dirt patch ``role``, fit the patch, bring the mop head above
     the sweep's start (in a free layout first above it at the travel height, then down)."""
     patch_set = next(p for p in ctx.env.spec_task.dirt_sets() if p.role == role)
     spots = locate_patch(ctx, patch_set.role, patch_set.count)
+    spots = complete_patch(ctx, patch_set.role, patch_set.count, spots)
     patch = fit_patch(np.array([s.position for s in spots]))
     quat = yaw_rotation(ctx.ready_quat, patch.yaw)
     start_xy = patch_to_world(patch, np.array([[-1.0, -1.0]]), HEAD_REACH)[0]
