@@ -17,6 +17,7 @@ from skills.primitives.base import Binding, ExecutionContext, Skill, SkillFailur
 from skills.primitives.grasping import grasp_height, require_held
 from skills.primitives.motion import reachable_lift, transport_to
 from skills.primitives.pour_pose import pour_start
+from skills.primitives.pour_view import look_around
 from skills.reachability import reachable
 
 __all__ = [
@@ -178,6 +179,7 @@ class Move(Skill):
         require_held(ctx, role)
         pours = target_kind is not None and get_kind(target_kind).container is not None
         if pours:
+            look_around(ctx, est)
             goal, quat = pour_start(ctx, role, est)
         else:
             goal = est.position + np.array([0.0, 0.0, grasp_height(kind) + self.params["clearance"]])

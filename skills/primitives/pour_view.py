@@ -1,0 +1,79 @@
+"""A free layout's look around the container before the pour's side is chosen.
+
+The pour's yaw (:func:`skills.primitives.pour_pose.choose_pour_yaw`) keeps the bottle's start, the gripper's sweep
+and the bottle's base swinging out clear of the objects the camera knows of: those located so far and those seen
+beside them in the servo's last, close view of each. An object standing near the container that no such view
+took in is not avoided: on the execution layouts of the from-video benchmark a green bottle 8 cm from the pour
+start (layout 1723690458), a box 7 cm from it (494425112) and a mop under the wrist's path (rollout seed 1038)
+were unknown, and the pour knocked them over or pushed them. So before the yaw is chosen, while some object of
+the scene is neither located nor seen, the wrist camera looks down on the container from the highest of
+:data:`VIEW_HEIGHTS` the arm reaches there (from 0.42 m the image covers some 20 cm around it) and every object of
+the scene it sees there that it did not know of becomes a neighbour.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from robosubtask_env.catalog import get_kind
+from skills.pixel_detector import AmbiguousDetection
+from skills.primitives.base import ExecutionContext
+from skills.primitives.goals import CameraGoals
+from skills.primitives.memory import ObjectEstimate
+from skills.primitives.motion import transport_to
+from skills.reachability import reachable
+
+__all__ = ["VIEW_HEIGHTS", "look_around"]
+
+#: Pinch heights (m) of the view above the container, the highest the arm reaches there first.
+VIEW_HEIGHTS = (0.42, 0.38, 0.34, 0.30)
+
+
+def look_around(ctx: ExecutionContext, container: ObjectEstimate) -> list[str]:
+    """Look down on ``container`` and add the objects seen there that were unknown to ``ctx.memory.neighbours``
+    (a free layout's camera resolver only; nothing to do when every object is known). Returns the names added.
+    One seen within the footprint of a located container is its contents (as in the resolver's own
+    neighbours)."""
+    goals = ctx.goals
+    if not (ctx.memory.free_layout and isinstance(goals, CameraGoals) and goals.source == "camera"):
+        return []
+    objects = ctx.env.spec_task.objects
+    known = {e.role for e in goals.obstacles(ctx)} | {container.role, ctx.memory.held}
+    unknown = [role for role in objects if role not in known]
+    if not unknown:
+        return []
+    pose = next(
+        (
+            np.array([container.position[0], container.position[1], h])
+            for h in VIEW_HEIGHTS
+            if reachable(
+                np.array([container.position[0], container.position[1], h]), ctx.target_quat
+            ).reachable
+        ),
+        None,
+    )
+    if pose is None:
+        return []
+    transport_to(ctx, ctx.memory.survey_dmp, pose, None, speed=0.3, gripper=1.0, tolerance=0.02)
+    frame = goals.capture(ctx)
+    base = goals._base_pose(ctx)
+    located = [*ctx.memory.estimates.values(), container]
+    containers = [
+        (e.position[:2], get_kind(objects[e.role]).footprint_radius)
+        for e in located
+        if e.role in objects and get_kind(objects[e.role]).container is not None
+    ]
+    added = []
+    for role in unknown:
+        try:
+            seen = [goals.detector.detect(frame, role, base)]
+        except AmbiguousDetection as err:
+            seen = list(err.candidates)
+        where = [goals._to_world(ctx, d.position) for d in seen if d is not None]
+        where = [p for p in where if all(np.linalg.norm(p[:2] - c) >= r for c, r in containers)]
+        for k, position in enumerate(where):
+            name = role if k == 0 else f"{role}#{k}"
+            ctx.memory.neighbours[name] = ObjectEstimate(role, position, None, goals.source)
+            ctx.memory.neighbour_range[name] = float(np.linalg.norm(position[:2] - ctx.ee_pos[:2]))
+            added.append(name)
+    return added
