@@ -56,6 +56,13 @@ CROSS_FRACTIONS = (0.9, 0.8, 0.7, 0.6, 0.5)
 #: distances (m) whose end is within reach: crossed at the pour start's height, the bottle's base swept a cup
 #: 6 cm aside on its way to the next coaster (chain seed 30).
 EDGE_STEPS = (0.02, 0.04, 0.06, 0.08, 0.1, 0.12)
+#: A pour's carry (free layout) whose height reachable over both of its ends leaves the base below the top of a
+#: known object standing near the way (its footprint and the carried one's within this gap (m) of the straight
+#: line), plus the same gap, is carried at the height reachable over its start alone: the reach-limited end is
+#: come down to by the crossing (:func:`rise_and_cross`'s ``reach_down``). At the table's lateral edge carries to
+#: the pour start came in with their bases 10-12 cm high and swept a bottle standing 10 cm from the start over
+#: (execution layouts 2289473672, 2383560814).
+WAY_GAP = 0.02
 
 
 def _located(ctx: ExecutionContext, role: str):
@@ -67,11 +74,17 @@ def _located(ctx: ExecutionContext, role: str):
 
 
 def carry_height(
-    ctx: ExecutionContext, kind, goal: np.ndarray, quat: np.ndarray | None, safe: float
+    ctx: ExecutionContext,
+    kind,
+    goal: np.ndarray,
+    quat: np.ndarray | None,
+    safe: float,
+    reach_down: bool = False,
 ) -> float:
     """The carried object's base height on the way: ``safe``, or in a free layout the
     travel height above every standing object where the arm reaches that over both ends (else a little
-    lower; the check before the transport)."""
+    lower; the check before the transport). With ``reach_down`` (a pour start), a height below an object near
+    the way (:data:`WAY_GAP`) is raised to the highest the arm reaches over the start alone."""
     if not ctx.memory.free_layout or ctx.memory.travel_height is None:
         return safe
     travel = max(safe, ctx.memory.travel_height)
@@ -80,7 +93,28 @@ def carry_height(
     lifts = [travel, travel - 0.03, travel - 0.06, safe, safe - 0.03]
     there_quat = ctx.target_quat if quat is None else quat  # a transport without one keeps the current
     lift = reachable_lift([(here, ctx.target_quat), (there, there_quat)], lifts)
-    return float(ctx.target_pos[2] - grasp_height(kind)) if lift is None else lift
+    low = float(ctx.target_pos[2] - grasp_height(kind)) if lift is None else lift
+    if reach_down and low < _way_top(ctx, kind, goal) + WAY_GAP:
+        higher = reachable_lift([(here, ctx.target_quat)], [h for h in lifts if h > low])
+        return low if higher is None else higher
+    return low
+
+
+def _way_top(ctx: ExecutionContext, kind, goal: np.ndarray) -> float:
+    """The highest top (m) of the known objects standing near the straight way from the pinch to ``goal``."""
+    a, b = ctx.target_pos[:2], np.asarray(goal[:2], dtype=float)
+    span = max(float((b - a) @ (b - a)), 1e-9)
+    top = 0.0
+    for est in ctx.goals.obstacles(ctx):
+        other = ctx.env.spec_task.objects.get(est.role)
+        if other is None or est.role == ctx.memory.held:
+            continue
+        other = get_kind(other)
+        p = est.position[:2]
+        nearest = a + float(np.clip((p - a) @ (b - a) / span, 0.0, 1.0)) * (b - a)
+        if np.linalg.norm(p - nearest) < other.footprint_radius + kind.footprint_radius + WAY_GAP:
+            top = max(top, other.height)
+    return top
 
 
 def _reachable_rise(goal: np.ndarray, quat: np.ndarray | None, rise: float) -> float:
@@ -188,7 +222,9 @@ class Move(Skill):
             off_the_edge(
                 ctx, self.dmps["transport"], kind, float(self.params["safe_height"]), self.params["speed"]
             )
-        safe = carry_height(ctx, kind, goal, quat, float(self.params["safe_height"]))
+        safe = carry_height(
+            ctx, kind, goal, quat, float(self.params["safe_height"]), pours and ctx.memory.free_layout
+        )
         rise_and_cross(
             ctx,
             self.dmps["transport"],
