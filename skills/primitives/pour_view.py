@@ -8,7 +8,9 @@ start (layout 1723690458), a box 7 cm from it (494425112) and a mop under the wr
 were unknown, and the pour knocked them over or pushed them. So before the yaw is chosen, while some object of
 the scene is neither located nor seen, the wrist camera looks down on the container from the highest of
 :data:`VIEW_HEIGHTS` the arm reaches there (from 0.42 m the image covers some 20 cm around it) and every object of
-the scene it sees there that it did not know of becomes a neighbour.
+the scene it sees there that it did not know of becomes a neighbour. The held bottle goes straight up first (the
+highest of those heights the arm reaches where it is): on a slant from where it was picked its base swept a
+bottle placed 9 cm away over (tuning seed 49).
 """
 
 from __future__ import annotations
@@ -54,6 +56,20 @@ def look_around(ctx: ExecutionContext, container: ObjectEstimate) -> list[str]:
     )
     if pose is None:
         return []
+    # straight up first: from where it was picked the held bottle's base is low among the others
+    here = ctx.target_pos.copy()
+    for h in VIEW_HEIGHTS:
+        if h > here[2] and reachable(np.array([here[0], here[1], h]), ctx.target_quat).reachable:
+            transport_to(
+                ctx,
+                ctx.memory.survey_dmp,
+                np.array([here[0], here[1], h]),
+                None,
+                speed=0.3,
+                gripper=1.0,
+                tolerance=0.02,
+            )
+            break
     transport_to(ctx, ctx.memory.survey_dmp, pose, None, speed=0.3, gripper=1.0, tolerance=0.02)
     frame = goals.capture(ctx)
     base = goals._base_pose(ctx)
