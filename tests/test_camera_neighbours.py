@@ -27,6 +27,8 @@ class Resolver(SimpleNamespace):
     def _base_pose(self, ctx):
         return None
 
+    sightings = CameraGoals.sightings
+
 
 def _resolver(sightings: dict[str, list[float]], centred: list[float]) -> Resolver:
     detector = SimpleNamespace(

@@ -265,14 +265,27 @@ class CameraGoals(GoalResolver):
         seed 13's mop, seen 17 cm off a later view's middle, was put 5 cm from where it stood (3.5 cm before)."""
         located = {e.role: e.position for e in ctx.memory.estimates.values()}
         located[role] = self._to_world(ctx, self.last_detection.position)
+        others = [o for o in ctx.env.spec_task.objects if o != role and o != ctx.memory.held]
+        for name, (other, position) in self.sightings(ctx, frame, others, located).items():
+            distance = float(np.linalg.norm(position[:2] - ctx.ee_pos[:2]))
+            if distance <= ctx.memory.neighbour_range.get(name, np.inf):
+                ctx.memory.neighbours[name] = ObjectEstimate(other, position, None, self.source)
+                ctx.memory.neighbour_range[name] = distance
+
+    def sightings(
+        self, ctx: ExecutionContext, frame: Frame, roles: list[str], located: dict[str, NDArray]
+    ) -> dict[str, tuple[str, NDArray]]:
+        """Where ``frame`` shows each of ``roles`` (world positions; a second candidate of one colour is
+        ``role#1``), leaving out what lies within the footprint of a ``located`` container (its contents).
+        Returns ``{name: (role, position)}``."""
+        objects = ctx.env.spec_task.objects
         containers = [
-            (p[:2], get_kind(ctx.env.spec_task.objects[r]).footprint_radius)
+            (p[:2], get_kind(objects[r]).footprint_radius)
             for r, p in located.items()
-            if r in ctx.env.spec_task.objects and get_kind(ctx.env.spec_task.objects[r]).container is not None
+            if r in objects and get_kind(objects[r]).container is not None
         ]
-        for other in ctx.env.spec_task.objects:
-            if other == role or other == ctx.memory.held:
-                continue
+        found: dict[str, tuple[str, NDArray]] = {}
+        for other in roles:
             try:
                 seen = [self.detector.detect(frame, other, self._base_pose(ctx))]
             except AmbiguousDetection as err:
@@ -280,11 +293,8 @@ class CameraGoals(GoalResolver):
             where = [self._to_world(ctx, d.position) for d in seen if d is not None]
             where = [p for p in where if all(np.linalg.norm(p[:2] - c) >= r for c, r in containers)]
             for k, position in enumerate(where):
-                name = other if k == 0 else f"{other}#{k}"
-                distance = float(np.linalg.norm(position[:2] - ctx.ee_pos[:2]))
-                if distance <= ctx.memory.neighbour_range.get(name, np.inf):
-                    ctx.memory.neighbours[name] = ObjectEstimate(other, position, None, self.source)
-                    ctx.memory.neighbour_range[name] = distance
+                found[other if k == 0 else f"{other}#{k}"] = (other, position)
+        return found
 
     def obstacles(self, ctx: ExecutionContext) -> list[ObjectEstimate]:
         """The objects located so far and, in a free layout, the others seen beside them (not re-located

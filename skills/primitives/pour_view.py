@@ -17,8 +17,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from robosubtask_env.catalog import get_kind
-from skills.pixel_detector import AmbiguousDetection
 from skills.primitives.base import ExecutionContext
 from skills.primitives.goals import CameraGoals
 from skills.primitives.memory import ObjectEstimate
@@ -72,24 +70,10 @@ def look_around(ctx: ExecutionContext, container: ObjectEstimate) -> list[str]:
             break
     transport_to(ctx, ctx.memory.survey_dmp, pose, None, speed=0.3, gripper=1.0, tolerance=0.02)
     frame = goals.capture(ctx)
-    base = goals._base_pose(ctx)
-    located = [*ctx.memory.estimates.values(), container]
-    containers = [
-        (e.position[:2], get_kind(objects[e.role]).footprint_radius)
-        for e in located
-        if e.role in objects and get_kind(objects[e.role]).container is not None
-    ]
+    located = {e.role: e.position for e in [*ctx.memory.estimates.values(), container]}
     added = []
-    for role in unknown:
-        try:
-            seen = [goals.detector.detect(frame, role, base)]
-        except AmbiguousDetection as err:
-            seen = list(err.candidates)
-        where = [goals._to_world(ctx, d.position) for d in seen if d is not None]
-        where = [p for p in where if all(np.linalg.norm(p[:2] - c) >= r for c, r in containers)]
-        for k, position in enumerate(where):
-            name = role if k == 0 else f"{role}#{k}"
-            ctx.memory.neighbours[name] = ObjectEstimate(role, position, None, goals.source)
-            ctx.memory.neighbour_range[name] = float(np.linalg.norm(position[:2] - ctx.ee_pos[:2]))
-            added.append(name)
+    for name, (role, position) in goals.sightings(ctx, frame, unknown, located).items():
+        ctx.memory.neighbours[name] = ObjectEstimate(role, position, None, goals.source)
+        ctx.memory.neighbour_range[name] = float(np.linalg.norm(position[:2] - ctx.ee_pos[:2]))
+        added.append(name)
     return added
