@@ -53,7 +53,8 @@ class _Looks(SimpleNamespace):
         return det, None
 
 
-def _find(monkeypatch, sights: dict, free_layout: bool) -> tuple[list, object]:
+def _record_moves(monkeypatch) -> list:
+    """Make the survey moves instant; returns the list their poses are appended to (rounded to the mm)."""
     visited: list = []
 
     def transport(ctx, dmp, pose, quat, speed, tolerance):
@@ -61,6 +62,11 @@ def _find(monkeypatch, sights: dict, free_layout: bool) -> tuple[list, object]:
         ctx.target_pos = np.asarray(pose, dtype=float)
 
     monkeypatch.setattr(goals, "transport_to", transport)
+    return visited
+
+
+def _find(monkeypatch, sights: dict, free_layout: bool) -> tuple[list, object]:
+    visited = _record_moves(monkeypatch)
     memory = SkillMemory(free_layout=free_layout)
     memory.survey_dmp = object()
     ctx = SimpleNamespace(
@@ -105,13 +111,7 @@ class _Spots(SimpleNamespace):
 
 @pytest.mark.parametrize("survey", [SURVEY_POSES, ((0.36, 0.0, 0.42),)])
 def test_a_patch_no_table_wide_view_sees_is_looked_for_from_the_edge(monkeypatch, survey) -> None:
-    visited: list = []
-
-    def transport(ctx, dmp, pose, quat, speed, tolerance):
-        visited.append(tuple(np.round(pose, 3)))
-        ctx.target_pos = np.asarray(pose, dtype=float)
-
-    monkeypatch.setattr(goals, "transport_to", transport)
+    visited = _record_moves(monkeypatch)
     memory = SkillMemory(free_layout=True)
     memory.survey_dmp, memory.group_survey = object(), survey
     spec = SimpleNamespace(dirt_sets=lambda: [], dirt_patches={}, markers={})
