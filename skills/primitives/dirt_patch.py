@@ -13,13 +13,11 @@ from numpy.typing import NDArray
 from robosubtask_env.catalog import MOP_SHAPE, get_kind
 from robosubtask_env.task import SINGLE_DIRT_ROLE
 from skills.primitives.base import ExecutionContext, Skill, SkillFailure, StepBudgetExceeded
-from skills.primitives.goals import SURVEY_POSES, CameraGoals, _within_patch
+from skills.primitives.goals import LOOK_DOWN_HEIGHTS, SURVEY_POSES, CameraGoals, _within_patch
 from skills.primitives.memory import DirtPatch, ObjectEstimate
 from skills.primitives.motion import reachable_lift, transport_to, yaw_rotation
-from skills.reachability import reachable
 
 __all__ = [
-    "COMPLETE_HEIGHTS",
     "COMPLETE_VIEWS",
     "HEAD_REACH",
     "PATCH_SURVEY",
@@ -35,12 +33,12 @@ PATCH_SURVEY = ((0.36, 0.0, 0.42), (0.36, 0.14, 0.42), (0.36, -0.14, 0.42), (0.4
 #: How far the sweep's ends stop short of the outermost spots (m): the mop head's half length less 1 cm.
 HEAD_REACH = MOP_SHAPE.head_half[0] - 0.01
 #: A free layout's patch of which the camera search found fewer than its spots is looked at again from above the
-#: middle of those found and from beside it (offsets, m), each from the highest of :data:`COMPLETE_HEIGHTS` (pinch,
-#: m) the arm reaches there. The search's own views from above the middle are at the survey height only and it
-#: gives up when the arm does not reach that: a patch 0.6 m out (chain seed 1012, exec layout 2436793100) had its
-#: two far spots seen only at the image border, 6 of 8 found, a quarter of the patch never wiped.
+#: middle of those found and from beside it (offsets, m), each from the highest of
+#: :data:`~skills.primitives.goals.LOOK_DOWN_HEIGHTS` the arm reaches there. The search's own views from above the
+#: middle are at the survey height only and it gives up when the arm does not reach that: a patch 0.6 m out (chain
+#: seed 1012, exec layout 2436793100) had its two far spots seen only at the image border, 6 of 8 found, a quarter
+#: of the patch never wiped.
 COMPLETE_VIEWS = ((0.0, 0.0), (-0.1, 0.0), (0.0, 0.1), (0.0, -0.1), (0.1, 0.0))
-COMPLETE_HEIGHTS = (0.42, 0.38, 0.34, 0.30)
 
 
 def fit_patch(points: NDArray) -> DirtPatch:
@@ -109,12 +107,11 @@ def complete_patch(ctx: ExecutionContext, role: str, count: int, spots: list) ->
         if len(found) >= count:
             break
         middle = np.median(np.array(list(found.values())), axis=0)
-        for height in COMPLETE_HEIGHTS:
-            pose = np.array([middle[0] + offset[0], middle[1] + offset[1], height])
-            if reachable(pose, ctx.target_quat).reachable:
-                transport_to(ctx, ctx.memory.survey_dmp, pose, None, speed=0.3, tolerance=0.02)
-                goals._view_group(ctx, role, count, found)
-                break
+        xy = np.array([middle[0] + offset[0], middle[1] + offset[1], 0.0])
+        height = reachable_lift([(xy, ctx.target_quat)], list(LOOK_DOWN_HEIGHTS))
+        if height is not None:
+            transport_to(ctx, ctx.memory.survey_dmp, xy + [0.0, 0.0, height], None, speed=0.3, tolerance=0.02)
+            goals._view_group(ctx, role, count, found)
     found = _within_patch(found, ctx.env.spec_task.markers.get(role))
     return [ObjectEstimate(r, p, None, goals.source) for r, p in found.items()]
 

@@ -61,6 +61,9 @@ PATCH_MARGIN = 0.03
 #: survey views' height, from which a whole patch fits in the image.
 CENTRE_VIEWS = 2
 CENTRE_VIEW_HEIGHT = 0.42
+#: Pinch heights (m) of a free layout's look down on a spot, the highest the arm reaches there taken (the survey's
+#: first: from 0.42 m the image covers some 20 cm around it).
+LOOK_DOWN_HEIGHTS = (0.42, 0.38, 0.34, 0.30)
 #: ... then, while fewer than the patch's spots are found, from beside that middle (offsets, m): the mop hangs
 #: under the camera, and from above the patch its head hid 5 of the 8 spots (chain seed 24, half the patch wiped).
 SIDE_VIEWS = ((-0.1, 0.0), (0.0, 0.1), (0.0, -0.1), (0.1, 0.0))

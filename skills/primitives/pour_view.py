@@ -7,8 +7,8 @@ took in is not avoided: on the execution layouts of the from-video benchmark a g
 start (layout 1723690458), a box 7 cm from it (494425112) and a mop under the wrist's path (rollout seed 1038)
 were unknown, and the pour knocked them over or pushed them. So before the yaw is chosen, while some object of
 the scene is neither located nor seen, the wrist camera looks down on the container from the highest of
-:data:`VIEW_HEIGHTS` the arm reaches there (from 0.42 m the image covers some 20 cm around it) and every object of
-the scene it sees there that it did not know of becomes a neighbour. The held bottle goes straight up first (the
+:data:`~skills.primitives.goals.LOOK_DOWN_HEIGHTS` the arm reaches there (from 0.42 m the image covers some 20
+cm around it) and every object of the scene it sees there that it did not know of becomes a neighbour. The held bottle goes straight up first (the
 highest of those heights the arm reaches where it is): on a slant from where it was picked its base swept a
 bottle placed 9 cm away over (tuning seed 49).
 """
@@ -18,15 +18,11 @@ from __future__ import annotations
 import numpy as np
 
 from skills.primitives.base import ExecutionContext
-from skills.primitives.goals import CameraGoals
+from skills.primitives.goals import LOOK_DOWN_HEIGHTS, CameraGoals
 from skills.primitives.memory import ObjectEstimate
-from skills.primitives.motion import transport_to
-from skills.reachability import reachable
+from skills.primitives.motion import reachable_lift, transport_to
 
-__all__ = ["VIEW_HEIGHTS", "look_around"]
-
-#: Pinch heights (m) of the view above the container, the highest the arm reaches there first.
-VIEW_HEIGHTS = (0.42, 0.38, 0.34, 0.30)
+__all__ = ["look_around"]
 
 
 def look_around(ctx: ExecutionContext, container: ObjectEstimate) -> list[str]:
@@ -42,32 +38,24 @@ def look_around(ctx: ExecutionContext, container: ObjectEstimate) -> list[str]:
     unknown = [role for role in objects if role not in known]
     if not unknown:
         return []
-    pose = next(
-        (
-            np.array([container.position[0], container.position[1], h])
-            for h in VIEW_HEIGHTS
-            if reachable(
-                np.array([container.position[0], container.position[1], h]), ctx.target_quat
-            ).reachable
-        ),
-        None,
-    )
-    if pose is None:
+    xy = np.array([container.position[0], container.position[1], 0.0])
+    height = reachable_lift([(xy, ctx.target_quat)], list(LOOK_DOWN_HEIGHTS))
+    if height is None:
         return []
     # straight up first: from where it was picked the held bottle's base is low among the others
     here = ctx.target_pos.copy()
-    for h in VIEW_HEIGHTS:
-        if h > here[2] and reachable(np.array([here[0], here[1], h]), ctx.target_quat).reachable:
-            transport_to(
-                ctx,
-                ctx.memory.survey_dmp,
-                np.array([here[0], here[1], h]),
-                None,
-                speed=0.3,
-                gripper=1.0,
-                tolerance=0.02,
-            )
-            break
+    up = reachable_lift([(here * [1, 1, 0], ctx.target_quat)], [h for h in LOOK_DOWN_HEIGHTS if h > here[2]])
+    if up is not None:
+        transport_to(
+            ctx,
+            ctx.memory.survey_dmp,
+            np.array([here[0], here[1], up]),
+            None,
+            speed=0.3,
+            gripper=1.0,
+            tolerance=0.02,
+        )
+    pose = xy + [0.0, 0.0, height]
     transport_to(ctx, ctx.memory.survey_dmp, pose, None, speed=0.3, gripper=1.0, tolerance=0.02)
     frame = goals.capture(ctx)
     located = {e.role: e.position for e in [*ctx.memory.estimates.values(), container]}
