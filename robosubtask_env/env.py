@@ -20,6 +20,7 @@ from robosubtask_env import gen3
 from robosubtask_env.actions import ACTION_MODES, action_space, decode, validate_and_clip
 from robosubtask_env.cameras import CameraRig
 from robosubtask_env.dirt import DirtTracker
+from robosubtask_env.env_state import env_state, restore_env
 from robosubtask_env.human import WITHDRAW_DIRECTION, WITHDRAW_DISTANCE, HumanReceiver
 from robosubtask_env.joint_reference import JointReference, base_from_world, world_from_base
 from robosubtask_env.observations import OBS_MODES, build_observation, observation_space
@@ -42,10 +43,6 @@ CTRL_CHUNKS = 5
 #: Simulated seconds of settling at reset (objects come to rest, particles settle, a held tool is gripped).
 SETTLE_TIME = 0.3
 GRIP_TIME = 0.6
-
-
-#: Controller state beyond MuJoCo's and the joint reference's that a pickled env carries over.
-_REFERENCE_ATTRS = ("_target_pos", "_target_quat", "_gripper_cmd", "_hand_start")
 
 
 class RoboSubtaskEnv(gym.Env):
@@ -385,40 +382,11 @@ class RoboSubtaskEnv(gym.Env):
 
     # ------------------------------------------------------------------------------------------ pickling
     def __getstate__(self) -> dict[str, Any]:
-        size = mujoco.mj_stateSize(self.model, mujoco.mjtState.mjSTATE_INTEGRATION)
-        state = np.empty(size)
-        mujoco.mj_getState(self.model, self.data, state, mujoco.mjtState.mjSTATE_INTEGRATION)
-        return {
-            "kwargs": self._init_kwargs,
-            "state": state,
-            "eq_data": self.model.eq_data.copy(),
-            "rng": self._np_random.bit_generator.state if self._np_random is not None else None,
-            "refs": {name: getattr(self, name) for name in _REFERENCE_ATTRS},
-            "joint_reference": (self.reference.q.copy(), self.reference.qd.copy()),
-            "reward": self._reward,
-            "layout": self._layout,
-            "scene_variation": self.scene_variation,
-            "episode_spec": None if self.spec_task is self.scene_spec else self.spec_task,
-        }
+        return env_state(self)
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__init__(**state["kwargs"])
-        self.model.eq_data[:] = state["eq_data"]
-        self.scene_variation = state.get("scene_variation")
-        if self.scene_variation is not None:
-            self._clutter.apply(self.model, self.data, self.scene_variation)
-        mujoco.mj_setState(self.model, self.data, state["state"], mujoco.mjtState.mjSTATE_INTEGRATION)
-        mujoco.mj_forward(self.model, self.data)
-        if state["rng"] is not None:
-            self._np_random = np.random.Generator(np.random.PCG64())
-            self._np_random.bit_generator.state = state["rng"]
-        for name, value in state["refs"].items():
-            setattr(self, name, value)
-        self._layout = state["layout"]
-        if state.get("episode_spec") is not None:
-            self.spec_task = state["episode_spec"]
-        self._reward = state.get("reward")
-        self.reference.restore(*state["joint_reference"])
+        restore_env(self, state)
 
 
 __all__ = ["RoboSubtaskEnv", "spaces"]
