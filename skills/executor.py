@@ -33,7 +33,7 @@ from skills.primitives import (
     TaskDone,
 )
 
-__all__ = ["PERCEPTION_MODES", "ExecutionResult", "ThroughWrappers", "execute_plan"]
+__all__ = ["PERCEPTION_MODES", "ExecutionResult", "ThroughWrappers", "execute_plan", "start_memory"]
 
 #: In a free layout a carried object's base travels this far (m) above the tallest standing object.
 TRAVEL_MARGIN = 0.03
@@ -44,6 +44,18 @@ CHAIN_TASK = "chain"
 RETRY_AFTER_REACH = ("pick", "wipe")
 
 PERCEPTION_MODES = ("camera", "oracle", "ground_truth")
+
+
+def start_memory(ctx: ExecutionContext, library: SkillLibrary, *, free_layout: bool) -> None:
+    """What the skills of an episode start from: the survey's DMP and, in a free layout (the chain scene), the
+    height carried objects travel at (the single tasks' safe height swept the syrup over a 15.6 cm bottle,
+    test_chain_rewards' chain on seeds 3 and 4)."""
+    ctx.memory.survey_dmp = library.get("reach").dmps["transport"]
+    if free_layout:
+        ctx.memory.free_layout = True
+        ctx.memory.travel_height = TRAVEL_MARGIN + max(
+            get_kind(k).height for k in ctx.env.spec_task.objects.values()
+        )
 
 
 @dataclass
@@ -183,15 +195,9 @@ def execute_plan(
         on_step=on_step,
         before_step=before_step,
     )
-    ctx.memory.survey_dmp = library.get("reach").dmps["transport"]
     # Objects anywhere on the table, among the others: the chain scene, also when the plan names the chain env's
-    # task without its chain (labels of an episode whose chain was given at reset): carried at the single tasks'
-    # safe height, the syrup swept a 15.6 cm bottle over (test_chain_rewards' chain on seeds 3 and 4).
-    if plan.chain is not None or plan.task == CHAIN_TASK:
-        ctx.memory.free_layout = True
-        ctx.memory.travel_height = TRAVEL_MARGIN + max(
-            get_kind(k).height for k in env.spec_task.objects.values()
-        )
+    # task without its chain (labels of an episode whose chain was given at reset).
+    start_memory(ctx, library, free_layout=plan.chain is not None or plan.task == CHAIN_TASK)
     result = ExecutionResult(task=plan.task, plan=plan.steps, perception=perception)
     owner = (
         [k for k, t in enumerate(plan.chain.tasks) for _ in TASK_SEQUENCES[t.task]]

@@ -13,7 +13,7 @@ from robosubtask_env.env import RoboSubtaskEnv
 from robosubtask_env.task import Binding
 from robosubtask_env.tasks import get_task
 from robosubtask_env.tasks.chain_scene import CHAIN_MAX_STEPS, CHAIN_TIME_FACTOR, SINGLE_TASKS
-from skills.executor import unscanned
+from skills.executor import start_memory, unscanned
 from skills.library import default_library
 from skills.plan import chain_plan
 from skills.primitives import CameraGoals, ExecutionContext, GroundTruthGoals, SkillFailure
@@ -76,8 +76,7 @@ def _camera_context(seed: int, length: int):
     obs, info = env.reset(seed=seed, options={"chain_length": length})
     goals = CameraGoals(env)
     ctx = ExecutionContext(env=env, goals=goals, obs=obs, info=info, max_steps=10_000)
-    ctx.memory.survey_dmp = default_library().get("reach").dmps["transport"]
-    ctx.memory.free_layout = True
+    start_memory(ctx, default_library(), free_layout=True)
     return env, goals, ctx
 
 

@@ -13,9 +13,8 @@ import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from robosubtask_env.catalog import get_kind  # noqa: E402
 from robosubtask_env.env import RoboSubtaskEnv  # noqa: E402
-from skills.executor import TRAVEL_MARGIN  # noqa: E402
+from skills.executor import start_memory  # noqa: E402
 from skills.library import default_library  # noqa: E402
 from skills.primitives import ExecutionContext  # noqa: E402
 from skills.primitives import dirt_patch as dirt_patch_module  # noqa: E402
@@ -31,11 +30,7 @@ def _spots_found(seed: int, patch: str = "dirt_right") -> int:
         ctx = ExecutionContext(
             env=env, goals=goals_module.CameraGoals(env), obs=obs, info=info, max_steps=3000
         )
-        ctx.memory.survey_dmp = library.get("reach").dmps["transport"]
-        ctx.memory.free_layout = True
-        ctx.memory.travel_height = TRAVEL_MARGIN + max(
-            get_kind(k).height for k in env.spec_task.objects.values()
-        )
+        start_memory(ctx, library, free_layout=True)
         step = next(
             i
             for i, (s, b) in enumerate(zip(env.spec_task.subtasks, env.spec_task.bindings, strict=True))

@@ -8,6 +8,7 @@ import numpy as np
 from robosubtask_env.catalog import get_kind
 from robosubtask_env.env import RoboSubtaskEnv
 from robosubtask_env.placement import particle_positions, set_particle_position
+from skills.executor import start_memory
 from skills.library import default_library
 from skills.primitives import CameraGoals, ExecutionContext
 from skills.primitives.motion import transport_to
@@ -36,8 +37,7 @@ def test_liquid_poured_into_a_cup_is_not_the_mop_and_the_mop_is_still_found() ->
     goals = CameraGoals(env)
     try:
         ctx = ExecutionContext(env=env, goals=goals, obs=obs, info=info, max_steps=2000)
-        ctx.memory.survey_dmp = default_library().get("reach").dmps["transport"]
-        ctx.memory.free_layout = True
+        start_memory(ctx, default_library(), free_layout=True)
         _pour_into(env, "teal_bottle", "red_cup")
         transport_to(ctx, ctx.memory.survey_dmp, np.array(VIEW), ctx.ready_quat, speed=0.4, tolerance=0.01)
         cup = obs["objects"]["red_cup"][:3]

@@ -14,7 +14,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from robosubtask_env.catalog import get_kind  # noqa: E402
 from robosubtask_env.env import RoboSubtaskEnv  # noqa: E402
-from skills.executor import TRAVEL_MARGIN  # noqa: E402
+from skills.executor import start_memory  # noqa: E402
+from skills.library import default_library  # noqa: E402
 from skills.primitives import ExecutionContext  # noqa: E402
 from skills.primitives import goals as goals_module  # noqa: E402
 from skills.primitives.memory import ObjectEstimate  # noqa: E402
@@ -32,10 +33,7 @@ def test_the_carry_to_an_edge_pour_start_clears_a_bottle_near_the_way(reach_down
     try:
         obs, info = env.reset(seed=2289473672, options={"chain_length": 3})
         ctx = ExecutionContext(env=env, goals=goals_module.CameraGoals(env), obs=obs, info=info, max_steps=10)
-        ctx.memory.free_layout = True
-        ctx.memory.travel_height = TRAVEL_MARGIN + max(
-            get_kind(k).height for k in env.spec_task.objects.values()
-        )
+        start_memory(ctx, default_library(), free_layout=True)
         ctx.memory.held = "teal_bottle"
         ctx.memory.estimates["green_bottle"] = ObjectEstimate(
             "green_bottle", np.array(NEIGHBOUR), None, "camera"

@@ -13,9 +13,8 @@ import pytest
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import skills.primitives.pour_pose as pour_pose  # noqa: E402
-from robosubtask_env.catalog import get_kind  # noqa: E402
 from robosubtask_env.env import RoboSubtaskEnv  # noqa: E402
-from skills.executor import TRAVEL_MARGIN  # noqa: E402
+from skills.executor import start_memory  # noqa: E402
 from skills.library import default_library  # noqa: E402
 from skills.primitives import ExecutionContext  # noqa: E402
 from skills.primitives import goals as goals_module  # noqa: E402
@@ -31,11 +30,7 @@ def test_the_pour_side_avoids_an_object_only_the_look_around_sees(seed: int, oth
         ctx = ExecutionContext(
             env=env, goals=goals_module.CameraGoals(env), obs=obs, info=info, max_steps=3000
         )
-        ctx.memory.survey_dmp = default_library().get("reach").dmps["transport"]
-        ctx.memory.free_layout = True
-        ctx.memory.travel_height = TRAVEL_MARGIN + max(
-            get_kind(k).height for k in env.spec_task.objects.values()
-        )
+        start_memory(ctx, default_library(), free_layout=True)
         bowl = ctx.goals.locate(ctx, "yellow_bowl")
         ctx.memory.estimates["yellow_bowl"] = bowl
         assert other not in {e.role for e in ctx.goals.obstacles(ctx)}

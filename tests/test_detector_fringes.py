@@ -8,11 +8,7 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
-import pytest
 
-from robosubtask_env.env import RoboSubtaskEnv
-from skills.camera_pose import WristCameraPose
-from skills.perception import WristCamera
 from skills.pixel_detector import ColourDepthDetector
 from skills.primitives.goals import SURVEY_POSES
 from skills.wrist_frames import pose_tool_down
@@ -33,19 +29,10 @@ NOISE_SEEDS = range(6)
 LOW_HAND = (981449939, (0.317, -0.416, 0.146))
 
 
-@pytest.fixture(scope="module")
-def world():
-    env = RoboSubtaskEnv("chain", action_mode="ee_abs")
-    camera, kinematics = WristCamera(env.model), WristCameraPose(env.model)
-    yield env, camera, kinematics
-    camera.close()
-    env.close()
-
-
-def _view(world, seed: int, pose, moved: dict[str, np.ndarray] | None = None, noise: int | None = None):
+def _view(chain_world, seed: int, pose, moved: dict[str, np.ndarray] | None = None, noise: int | None = None):
     """The frame from ``pose`` after ``reset(seed)`` with ``moved`` objects set at new x, y; exact depth, or the
     depth sensor's model seeded with ``noise``."""
-    env, camera, kinematics = world
+    env, camera, kinematics = chain_world
     env.reset(seed=seed)
     for role, xy in (moved or {}).items():
         adr = env.model.jnt_qposadr[env.model.body_jntadr[env.index.bodies[role]]]
@@ -65,34 +52,34 @@ def _truth(env, role: str) -> np.ndarray:
     return env.data.xpos[env.index.bodies[role]][:2].copy()
 
 
-def test_a_mop_head_cut_by_the_fingers_is_no_teal_bottle(world) -> None:
-    env, detector, frame, base = _view(world, *MOP_GHOST)
+def test_a_mop_head_cut_by_the_fingers_is_no_teal_bottle(chain_world) -> None:
+    env, detector, frame, base = _view(chain_world, *MOP_GHOST)
     mop = detector.detect(frame, "mop", base)
     teal = detector.detect(frame, "teal_bottle", base)
     assert mop is None or np.linalg.norm(_world_xy(base, mop) - _truth(env, "mop")) < 0.1
     assert teal is None or np.linalg.norm(_world_xy(base, teal) - _truth(env, "teal_bottle")) < 0.05
 
 
-def test_the_blended_edge_of_a_bottle_on_a_coaster_is_no_box(world) -> None:
-    obs, _ = world[0].reset(seed=BOX_GHOST[0])
+def test_the_blended_edge_of_a_bottle_on_a_coaster_is_no_box(chain_world) -> None:
+    obs, _ = chain_world[0].reset(seed=BOX_GHOST[0])
     coaster = obs["objects"]["pink_coaster"][:2].copy()
-    env, detector, frame, base = _view(world, *BOX_GHOST, {"teal_bottle": coaster})
+    env, detector, frame, base = _view(chain_world, *BOX_GHOST, {"teal_bottle": coaster})
     teal = detector.detect(frame, "teal_bottle", base)  # cut off by the finger rows, seen obliquely
     assert teal is not None and np.linalg.norm(_world_xy(base, teal) - coaster) < 0.05
     box = detector.detect(frame, "box", base)
     assert box is None or np.linalg.norm(_world_xy(base, box) - _truth(env, "box")) < 0.05
 
 
-def test_the_hands_skin_is_no_second_syrup_bottle(world) -> None:
+def test_the_hands_skin_is_no_second_syrup_bottle(chain_world) -> None:
     for noise in NOISE_SEEDS:
-        env, detector, frame, base = _view(world, *HAND_SKIN, noise=noise)
+        env, detector, frame, base = _view(chain_world, *HAND_SKIN, noise=noise)
         assert detector.detect(frame, "hand", base) is not None
         syrup = detector.detect(frame, "syrup", base)  # raised AmbiguousDetection before (noise seed 2)
         assert syrup is not None and np.linalg.norm(_world_xy(base, syrup) - _truth(env, "syrup")) < 0.03
 
 
-def test_a_hand_held_low_is_no_second_syrup_bottle(world) -> None:
+def test_a_hand_held_low_is_no_second_syrup_bottle(chain_world) -> None:
     for noise in range(3):
-        env, detector, frame, base = _view(world, *LOW_HAND, noise=noise)
+        env, detector, frame, base = _view(chain_world, *LOW_HAND, noise=noise)
         syrup = detector.detect(frame, "syrup", base)  # raised AmbiguousDetection before (every noise seed)
         assert syrup is not None and np.linalg.norm(_world_xy(base, syrup) - _truth(env, "syrup")) < 0.03

@@ -13,12 +13,10 @@ import numpy as np
 import pytest
 
 from robosubtask_env.catalog import get_kind
-from robosubtask_env.env import RoboSubtaskEnv
 from robosubtask_env.tasks import get_task
-from skills.camera_pose import WristCameraPose
 from skills.detector_classes import SceneClasses
 from skills.library import default_library
-from skills.perception import SegmentationDetector, WristCamera
+from skills.perception import SegmentationDetector
 from skills.pixel_detector import FINGER_ROWS, AmbiguousDetection, ColourDepthDetector
 from skills.primitives import CameraGoals, ExecutionContext, GroundTruthGoals
 from skills.primitives.goals import SURVEY_POSES, AmbiguousGoal
@@ -40,19 +38,10 @@ SURVEY_TOL = 0.03
 SPOT_TOL = 0.02
 
 
-@pytest.fixture(scope="module")
-def world():
-    env = RoboSubtaskEnv("chain", action_mode="ee_abs")
-    camera, kinematics = WristCamera(env.model), WristCameraPose(env.model)
-    yield env, camera, kinematics
-    camera.close()
-    env.close()
-
-
-def _views(world, seed: int, variation: bool = False):
+def _views(chain_world, seed: int, variation: bool = False):
     """(survey index, frame) of each survey view after ``reset(seed)`` (with the scene variation: lights, table
     finish, clutter), with a fresh detector of the episode."""
-    env, camera, kinematics = world
+    env, camera, kinematics = chain_world
     env.reset(seed=seed, options={"variation": variation})
     out = []
     for i, pose in enumerate(SURVEY_POSES):
@@ -68,8 +57,8 @@ def _clear(det, frame) -> bool:
     return det is not None and not det.touches_border and det.bbox[3] < bottom - 1
 
 
-def _base(world):
-    kinematics = world[2]
+def _base(chain_world):
+    kinematics = chain_world[2]
     return kinematics.base_pos, kinematics.base_rot
 
 
@@ -97,14 +86,14 @@ def test_the_chain_scene_names_instances_and_the_single_tasks_do_not():
 
 
 @pytest.mark.parametrize(("seed", "variation"), CONDITIONS)
-def test_bottles_are_located_by_colour_and_never_swapped(world, seed, variation):
-    env = world[0]
-    detector, views = _views(world, seed, variation)
+def test_bottles_are_located_by_colour_and_never_swapped(chain_world, seed, variation):
+    env = chain_world[0]
+    detector, views = _views(chain_world, seed, variation)
     found = set()
     for _, frame in views:
         truth = {r: _truth(env, r) for r in ("green_bottle", "teal_bottle")}
         for role, other in (("green_bottle", "teal_bottle"), ("teal_bottle", "green_bottle")):
-            det = detector.detect(frame, role, _base(world))
+            det = detector.detect(frame, role, _base(chain_world))
             if not _clear(det, frame):
                 continue
             error = np.linalg.norm(det.position[:2] - truth[role])
@@ -114,15 +103,15 @@ def test_bottles_are_located_by_colour_and_never_swapped(world, seed, variation)
     assert found == {"green_bottle", "teal_bottle"}, (seed, found)
 
 
-def test_coasters_are_located_by_colour(world):
-    env = world[0]
+def test_coasters_are_located_by_colour(chain_world):
+    env = chain_world[0]
     coasters = ("white_coaster", "pink_coaster", "blue_coaster")
     for seed, variation in CONDITIONS:
-        detector, views = _views(world, seed, variation)
+        detector, views = _views(chain_world, seed, variation)
         found = set()
         for _, frame in views:
             for role in coasters:
-                det = detector.detect(frame, role, _base(world))
+                det = detector.detect(frame, role, _base(chain_world))
                 if det is None:
                     continue
                 # Seen whole, it is located; cut off (a coaster near the base, which the survey views see only
@@ -138,17 +127,17 @@ def test_coasters_are_located_by_colour(world):
         assert found == set(coasters), (seed, found)
 
 
-def test_dirt_patches_are_told_apart_by_side(world):
-    env = world[0]
+def test_dirt_patches_are_told_apart_by_side(chain_world):
+    env = chain_world[0]
     for seed in SEEDS:
-        detector, views = _views(world, seed)
+        detector, views = _views(chain_world, seed)
         spots = {
             p.role: env.data.mocap_pos[env.index.dirt_mocap[p.start : p.start + p.count]]
             for p in env.spec_task.dirt_sets()
         }
         assigned, stray = {"dirt_left": 0, "dirt_right": 0}, 0
         for _, frame in views:
-            for det in detector.detect_group(frame, "dirt", _base(world)):
+            for det in detector.detect_group(frame, "dirt", _base(chain_world)):
                 patch = detector.scene.patch_of(det.position[:2])
                 if patch is None:
                     continue
@@ -167,26 +156,28 @@ def test_dirt_patches_are_told_apart_by_side(world):
         )
 
 
-def test_two_bottles_of_one_colour_are_reported_as_ambiguous(world):
-    env = world[0]
+def test_two_bottles_of_one_colour_are_reported_as_ambiguous(chain_world):
+    env = chain_world[0]
     seed, view = BOTH_BOTTLES
     green = get_kind("bottle").rgba
     teal_geoms = env.index.geoms["teal_bottle"]
     before = env.model.geom_rgba[teal_geoms].copy()
     try:
-        detector, views = _views(world, seed)
+        detector, views = _views(chain_world, seed)
         frame = views[view][1]
         # As built, both are seen whole in this view and each is located.
-        assert detector.detect(frame, "green_bottle", _base(world)) is not None
-        assert detector.detect(frame, "teal_bottle", _base(world)) is not None
+        assert detector.detect(frame, "green_bottle", _base(chain_world)) is not None
+        assert detector.detect(frame, "teal_bottle", _base(chain_world)) is not None
         env.model.geom_rgba[teal_geoms, :3] = green[:3]  # recolour the teal bottle green, in the model
-        _, views = _views(world, seed)
+        _, views = _views(chain_world, seed)
         with pytest.raises(AmbiguousDetection, match="green_bottle: 2 candidates") as err:
-            detector.detect(views[view][1], "green_bottle", _base(world))
+            detector.detect(views[view][1], "green_bottle", _base(chain_world))
         where = [d.position[:2] for d in err.value.candidates]
         for role in ("green_bottle", "teal_bottle"):
             assert min(np.linalg.norm(p - _truth(env, role)) for p in where) < SURVEY_TOL
-        assert detector.detect(views[view][1], "teal_bottle", _base(world)) is None  # no teal bottle left
+        assert (
+            detector.detect(views[view][1], "teal_bottle", _base(chain_world)) is None
+        )  # no teal bottle left
     finally:
         env.model.geom_rgba[teal_geoms] = before
 
@@ -198,8 +189,8 @@ def _context(env, goals, seed: int = BOTH_BOTTLES[0]):
     return ctx
 
 
-def test_camera_goals_resolve_instance_names(world):
-    env = world[0]
+def test_camera_goals_resolve_instance_names(chain_world):
+    env = chain_world[0]
     env.reset(seed=BOTH_BOTTLES[0])
     for role in ("teal_bottle", "pink_coaster"):
         goals = CameraGoals(env)
@@ -218,10 +209,10 @@ def test_camera_goals_resolve_instance_names(world):
     assert "dirt_right7" in oracle.roles and "dirt0" not in oracle.roles
 
 
-def test_camera_goals_refuse_to_guess_between_two_green_bottles(world):
+def test_camera_goals_refuse_to_guess_between_two_green_bottles(chain_world):
     """The teal bottle (with its liquid) moved 12 cm in front of the green one, where the first views see both
     whole, and recoloured green: locating ``green_bottle`` is refused, naming both places."""
-    env = world[0]
+    env = chain_world[0]
     teal_geoms = env.index.geoms["teal_bottle"]
     before = env.model.geom_rgba[teal_geoms].copy()
     goals = CameraGoals(env)
