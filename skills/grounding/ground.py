@@ -14,7 +14,9 @@ Per task (its frame span [start, end) and per-frame sub-task labels), from a han
   the one whose rim (raised, :func:`~skills.grounding.relations.rim`) is nearest the tilted bottle's mouth in the
   middle of the pour (the bottle's pixels, not a sleeve of its colour: :mod:`skills.grounding.alike`);
 - the **patch** wiped (``cleaning.patch``): of the first frame's dirt spots, grouped into the catalogue's
-  patches from the image's left, the group that lost its spots (:mod:`skills.grounding.wiped`).
+  patches from the image's left, the group that lost its spots (:mod:`skills.grounding.wiped`); where no look
+  at the spots settles it, the side the mop's pad wiped on against the other patch
+  (:mod:`skills.grounding.mop_wipe`).
 
 What the frames do not settle is returned as unsettled with the reason, never guessed.
 """
@@ -32,6 +34,7 @@ from skills.grounding.catalogue import Catalogue, default_catalogue
 from skills.grounding.colours import hue_distance
 from skills.grounding.frames import FrameSource
 from skills.grounding.inventory import Candidate, scaled_pixels, whole
+from skills.grounding.mop_wipe import ground_by_wipe, wipe_frames
 from skills.grounding.moved import left_places
 from skills.grounding.reader import FrameReader
 from skills.grounding.relations import (
@@ -288,6 +291,9 @@ def ground_chain(
                 run = _run(labels, s, e, name)
                 if run:
                     wanted.add((run[0] + run[1]) // 2)
+        for t, (s, e) in zip(tasks, spans, strict=True):
+            if t == "cleaning":
+                wanted.update(wipe_frames(labels, s, e))
         frames.prefetch(sorted(wanted))
     reader = FrameReader(frames, catalogue)
     out = []
@@ -303,4 +309,5 @@ def ground_chain(
         if task == "cleaning":
             ground_patch(reader, s, e, g)
         out.append(g)
+    ground_by_wipe(reader, spans, labels, out)
     return ChainGrounding(out, time.process_time() - t0)

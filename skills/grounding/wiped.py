@@ -5,7 +5,8 @@ rest in both).
 Three looks, each only where the ones before do not settle it:
 
 - **spots counted**: the dirt spots (:func:`~skills.grounding.inventory.spot_mask`) inside each patch's region
-  at the start and at the end; the wiped patch lost a large part, the other little;
+  at the start and at the end; the wiped patch lost a large part, the other little (groups of a spot or two,
+  :data:`GROUP_PIXELS`, are no patches: this look and the next then do not name one);
 - **spots gone**: dark dots seen at the start (small, compact, darker than the table around them) with no dark
   pixel left at or beside them at the end. Dark marks that stay (an object's or a hand's shaded edge, spots
   of the patch not wiped) cancel out, so this holds where the dirt colour test misses spots (a dim or dark
@@ -63,6 +64,10 @@ LIKE_VALUE, LIKE_SAT, LIKE_HUE, GREY_SAT = 0.2, 35.0, 12.0, 30.0
 #: across (at the reference size; a spot is 2-4): a cup's shaded foot on a lamp-lit table passes the dirt colour
 #: as a thin arc (10 x 5 pixels, 14 of them), and counted as a patch it names the patches from the left wrongly.
 SPOT_SIDE = 6
+#: A group of the first frame's dirt spots is a patch only with at least this many pixels (at the reference size):
+#: more than one spot's (4-7). On a lamp-lit heldout table the dirt colour can find a spot or two of one patch
+#: and none of the other; two groups of 5 and 2 pixels, both in the right patch, named it dirt_left.
+GROUP_PIXELS = 8
 
 
 def _odd(n: float) -> int:
@@ -180,6 +185,11 @@ def ground_patch(reader: FrameReader, start: int, end: int, out: TaskGrounding) 
                 f"no patch lost its spots between frames {start} and {end - 1}"
                 if max(lost) < WIPED
                 else "several patches lost their spots"
+            )
+        elif min(len(g) for g in groups) < scaled_pixels(GROUP_PIXELS, reader.shape):
+            k, why = (
+                None,
+                f"a group of the first frame's dirt spots has {min(len(g) for g in groups)} pixels: no patch",
             )
     if k is None:
         if gone is None:
