@@ -258,6 +258,10 @@ def test_the_outline_is_widened_by_the_tables_colour_only_where_the_fill_stopped
         ("s31_chain2_0001_heldout", "target", "white_coaster"),
         # The teal bottle put back on the blue coaster, unseen on its table (main: the white coaster).
         ("chvalh_chain3_0001_heldout", "place", "blue_coaster"),
+        # A lamp-lit white table whose lit part the white class takes (4615 pixels, "seen" as the white coaster):
+        # the teal bottle put on the white coaster ("put where no coaster is seen, and 0 are unseen"); a
+        # demonstration of `benchmark --chain 3 --variation heldout`, episode seed 105 (its second task)
+        ("hvh3_105", "place", "white_coaster"),
     ],
 )
 def test_an_object_put_on_no_coaster_seen_is_on_the_one_no_pixel_shows(name, arg, coaster):

@@ -7,8 +7,9 @@ Per task (its frame span [start, end) and per-frame sub-task labels), from a han
   pixels are gone from its place at the task's end (the hand is back at rest then); it must be the only one
   gone, and its colour must be one instance's in the catalogue and one component's in the first frame;
 - the **coaster** it was released on (``pick_place.target``, ``pick_pour.place``): the disc (first frame's
-  components) covered between the task's start and end, checked against the disc nearest where the object
-  now stands (its pixels, not a resting sleeve of its colour: :mod:`skills.grounding.alike`);
+  components, none larger than :data:`DISC_PIXELS`) covered between the task's start and end, checked against
+  the disc nearest where the object now stands (its pixels, not a resting sleeve of its colour:
+  :mod:`skills.grounding.alike`);
 - the **container** poured into (``pick_pour.target``): the one whose region gained the liquid's colour (and
   showed none at the task's start: an earlier pour's liquid keeps moving and shows more of itself), else
   the one whose rim (raised, :func:`~skills.grounding.relations.rim`) is nearest the tilted bottle's mouth in the
@@ -54,6 +55,10 @@ COVERED = 0.25
 #: many of its radii from where it stands; the coaster is then the one of the allowed that no pixel shows (a
 #: white one on a white table), if exactly one is (a coaster put on: 0.2 radii; on an unseen one: 10.7).
 PUT_FAR = 3.0
+#: A component of a coaster's colour larger than this (pixels at the reference size; a whole coaster is 60-100)
+#: is no coaster: on a lamp-lit white heldout table the white class takes the table's lit part (4615 pixels), and
+#: the white coaster on it, then "seen", could not be the one no pixel shows.
+DISC_PIXELS = 400
 #: A container received the liquid when this many of its pixels (at the reference size) turned its colour; one
 #: that shows any at the task's start (an earlier pour's, still settling) is left to the bottle's mouth.
 LIQUID_PIXELS = 3
@@ -148,7 +153,9 @@ def _ground_coaster(
     out: TaskGrounding,
 ):
     allowed = reader.catalogue.options(task, arg)
-    discs = reader.candidates(0, allowed)
+    discs = [
+        d for d in reader.candidates(0, allowed) if d.n_pixels <= scaled_pixels(DISC_PIXELS, reader.shape)
+    ]
     if not discs:
         out.unsettled[arg] = "no coaster seen on the table"
         return
