@@ -8,7 +8,9 @@ was taken for the bottle, and the mouth sought at its end; ``meas_pour_chain4_00
 taken for the green bottle put down, and the coaster nearest it chosen; ``bench3_52`` and ``bench3_57``, the second
 pour of two of ``benchmark --chain 3 --episodes 50 --seed 0`` (episode seeds 52 and 57, decoded spans), named the
 yellow bowl main's grounding read: the first pour's liquid in it, there at the task's start, kept moving and showed
-more of its pixels at the end, while the red cup poured into shows none. Also the rule on drawn frames."""
+more of its pixels at the end, while the red cup poured into shows none; ``hvh1_109``, a pour of
+``benchmark --chain 1 --variation heldout`` (episode seed 109), whose held bottle was read off a still part of its
+colour. Also the rule on drawn frames."""
 
 from __future__ import annotations
 
@@ -38,6 +40,18 @@ def test_liquid_an_earlier_pour_left_in_a_container_is_not_the_second_pours(name
     assert t["args"]["target"] == "red_cup"
     assert "target" not in g.unsettled, g.unsettled
     assert g.args["target"] == "red_cup"
+
+
+def test_the_bottle_held_tilted_is_not_what_stood_still_of_its_colour():
+    # a dim heldout table, `benchmark --chain 1 --variation heldout` episode seed 109 (``hvh1_109``: the
+    # truth chain read as given, by /work/data/gh2/mkfix.py): in the pour's middle frame a still part of the teal
+    # bottle's colour (the mop's pad under that light, 44 pixels) outsized the bottle held over the red cup (47
+    # with the hand over it); its end was taken for the mouth, over the yellow bowl
+    tasks, got = ground_fixture("hvh1_109")
+    ((t, g),) = zip(tasks, got.tasks, strict=True)
+    assert t["args"]["target"] == "red_cup"
+    assert g.settled, g.unsettled
+    assert g.args == t["args"]
 
 
 def test_the_coaster_is_the_one_the_bottle_stands_on_not_the_one_nearest_the_resting_sleeve():

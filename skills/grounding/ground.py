@@ -13,7 +13,8 @@ Per task (its frame span [start, end) and per-frame sub-task labels), from a han
 - the **container** poured into (``pick_pour.target``): the one whose region gained the liquid's colour (and
   showed none at the task's start: an earlier pour's liquid keeps moving and shows more of itself), else
   the one whose rim (raised, :func:`~skills.grounding.relations.rim`) is nearest the tilted bottle's mouth in the
-  middle of the pour (the bottle's pixels, not a sleeve of its colour: :mod:`skills.grounding.alike`);
+  middle of the pour (the bottle's pixels, not a sleeve of its colour: :mod:`skills.grounding.alike`, nor
+  anything of its colour that stood there at the task's start: :data:`STILL_GROW`);
 - the **patch** wiped (``cleaning.patch``): of the first frame's dirt spots, grouped into the catalogue's
   patches from the image's left, the group that lost its spots (:mod:`skills.grounding.wiped`); where no look
   at the spots settles it, the side the mop's pad wiped on against the other patch
@@ -41,6 +42,7 @@ from skills.grounding.reader import FrameReader
 from skills.grounding.relations import (
     bottle_mouth,
     carried_blob,
+    grow,
     kept_fraction,
     rim,
 )
@@ -69,6 +71,8 @@ SAME_HUE, SAME_SAT = 6.0, 30.0
 #: The pour target is the container whose rim is nearest the tilted bottle's mouth by at least this many pixels more than
 #: the next one.
 MOUTH_MARGIN = 1.0
+#: Pixels of the poured bottle's colour at the task's start, grown by this many, are not the bottle held tilted.
+STILL_GROW = 1
 #: The argument naming the carried object, per task; the coaster it is released on; the pour target.
 OBJECT_ARG = {"pick_place": "object", "pick_pour": "source", "pick_give": "object"}
 COASTER_ARG = {"pick_place": "target", "pick_pour": "place"}
@@ -234,7 +238,10 @@ def _ground_container(
         sleeve = look_alike(
             carried, reader.labels(start), reader.frame(start), reader.labels(mid), reader.frame(mid)
         )
-        held = carried_blob(carried, reader.labels(mid), sleeve)
+        # The bottle held tilted is away from everything of its colour at the task's start: what stood still
+        # (a mop's pad of the bottle's colour under a heldout light) is not it.
+        still = grow(reader.labels(start) == carried.cls, scaled_pixels(STILL_GROW, reader.shape))
+        held = carried_blob(carried, reader.labels(mid), still if sleeve is None else sleeve | still)
         mouth = None if held is None else bottle_mouth(held, reader.frame(start), reader.frame(mid), carried)
         if mouth is not None:
             gap = [float(np.hypot(*(np.subtract(rim(c), mouth)))) for c in cups]
