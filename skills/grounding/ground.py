@@ -7,14 +7,18 @@ Per task (its frame span [start, end) and per-frame sub-task labels), from a han
   pixels are gone from its place at the task's end (the hand is back at rest then); it must be the only one
   gone, and its colour must be one instance's in the catalogue and one component's in the first frame;
 - the **coaster** it was released on (``pick_place.target``, ``pick_pour.place``): the disc (first frame's
-  components) covered between the task's start and end, checked against the disc nearest where the object
-  now stands (its pixels, not a resting sleeve of its colour: :mod:`skills.grounding.alike`);
+  components, none larger than :data:`DISC_PIXELS`) covered between the task's start and end, checked against
+  the disc nearest where the object now stands (its pixels, not a resting sleeve of its colour:
+  :mod:`skills.grounding.alike`);
 - the **container** poured into (``pick_pour.target``): the one whose region gained the liquid's colour (and
   showed none at the task's start: an earlier pour's liquid keeps moving and shows more of itself), else
   the one whose rim (raised, :func:`~skills.grounding.relations.rim`) is nearest the tilted bottle's mouth in the
-  middle of the pour (the bottle's pixels, not a sleeve of its colour: :mod:`skills.grounding.alike`);
+  middle of the pour (the bottle's pixels, not a sleeve of its colour: :mod:`skills.grounding.alike`, nor
+  anything of its colour that stood there at the task's start: :data:`STILL_GROW`);
 - the **patch** wiped (``cleaning.patch``): of the first frame's dirt spots, grouped into the catalogue's
-  patches from the image's left, the group that lost its spots (:mod:`skills.grounding.wiped`).
+  patches from the image's left, the group that lost its spots (:mod:`skills.grounding.wiped`); where no look
+  at the spots settles it, the side the mop's pad wiped on against the other patch
+  (:mod:`skills.grounding.mop_wipe`).
 
 What the frames do not settle is returned as unsettled with the reason, never guessed.
 """
@@ -32,11 +36,13 @@ from skills.grounding.catalogue import Catalogue, default_catalogue
 from skills.grounding.colours import hue_distance
 from skills.grounding.frames import FrameSource
 from skills.grounding.inventory import Candidate, scaled_pixels, whole
+from skills.grounding.mop_wipe import ground_by_wipe, wipe_frames
 from skills.grounding.moved import left_places
 from skills.grounding.reader import FrameReader
 from skills.grounding.relations import (
     bottle_mouth,
     carried_blob,
+    grow,
     kept_fraction,
     rim,
 )
@@ -51,6 +57,10 @@ COVERED = 0.25
 #: many of its radii from where it stands; the coaster is then the one of the allowed that no pixel shows (a
 #: white one on a white table), if exactly one is (a coaster put on: 0.2 radii; on an unseen one: 10.7).
 PUT_FAR = 3.0
+#: A component of a coaster's colour larger than this (pixels at the reference size; a whole coaster is 60-100)
+#: is no coaster: on a lamp-lit white heldout table the white class takes the table's lit part (4615 pixels), and
+#: the white coaster on it, then "seen", could not be the one no pixel shows.
+DISC_PIXELS = 400
 #: A container received the liquid when this many of its pixels (at the reference size) turned its colour; one
 #: that shows any at the task's start (an earlier pour's, still settling) is left to the bottle's mouth.
 LIQUID_PIXELS = 3
@@ -61,6 +71,8 @@ SAME_HUE, SAME_SAT = 6.0, 30.0
 #: The pour target is the container whose rim is nearest the tilted bottle's mouth by at least this many pixels more than
 #: the next one.
 MOUTH_MARGIN = 1.0
+#: Pixels of the poured bottle's colour at the task's start, grown by this many, are not the bottle held tilted.
+STILL_GROW = 1
 #: The argument naming the carried object, per task; the coaster it is released on; the pour target.
 OBJECT_ARG = {"pick_place": "object", "pick_pour": "source", "pick_give": "object"}
 COASTER_ARG = {"pick_place": "target", "pick_pour": "place"}
@@ -145,7 +157,9 @@ def _ground_coaster(
     out: TaskGrounding,
 ):
     allowed = reader.catalogue.options(task, arg)
-    discs = reader.candidates(0, allowed)
+    discs = [
+        d for d in reader.candidates(0, allowed) if d.n_pixels <= scaled_pixels(DISC_PIXELS, reader.shape)
+    ]
     if not discs:
         out.unsettled[arg] = "no coaster seen on the table"
         return
@@ -224,7 +238,10 @@ def _ground_container(
         sleeve = look_alike(
             carried, reader.labels(start), reader.frame(start), reader.labels(mid), reader.frame(mid)
         )
-        held = carried_blob(carried, reader.labels(mid), sleeve)
+        # The bottle held tilted is away from everything of its colour at the task's start: what stood still
+        # (a mop's pad of the bottle's colour under a heldout light) is not it.
+        still = grow(reader.labels(start) == carried.cls, scaled_pixels(STILL_GROW, reader.shape))
+        held = carried_blob(carried, reader.labels(mid), still if sleeve is None else sleeve | still)
         mouth = None if held is None else bottle_mouth(held, reader.frame(start), reader.frame(mid), carried)
         if mouth is not None:
             gap = [float(np.hypot(*(np.subtract(rim(c), mouth)))) for c in cups]
@@ -288,6 +305,9 @@ def ground_chain(
                 run = _run(labels, s, e, name)
                 if run:
                     wanted.add((run[0] + run[1]) // 2)
+        for t, (s, e) in zip(tasks, spans, strict=True):
+            if t == "cleaning":
+                wanted.update(wipe_frames(labels, s, e))
         frames.prefetch(sorted(wanted))
     reader = FrameReader(frames, catalogue)
     out = []
@@ -303,4 +323,5 @@ def ground_chain(
         if task == "cleaning":
             ground_patch(reader, s, e, g)
         out.append(g)
+    ground_by_wipe(reader, spans, labels, out)
     return ChainGrounding(out, time.process_time() - t0)
