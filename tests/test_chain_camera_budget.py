@@ -18,7 +18,7 @@ from skills.library import default_library
 from skills.plan import chain_plan
 from skills.primitives import CameraGoals, ExecutionContext, GroundTruthGoals, SkillFailure
 from skills.primitives.dirt_patch import PATCH_SURVEY, locate_patch
-from skills.primitives.goals import SURVEY_POSES, _survey_order
+from skills.primitives.goals import SURVEY_POSES, survey_order
 from skills.primitives.memory import ObjectEstimate
 
 #: An object seen obliquely and cut off by the image border, not servoed on: its blob's base point is off by up to
@@ -31,13 +31,13 @@ def _ctx(free: bool, at) -> SimpleNamespace:
 
 
 def test_the_single_tasks_survey_in_the_fixed_order() -> None:
-    order = _survey_order(_ctx(False, SURVEY_POSES[-1]), SURVEY_POSES)
+    order = survey_order(_ctx(False, SURVEY_POSES[-1]), SURVEY_POSES)
     assert [tuple(p) for p in order] == list(SURVEY_POSES)
 
 
 def test_a_free_layout_surveys_nearest_first_and_visits_every_pose() -> None:
     start = np.array([0.36, -0.35, 0.2])  # near the hand-over corner, far from the first fixed pose
-    order = [tuple(float(v) for v in p) for p in _survey_order(_ctx(True, start), SURVEY_POSES)]
+    order = [tuple(float(v) for v in p) for p in survey_order(_ctx(True, start), SURVEY_POSES)]
     assert sorted(order) == sorted(SURVEY_POSES)
     assert order[0] == min(SURVEY_POSES, key=lambda p: np.linalg.norm(np.asarray(p) - start))
     path = lambda seq: sum(np.linalg.norm(np.subtract(a, b)) for a, b in zip([start, *seq], seq))  # noqa: E731

@@ -13,7 +13,14 @@ from numpy.typing import NDArray
 from robosubtask_env.catalog import MOP_SHAPE, get_kind
 from robosubtask_env.task import SINGLE_DIRT_ROLE
 from skills.primitives.base import ExecutionContext, Skill, SkillFailure, StepBudgetExceeded
-from skills.primitives.goals import LOOK_DOWN_HEIGHTS, SURVEY_POSES, CameraGoals, _within_patch
+from skills.primitives.goals import (
+    EDGE_POSES,
+    LOOK_DOWN_HEIGHTS,
+    SURVEY_POSES,
+    CameraGoals,
+    _within_patch,
+    survey_order,
+)
 from skills.primitives.memory import DirtPatch, ObjectEstimate
 from skills.primitives.motion import reachable_lift, transport_to, yaw_rotation
 
@@ -21,10 +28,12 @@ __all__ = [
     "COMPLETE_VIEWS",
     "HEAD_REACH",
     "PATCH_SURVEY",
+    "PATCH_VIEW_RANGE",
     "complete_patch",
     "fit_patch",
     "locate_patch",
     "patch_to_world",
+    "patch_views",
     "reach_patch",
 ]
 
@@ -39,6 +48,15 @@ HEAD_REACH = MOP_SHAPE.head_half[0] - 0.01
 #: seed 1012, exec layout 2436793100) had its two far spots seen only at the image border, 6 of 8 found, a quarter
 #: of the patch never wiped.
 COMPLETE_VIEWS = ((0.0, 0.0), (-0.1, 0.0), (0.0, 0.1), (0.0, -0.1), (0.1, 0.0))
+#: A free layout's patch whose side of the table the scene gives (its placement region, the chain scene's
+#: ``dirt_left`` / ``dirt_right``) is searched from the table-wide survey and edge views whose pinch lies within
+#: this distance (m) of that region grown by the patch's radius (from the survey height the image reaches some
+#: 20 cm around the pinch), nearest first, until one sees a spot of it; the views above and beside the spots then
+#: find the rest. Searched from the single task's patch views first and then from every survey view in turn, a
+#: chained cleaning's reach (mop fetch, search, approach) ran out of its 20 s on far ``dirt_left`` patches and its
+#: retry searched again from the start: the wipe and the mop's return then ran out of the chain's steps (rollout
+#: seeds 2003, 2016, 2033).
+PATCH_VIEW_RANGE = 0.15
 
 
 def fit_patch(points: NDArray) -> DirtPatch:
@@ -77,10 +95,58 @@ def patch_to_world(patch: DirtPatch, local: NDArray, head_reach: float) -> NDArr
     return patch.centre[:2] + np.column_stack([a, b]) @ patch.rot.T
 
 
+def patch_views(region, radius: float) -> list[tuple[float, float, float]]:
+    """The survey and edge views (pinch positions) within :data:`PATCH_VIEW_RANGE` of the placement region
+    ``region`` (a :class:`~robosubtask_env.task.Region`) grown by ``radius`` (m)."""
+    views = []
+    for pose in (*SURVEY_POSES, *EDGE_POSES):
+        dx = max(region.x[0] - radius - pose[0], 0.0, pose[0] - region.x[1] - radius)
+        dy = max(region.y[0] - radius - pose[1], 0.0, pose[1] - region.y[1] - radius)
+        if np.hypot(dx, dy) <= PATCH_VIEW_RANGE:
+            views.append(pose)
+    return views
+
+
+def _sided(ctx: ExecutionContext, role: str):
+    """The placement region of the patch ``role`` where a free layout's camera search knows it, else None."""
+    goals = ctx.goals
+    if not (ctx.memory.free_layout and isinstance(goals, CameraGoals) and goals.source == "camera"):
+        return None
+    return goals.detector.scene.patches.get(role)
+
+
+def search_patch(ctx: ExecutionContext, role: str, count: int, region) -> list:
+    """The spots of the free layout's patch ``role`` lying in ``region`` (its side of the table): look from the
+    current view, then from :func:`patch_views` nearest first until a view sees a spot, then from above and
+    beside the spots seen (the resolver's centre and side views). What is seen is kept in
+    ``ctx.memory.patch_seen``: a retry goes on from it (no survey again; the centre and side views only while
+    fewer than ``count`` are known)."""
+    goals, memory = ctx.goals, ctx.memory
+    found = memory.patch_seen.setdefault(role, {})
+    resumed = bool(found)
+    if not resumed:
+        goals._view_group(ctx, role, count, found)
+        radius = ctx.env.spec_task.markers.get(role, 0.0)
+        for pose in survey_order(ctx, patch_views(region, radius)):
+            if found:
+                break
+            transport_to(ctx, memory.survey_dmp, np.asarray(pose), None, speed=0.3, tolerance=0.02)
+            goals._view_group(ctx, role, count, found)
+    if found and not (resumed and len(found) >= count):
+        goals._centre_on_group(ctx, role, count, found)
+    kept = _within_patch(found, ctx.env.spec_task.markers.get(role))
+    if not kept:
+        raise SkillFailure(f"no {role} detected by the wrist camera")
+    return [ObjectEstimate(r, p, None, goals.source) for r, p in kept.items()]
+
+
 def locate_patch(ctx: ExecutionContext, role: str, count: int) -> list:
     """The spots of the patch ``role``, searched from the single task's views (:data:`PATCH_SURVEY`); in a free
     layout (a patch anywhere on the table) a patch none of them sees is searched again from the table-wide
-    survey poses."""
+    survey poses, and one whose side of the table the scene gives by :func:`search_patch`."""
+    region = _sided(ctx, role)
+    if region is not None:
+        return search_patch(ctx, role, count, region)
     ctx.memory.group_survey = PATCH_SURVEY
     try:
         return ctx.goals.locate_group(ctx, role, count)
@@ -103,6 +169,7 @@ def complete_patch(ctx: ExecutionContext, role: str, count: int, spots: list) ->
     if not spots or len(spots) >= count:
         return spots
     found = {f"{role}{i}": np.asarray(s.position, dtype=float) for i, s in enumerate(spots)}
+    ctx.memory.patch_seen[role] = found  # what a retry goes on from (:func:`search_patch`)
     for offset in COMPLETE_VIEWS:
         if len(found) >= count:
             break
@@ -141,3 +208,4 @@ def reach_patch(ctx: ExecutionContext, skill: Skill, role: str = SINGLE_DIRT_ROL
                 ctx, skill.dmps["transport"], high, quat, speed=skill.params["speed"], tolerance=0.01
             )
     transport_to(ctx, skill.dmps["transport"], above, quat, speed=skill.params["speed"])
+    ctx.memory.patch_seen.pop(role, None)  # reached: a later reach (a wipe's retry) looks afresh

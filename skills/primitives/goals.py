@@ -33,7 +33,7 @@ from skills.primitives.truth_goals import patch_spots
 from skills.reachability import reachable
 from skills.servo import ServoGains, servo_velocity
 
-__all__ = ["EDGE_POSES", "HAND_OFFSET", "SURVEY_POSES", "AmbiguousGoal", "CameraGoals"]
+__all__ = ["EDGE_POSES", "HAND_OFFSET", "SURVEY_POSES", "AmbiguousGoal", "CameraGoals", "survey_order"]
 
 #: Pinch-site positions (world, m) the camera looks from when a role is not in view, in order; the tool points
 #: down from each. Together they cover the table's reach band.
@@ -105,7 +105,7 @@ def _survey_dmp(ctx: ExecutionContext) -> CartesianDMP:
     return ctx.memory.survey_dmp
 
 
-def _survey_order(ctx: ExecutionContext, poses) -> list:
+def survey_order(ctx: ExecutionContext, poses) -> list:
     """The survey poses in their order, or, in a free layout (the chain scene, whose instances stand anywhere),
     each next the nearest one to the last: the survey then costs short moves, not crossings of the table."""
     if not ctx.memory.free_layout:
@@ -199,7 +199,7 @@ class CameraGoals(GoalResolver):
             return det
         partial = None if det is None else (ctx.target_pos.copy(), det)
         dmp = _survey_dmp(ctx)
-        tours = [_survey_order(ctx, SURVEY_POSES), *([EDGE_POSES] if ctx.memory.free_layout else [])]
+        tours = [survey_order(ctx, SURVEY_POSES), *([EDGE_POSES] if ctx.memory.free_layout else [])]
         for k, tour in enumerate(tours):
             if k > 0 and partial is not None:
                 break

@@ -67,7 +67,9 @@ def _kind(ctx: ExecutionContext, role: str):
 
 class Reach(Skill):
     """Locate the binding's scan roles and the object, and bring the open gripper above it, turned for the
-    grasp."""
+    grasp. Cleaning's reach in a scene where the mop stands on the table fetches it first; its timeout then
+    starts after the fetch (a chained cleaning's fetch took 110-215 of the 400 steps, and a far patch's search
+    and approach the rest: rollout seeds 2003, 2033 timed out on the way down to the patch)."""
 
     name = "reach"
     behaviour = "reach"
@@ -79,7 +81,10 @@ class Reach(Skill):
         if binding.object in {p.role for p in ctx.env.spec_task.dirt_sets()}:
             tool = _tool(ctx)
             if ctx.memory.held != tool and ctx.env.spec_task.start_holding is None:
+                start = ctx.steps
                 fetch_tool(ctx, tool, self.dmps["transport"], self.params["speed"])
+                if ctx.skill_deadline is not None:  # the timeout is the reach's: the fetch comes on top
+                    ctx.skill_deadline += ctx.steps - start
             reach_patch(ctx, self, binding.object)
             return
         kind = _kind(ctx, binding.object)

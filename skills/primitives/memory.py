@@ -64,6 +64,9 @@ class SkillMemory:
         held: the role in the gripper (set by ``pick``, cleared by ``place`` and ``give``).
         pour: the pour start ``move`` reached beside the cup.
         patch: the dirt patch cleaning's ``reach`` fitted; ``patch_spots`` how many spots it was fitted to.
+        patch_seen: in a free layout, per patch role, the spots (name -> world position) the camera has seen
+            while a cleaning ``reach`` searched for them: a reach that ran out of time before it reached the
+            patch leaves them for its retry, which goes on from them instead of searching again.
         head_offset: the mop head's underside below the pinch site (m): the tool's calibration.
         survey_dmp: the transport DMP perception uses for its survey moves (set by whoever runs the skills).
         group_survey: the camera views a group search (the dirt) tries after the current one; ``None``: the
@@ -85,6 +88,7 @@ class SkillMemory:
     pour: PourStart | None = None
     patch: DirtPatch | None = None
     patch_spots: int = 0
+    patch_seen: dict[str, dict[str, NDArray[np.float64]]] = field(default_factory=dict)
     head_offset: float | None = None
     survey_dmp: CartesianDMP | None = None
     group_survey: tuple[tuple[float, float, float], ...] | None = None
