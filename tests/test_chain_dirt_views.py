@@ -52,6 +52,9 @@ def test_the_patch_hidden_under_the_mop_is_found_from_beside_it(side_views, monk
     monkeypatch.setattr(dirt_patch_module, "COMPLETE_VIEWS", ())  # the search's own views alone
     if not side_views:
         monkeypatch.setattr(goals_module, "SIDE_VIEWS", ())
+        # the search as it was (the single task's views, then the table-wide survey): the views of the patch's
+        # side (dirt_patch.search_patch) see all 8 of this patch even without the side views
+        monkeypatch.setattr(dirt_patch_module, "_sided", lambda ctx, role: None)
     found = _spots_found(24)
     if side_views:
         assert found == 8
@@ -65,8 +68,18 @@ def test_a_patch_beyond_the_survey_height_reach_is_completed_from_lower_views(co
     from the survey views, and the search's views above the patch's middle are out of reach."""
     if not complete:
         monkeypatch.setattr(dirt_patch_module, "COMPLETE_VIEWS", ())
+        monkeypatch.setattr(
+            dirt_patch_module, "_sided", lambda ctx, role: None
+        )  # the search as it was (above)
     found = _spots_found(1012, "dirt_left")
     if complete:
         assert found == 8
     else:
         assert found < 8
+
+
+def test_a_patch_searched_from_its_sides_views_has_its_near_row_seen() -> None:
+    """Tuning seed 44's dirt_left (x 0.39-0.53, y 0.22-0.33): a search of its side's views that stopped at the first
+    view seeing a spot left the near row's two inner spots unseen (6 of 8, the wipe cleared 0.875); going on until
+    a view adds none finds all 8."""
+    assert _spots_found(44, "dirt_left") == 8

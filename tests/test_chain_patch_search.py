@@ -2,8 +2,8 @@
 rollout seeds 2003, 2016 and 2033 (cleaning(dirt_left), camera) ran out of the chain's 750 steps in the wipe or
 the mop's return, because the reach (mop fetch, dirt search, approach) timed out after its 400 steps and its
 retry searched the whole table again. The search of a patch whose side the scene gives looks from that side's
-views only, nearest first, until one sees a spot; a retry goes on from the spots seen; the reach's timeout starts
-after the mop's fetch."""
+views only, nearest first, until a view adds no spot; a retry goes on from the spots seen; the reach's timeout
+starts after the mop's fetch."""
 
 from __future__ import annotations
 
@@ -24,13 +24,13 @@ from skills.primitives.dirt_patch import PATCH_SURVEY, locate_patch  # noqa: E40
 from skills.primitives.goals import EDGE_POSES, SURVEY_POSES  # noqa: E402
 from skills.primitives.memory import SkillMemory  # noqa: E402
 
-#: The view from which the fake camera sees dirt_left's first spots (seed 2016's: (0.36, 0.3), cut off elsewhere).
-SIGHTING = (0.36, 0.3, 0.42)
+#: The view from which the fake camera sees dirt_left's first spots (two, clear of the image border).
+SIGHTING = (0.45, 0.18, 0.42)
 
 
 class _Camera(CameraGoals):
-    """Camera perception whose views see two spots of the patch from ``SIGHTING`` and the rest (up to 8) from the
-    centre views; moves are instant and recorded in ``visited``; a move after ``moves_left`` runs out raises
+    """Camera perception whose views see two spots of the patch from ``SIGHTING`` (and those seen so far from the
+    views after it) and the rest (up to 8) from the centre views; moves are instant and recorded in ``visited``; a move after ``moves_left`` runs out raises
     the skill's timeout."""
 
     def __init__(self, moves_left: int = 100) -> None:
@@ -48,10 +48,12 @@ class _Camera(CameraGoals):
         ctx.target_pos = np.asarray(pose, dtype=float)
 
     def _view_group(self, ctx, prefix, count, found):
+        new = 0
         if tuple(np.round(ctx.target_pos, 3)) == SIGHTING:
             for k in range(2):
                 found[f"{prefix}{len(found)}"] = np.array([0.25 + 0.05 * k, 0.40, 0.0])
-        return [], 0
+            new = 2
+        return [SimpleNamespace(touches_border=False)] * min(len(found), 1), new
 
     def _centre_on_group(self, ctx, prefix, count, found):
         self.centred += 1
@@ -80,9 +82,9 @@ def test_a_sided_patch_is_searched_from_its_side_nearest_first_until_a_spot_is_s
     camera = _Camera()
     spots = locate_patch(_ctx(camera, monkeypatch), "dirt_left", 8)
     assert len(spots) == 8 and camera.centred == 1
-    # (0.45, 0.0) and (0.45, 0.18) on the way, then the sighting; no view of the right side, nor the single
-    # task's patch views (before: the 4 of PATCH_SURVEY, then the survey in its order, 10 views to the sighting)
-    assert camera.visited == [(0.45, 0.0, 0.42), (0.45, 0.18, 0.42), SIGHTING, (0.27, 0.42, 0.42)]
+    # (0.45, 0.0) on the way, the sighting, the next view adds none: the centre view; no view of the right side,
+    # nor the single task's patch views (before: the 4 of PATCH_SURVEY, then the table-wide survey in its order)
+    assert camera.visited == [(0.45, 0.0, 0.42), SIGHTING, (0.36, 0.3, 0.42), (0.27, 0.42, 0.42)]
     assert not set(camera.visited) & set(PATCH_SURVEY)
 
 
@@ -94,23 +96,23 @@ def test_the_views_of_a_patch_are_those_of_its_side() -> None:
     assert set(left) | set(right) == set(SURVEY_POSES) | set(EDGE_POSES)
 
 
-@pytest.mark.parametrize("moves", [2, 3])
+@pytest.mark.parametrize("moves", [1, 2])
 def test_a_search_cut_short_by_the_timeout_is_gone_on_with_by_the_retry(monkeypatch, moves) -> None:
-    """Out of time on the way to the sighting (2 moves) the retry searches on, from the spots seen none; out of
-    time after it (3 moves: in the centre view) it goes on from the 2 spots seen, with no survey view again."""
+    """Out of time on the way to the sighting (1 move) the retry searches on, from the spots seen none; out of
+    time after it (2 moves) it goes on from the 2 spots seen, with no survey view again."""
     camera = _Camera(moves_left=moves)
     ctx = _ctx(camera, monkeypatch)
     with pytest.raises(StepBudgetExceeded):
         locate_patch(ctx, "dirt_left", 8)
     seen = len(ctx.memory.patch_seen["dirt_left"])
-    assert seen == (0 if moves == 2 else 2)
+    assert seen == (0 if moves == 1 else 2)
     camera.moves_left, camera.visited = 100, []
     spots = locate_patch(ctx, "dirt_left", 8)
     assert len(spots) == 8
     if seen:
         assert camera.visited == [(0.27, 0.42, 0.42)]
     else:
-        assert camera.visited[-2:] == [SIGHTING, (0.27, 0.42, 0.42)]
+        assert camera.visited[-3:] == [SIGHTING, (0.36, 0.3, 0.42), (0.27, 0.42, 0.42)]
 
 
 def test_a_retry_after_a_complete_search_goes_straight_to_the_patch(monkeypatch) -> None:

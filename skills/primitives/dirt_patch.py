@@ -51,8 +51,8 @@ COMPLETE_VIEWS = ((0.0, 0.0), (-0.1, 0.0), (0.0, 0.1), (0.0, -0.1), (0.1, 0.0))
 #: A free layout's patch whose side of the table the scene gives (its placement region, the chain scene's
 #: ``dirt_left`` / ``dirt_right``) is searched from the table-wide survey and edge views whose pinch lies within
 #: this distance (m) of that region grown by the patch's radius (from the survey height the image reaches some
-#: 20 cm around the pinch), nearest first, until one sees a spot of it; the views above and beside the spots then
-#: find the rest. Searched from the single task's patch views first and then from every survey view in turn, a
+#: 20 cm around the pinch), nearest first; the views above and beside the spots then find the rest. (Stopping at
+#: the first view that saw a spot left tuning seed 44's near row half unseen: 6 of 8 spots, the wipe 0.875.) Searched from the single task's patch views first and then from every survey view in turn, a
 #: chained cleaning's reach (mop fetch, search, approach) ran out of its 20 s on far ``dirt_left`` patches and its
 #: retry searched again from the start: the wipe and the mop's return then ran out of the chain's steps (rollout
 #: seeds 2003, 2016, 2033).
@@ -117,8 +117,9 @@ def _sided(ctx: ExecutionContext, role: str):
 
 def search_patch(ctx: ExecutionContext, role: str, count: int, region) -> list:
     """The spots of the free layout's patch ``role`` lying in ``region`` (its side of the table): look from the
-    current view, then from :func:`patch_views` nearest first until a view sees a spot, then from above and
-    beside the spots seen (the resolver's centre and side views). What is seen is kept in
+    current view, then from :func:`patch_views` nearest first until one adds no spot and has every spot it sees
+    clear of the image border (the table-wide search's rule), then from above and beside the spots seen (the
+    resolver's centre and side views). What is seen is kept in
     ``ctx.memory.patch_seen``: a retry goes on from it (no survey again; the centre and side views only while
     fewer than ``count`` are known)."""
     goals, memory = ctx.goals, ctx.memory
@@ -128,10 +129,9 @@ def search_patch(ctx: ExecutionContext, role: str, count: int, region) -> list:
         goals._view_group(ctx, role, count, found)
         radius = ctx.env.spec_task.markers.get(role, 0.0)
         for pose in survey_order(ctx, patch_views(region, radius)):
-            if found:
-                break
             transport_to(ctx, memory.survey_dmp, np.asarray(pose), None, speed=0.3, tolerance=0.02)
-            goals._view_group(ctx, role, count, found)
+            if goals._group_complete(*goals._view_group(ctx, role, count, found), pose):
+                break
     if found and not (resumed and len(found) >= count):
         goals._centre_on_group(ctx, role, count, found)
     kept = _within_patch(found, ctx.env.spec_task.markers.get(role))
