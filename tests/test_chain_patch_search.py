@@ -33,8 +33,9 @@ class _Camera(CameraGoals):
     views after it) and the rest (up to 8) from the centre views; moves are instant and recorded in ``visited``; a move after ``moves_left`` runs out raises
     the skill's timeout."""
 
-    def __init__(self, moves_left: int = 100) -> None:
+    def __init__(self, moves_left: int = 100, sighting=SIGHTING) -> None:
         self.source = "camera"
+        self.sighting = sighting
         self.detector = SimpleNamespace(scene=SimpleNamespace(patches=dict(PATCHES)))
         self.visited: list = []
         self.centred = 0
@@ -49,7 +50,7 @@ class _Camera(CameraGoals):
 
     def _view_group(self, ctx, prefix, count, found):
         new = 0
-        if tuple(np.round(ctx.target_pos, 3)) == SIGHTING:
+        if tuple(np.round(ctx.target_pos, 3)) == self.sighting:
             for k in range(2):
                 found[f"{prefix}{len(found)}"] = np.array([0.25 + 0.05 * k, 0.40, 0.0])
             new = 2
@@ -86,6 +87,13 @@ def test_a_sided_patch_is_searched_from_its_side_nearest_first_until_a_spot_is_s
     # nor the single task's patch views (before: the 4 of PATCH_SURVEY, then the table-wide survey in its order)
     assert camera.visited == [(0.45, 0.0, 0.42), SIGHTING, (0.36, 0.3, 0.42), (0.27, 0.42, 0.42)]
     assert not set(camera.visited) & set(PATCH_SURVEY)
+
+
+def test_a_patch_its_sides_views_do_not_see_is_searched_for_table_wide(monkeypatch) -> None:
+    camera = _Camera(sighting=SURVEY_POSES[3])  # seen from a view of the other side only (a misplaced patch)
+    spots = locate_patch(_ctx(camera, monkeypatch), "dirt_left", 8)
+    assert len(spots) == 8 and SURVEY_POSES[3] in camera.visited
+    assert camera.visited[:4] == [(0.45, 0.0, 0.42), (0.45, 0.18, 0.42), (0.36, 0.3, 0.42), EDGE_POSES[0]]
 
 
 def test_the_views_of_a_patch_are_those_of_its_side() -> None:

@@ -51,11 +51,12 @@ COMPLETE_VIEWS = ((0.0, 0.0), (-0.1, 0.0), (0.0, 0.1), (0.0, -0.1), (0.1, 0.0))
 #: A free layout's patch whose side of the table the scene gives (its placement region, the chain scene's
 #: ``dirt_left`` / ``dirt_right``) is searched from the table-wide survey and edge views whose pinch lies within
 #: this distance (m) of that region grown by the patch's radius (from the survey height the image reaches some
-#: 20 cm around the pinch), nearest first; the views above and beside the spots then find the rest. (Stopping at
-#: the first view that saw a spot left tuning seed 44's near row half unseen: 6 of 8 spots, the wipe 0.875.) Searched from the single task's patch views first and then from every survey view in turn, a
-#: chained cleaning's reach (mop fetch, search, approach) ran out of its 20 s on far ``dirt_left`` patches and its
-#: retry searched again from the start: the wipe and the mop's return then ran out of the chain's steps (rollout
-#: seeds 2003, 2016, 2033).
+#: 20 cm around the pinch), nearest first; the views above and beside the spots then find the rest. Searched from
+#: the single task's patch views first and then from every survey view in turn, a chained cleaning's reach (mop
+#: fetch, search, approach) ran out of its 20 s on far ``dirt_left`` patches and its retry searched again from the
+#: start: the wipe and the mop's return then ran out of the chain's steps (rollout seeds 2003, 2016, 2033).
+#: Stopping at the first view that saw a spot left tuning seed 44's near row half unseen (6 of 8, the wipe 0.875):
+#: the side's views go on until one adds none.
 PATCH_VIEW_RANGE = 0.15
 
 
@@ -119,9 +120,8 @@ def search_patch(ctx: ExecutionContext, role: str, count: int, region) -> list:
     """The spots of the free layout's patch ``role`` lying in ``region`` (its side of the table): look from the
     current view, then from :func:`patch_views` nearest first until one adds no spot and has every spot it sees
     clear of the image border (the table-wide search's rule), then from above and beside the spots seen (the
-    resolver's centre and side views). What is seen is kept in
-    ``ctx.memory.patch_seen``: a retry goes on from it (no survey again; the centre and side views only while
-    fewer than ``count`` are known)."""
+    resolver's centre and side views). What is seen is kept in ``ctx.memory.patch_seen``: a retry goes on from it
+    (no survey again; the centre and side views only while fewer than ``count`` are known)."""
     goals, memory = ctx.goals, ctx.memory
     found = memory.patch_seen.setdefault(role, {})
     resumed = bool(found)
@@ -141,14 +141,14 @@ def search_patch(ctx: ExecutionContext, role: str, count: int, region) -> list:
 
 
 def locate_patch(ctx: ExecutionContext, role: str, count: int) -> list:
-    """The spots of the patch ``role``, searched from the single task's views (:data:`PATCH_SURVEY`); in a free
-    layout (a patch anywhere on the table) a patch none of them sees is searched again from the table-wide
-    survey poses, and one whose side of the table the scene gives by :func:`search_patch`."""
+    """The spots of the patch ``role``, searched from the single task's views (:data:`PATCH_SURVEY`), or in a free
+    layout whose scene gives the patch's side of the table by :func:`search_patch`; in a free layout (a patch
+    anywhere on the table) a patch neither sees is searched again from the table-wide survey poses."""
     region = _sided(ctx, role)
-    if region is not None:
-        return search_patch(ctx, role, count, region)
-    ctx.memory.group_survey = PATCH_SURVEY
     try:
+        if region is not None:
+            return search_patch(ctx, role, count, region)
+        ctx.memory.group_survey = PATCH_SURVEY
         return ctx.goals.locate_group(ctx, role, count)
     except StepBudgetExceeded:
         raise

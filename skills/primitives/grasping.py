@@ -68,7 +68,7 @@ def _kind(ctx: ExecutionContext, role: str):
 class Reach(Skill):
     """Locate the binding's scan roles and the object, and bring the open gripper above it, turned for the
     grasp. Cleaning's reach in a scene where the mop stands on the table fetches it first; its timeout then
-    starts after the fetch (a chained cleaning's fetch took 110-215 of the 400 steps, and a far patch's search
+    starts after the fetch (a chained cleaning's fetch took 108-214 of the 400 steps, and a far patch's search
     and approach the rest: rollout seeds 2003, 2033 timed out on the way down to the patch)."""
 
     name = "reach"
