@@ -92,7 +92,7 @@ def test_rollout_needs_one_of_task_or_chain_and_a_chain_length_of_1_to_4(capsys)
 
 def test_a_free_layouts_pour_yaw_is_reachable_clear_and_does_not_tilt_towards_the_base() -> None:
     from skills.primitives import ExecutionContext, GroundTruthGoals
-    from skills.primitives.pour_pose import MIN_GAP, _poses, _sweep_gap, choose_pour_yaw
+    from skills.primitives.pour_pose import MIN_GAP, _sweep_gap, choose_pour_yaw, pour_poses
     from skills.reachability import reachable
 
     env = RoboSubtaskEnv("chain", action_mode="ee_abs")
@@ -104,7 +104,7 @@ def test_a_free_layouts_pour_yaw_is_reachable_clear_and_does_not_tilt_towards_th
             for cup_role in ("red_cup", "yellow_bowl"):
                 cup = ctx.goals.locate(ctx, cup_role)
                 yaw = choose_pour_yaw(ctx, "green_bottle", cup)
-                assert all(reachable(p, q).reachable for p, q in _poses(ctx, "green_bottle", cup, yaw))
+                assert all(reachable(p, q).reachable for p, q in pour_poses(ctx, "green_bottle", cup, yaw))
                 assert _sweep_gap(ctx, "green_bottle", cup, yaw) >= MIN_GAP
                 outward = cup.position[:2] / np.linalg.norm(cup.position[:2])
                 assert pour_direction(yaw)[:2] @ outward < 0.5, (seed, cup_role, np.degrees(yaw))

@@ -17,6 +17,8 @@ radial line from the arm's base (the single tasks pour across it), a heavy one f
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
@@ -37,7 +39,9 @@ __all__ = [
     "end_offset",
     "mouth_point",
     "pour_direction",
+    "pour_poses",
     "pour_start",
+    "pour_yaws",
     "start_offset",
     "tilt_turn",
 ]
@@ -137,7 +141,7 @@ def _gripper_quat(ctx: ExecutionContext, yaw: float) -> NDArray[np.float64]:
     return base.copy() if abs(turn) < 1e-9 else yaw_rotation(base, turn)
 
 
-def _poses(ctx: ExecutionContext, role: str, cup: ObjectEstimate, yaw: float) -> tuple[tuple, tuple]:
+def pour_poses(ctx: ExecutionContext, role: str, cup: ObjectEstimate, yaw: float) -> tuple[tuple, tuple]:
     """(start, full tilt): pinch position and quaternion of each."""
     bottle = get_kind(ctx.env.spec_task.objects[role])
     cup_height = get_kind(ctx.env.spec_task.objects[cup.role]).height
@@ -154,7 +158,7 @@ def _poses(ctx: ExecutionContext, role: str, cup: ObjectEstimate, yaw: float) ->
 
 def _reachable(ctx: ExecutionContext, role: str, cup: ObjectEstimate, yaw: float, tilt: bool = True) -> bool:
     """The start pose (and with ``tilt`` the full-tilt pose) within reach."""
-    poses = _poses(ctx, role, cup, yaw)
+    poses = pour_poses(ctx, role, cup, yaw)
     return all(reachable(p, q).reachable for p, q in (poses if tilt else poses[:1]))
 
 
@@ -220,20 +224,26 @@ def choose_pour_yaw(ctx: ExecutionContext, role: str, cup: ObjectEstimate) -> fl
         yaw = 0.0 if plus >= min(minus, SIDE_GAP) else float(np.pi)
         if _reachable(ctx, role, cup, yaw, tilt=False):  # what the transport checks: the single tasks' rule
             return yaw
-    # The arm's base is at the origin.
-    outward = cup.position[:2] / max(float(np.linalg.norm(cup.position[:2])), 1e-6)
-    best: tuple[bool, float, float] | None = None
+    for yaw, _ in pour_yaws(ctx, role, cup):
+        return yaw
+    raise SkillFailure(f"no pour pose beside {cup.role} is within the arm's reach")
+
+
+def pour_yaws(ctx: ExecutionContext, role: str, cup: ObjectEstimate) -> Iterator[tuple[float, bool]]:
+    """The candidate yaws within reach, best first, each with whether it is clear (its gap at least
+    :data:`MIN_GAP` and, in a free layout, its base's swing clear): the order of the search of
+    :func:`choose_pour_yaw` (ties: the lower yaw first); reach is checked as the candidates are taken."""
+    outward = cup.position[:2] / max(float(np.linalg.norm(cup.position[:2])), 1e-6)  # the arm's base: origin
+    keys = []
     for yaw in YAW_CANDIDATES:
         gap = _sweep_gap(ctx, role, cup, yaw)
         radial = float(pour_direction(yaw)[:2] @ outward)
         score = min(gap, ENOUGH_GAP) - OUTWARD_PENALTY * max(radial, 0.0) - INWARD_PENALTY * max(-radial, 0.0)
         clear = gap >= MIN_GAP and (not ctx.memory.free_layout or _base_swing_clear(ctx, role, cup, yaw))
-        key = (clear, score, float(yaw))
-        if (best is None or key[:2] > best[:2]) and _reachable(ctx, role, cup, yaw):
-            best = key
-    if best is None:
-        raise SkillFailure(f"no pour pose beside {cup.role} is within the arm's reach")
-    return best[2]
+        keys.append((clear, score, float(yaw)))
+    for clear, _, yaw in sorted(keys, key=lambda k: (not k[0], -k[1])):  # stable: equal keys keep yaw order
+        if _reachable(ctx, role, cup, yaw):
+            yield yaw, clear
 
 
 def pour_start(ctx: ExecutionContext, role: str, cup: ObjectEstimate) -> tuple[NDArray, NDArray]:
@@ -242,5 +252,5 @@ def pour_start(ctx: ExecutionContext, role: str, cup: ObjectEstimate) -> tuple[N
     bottle = get_kind(ctx.env.spec_task.objects[role])
     yaw = choose_pour_yaw(ctx, role, cup)
     ctx.memory.pour = PourStart(cup=cup, mouth_offset=bottle.height - grasp_height(bottle), yaw=yaw)
-    (start, quat), _ = _poses(ctx, role, cup, yaw)
+    (start, quat), _ = pour_poses(ctx, role, cup, yaw)
     return start, quat

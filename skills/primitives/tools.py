@@ -38,6 +38,7 @@ from skills.primitives.dirt_patch import HEAD_REACH, patch_to_world
 from skills.primitives.grasping import grasp_height, require_held, return_tool
 from skills.primitives.memory import ObjectEstimate
 from skills.primitives.motion import converge, follow, transport_to
+from skills.primitives.pour_arm import clear_arm_pour
 from skills.primitives.pour_pose import (
     end_offset,
     mouth_point,
@@ -162,22 +163,42 @@ class Pour(Skill):
         if pour is None or ctx.memory.held != binding.object:
             raise SkillFailure("pour needs the bottle held at the pour start pose (move to the cup first)")
         require_held(ctx, binding.object)
-        cup = pour.cup
-        cup_height = get_kind(ctx.env.spec_task.objects[cup.role]).height
+
+        def path_of(yaw: float, q0: NDArray) -> tuple[NDArray, NDArray]:
+            return self.path(ctx, binding.object, pour.cup, pour.mouth_offset, yaw, q0)
+
+        if ctx.memory.free_layout:
+            positions, targets = clear_arm_pour(ctx, binding.object, path_of)
+        else:
+            positions, targets = path_of(pour.yaw, ctx.target_quat.copy())
         start_pos, q0 = ctx.target_pos.copy(), ctx.target_quat.copy()
-        dmp: OrientationDMP = self.dmps["tilt"]
-        _, quats, _, _ = dmp.rollout(start=q0, goal=q0, tau=self.params["duration"], dt=ctx.env.control_dt)
-        mouth0 = mouth_point(cup, cup_height, start_offset(ctx, binding.object, cup.role), pour.yaw)
-        mouth1 = mouth_point(cup, cup_height, end_offset(ctx, cup.role), pour.yaw)
-        rim = _rim(ctx, binding.object, cup, cup_height) if ctx.memory.free_layout else None
-        positions, targets = pour_path(
-            quats, q0, (mouth0, mouth1), pour.mouth_offset, pour.yaw, self.params["angle"], rim
-        )
-        if rim is not None:
-            positions, targets = slow_return(positions, targets, quats, q0, RETURN_SLOWDOWN)
         follow(ctx, positions[1:], targets[1:], gripper=1.0)
         converge(ctx, start_pos, q0, tolerance=0.005, max_steps=20)
         require_held(ctx, binding.object)
+
+    def path(
+        self,
+        ctx: ExecutionContext,
+        role: str,
+        cup: ObjectEstimate,
+        mouth_offset: float,
+        yaw: float,
+        q0: NDArray,
+    ) -> tuple[NDArray, NDArray]:
+        """The pinch path (positions, quaternions) of pouring ``role`` into ``cup`` at ``yaw`` from the start
+        orientation ``q0``."""
+        cup_height = get_kind(ctx.env.spec_task.objects[cup.role]).height
+        dmp: OrientationDMP = self.dmps["tilt"]
+        _, quats, _, _ = dmp.rollout(start=q0, goal=q0, tau=self.params["duration"], dt=ctx.env.control_dt)
+        mouth0 = mouth_point(cup, cup_height, start_offset(ctx, role, cup.role), yaw)
+        mouth1 = mouth_point(cup, cup_height, end_offset(ctx, cup.role), yaw)
+        rim = _rim(ctx, role, cup, cup_height) if ctx.memory.free_layout else None
+        positions, targets = pour_path(
+            quats, q0, (mouth0, mouth1), mouth_offset, yaw, self.params["angle"], rim
+        )
+        if rim is not None:
+            positions, targets = slow_return(positions, targets, quats, q0, RETURN_SLOWDOWN)
+        return positions, targets
 
 
 def pour_path(
