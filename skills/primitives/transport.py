@@ -30,6 +30,7 @@ __all__ = [
     "hold_still",
     "off_the_edge",
     "rise_and_cross",
+    "way_rise",
 ]
 
 #: How much lower (m) than the hand's grasp point ``give`` may present an object whose usual pose is out of
@@ -98,6 +99,27 @@ def carry_height(
         higher = reachable_lift([(here, ctx.target_quat)], [h for h in lifts if h > low])
         return low if higher is None else higher
     return low
+
+
+def way_rise(ctx: ExecutionContext, kind, goal: np.ndarray, quat: np.ndarray | None, safe: float) -> float:
+    """The base height (m) a free layout's carry to a place (not a pour) first rises to: ``safe``, or where the
+    height reachable over both ends (:func:`carry_height`) is below the top of a known object near the way
+    (:data:`WAY_GAP`) and the goal alone is reached higher, that height, which :func:`off_the_edge` then rises to
+    on its slant towards the arm's base: from a pour start at the far edge of the reach (execution layout
+    3495426590, 0.68 m out) the carry to a coaster crossed with the bottle's base at 15 cm and swept the
+    18-cm mop standing on the way over."""
+    low = carry_height(ctx, kind, goal, quat, safe)
+    if (
+        not ctx.memory.free_layout
+        or ctx.memory.travel_height is None
+        or low >= _way_top(ctx, kind, goal) + WAY_GAP
+    ):
+        return safe
+    travel = max(safe, ctx.memory.travel_height)
+    there = np.array([goal[0], goal[1], grasp_height(kind)])
+    lifts = [h for h in (travel, travel - 0.03, travel - 0.06) if h > low]
+    higher = reachable_lift([(there, ctx.target_quat if quat is None else quat)], lifts)
+    return safe if higher is None else higher
 
 
 def _way_top(ctx: ExecutionContext, kind, goal: np.ndarray) -> float:
@@ -219,9 +241,10 @@ class Move(Skill):
             goal = est.position + np.array([0.0, 0.0, grasp_height(kind) + self.params["clearance"]])
             quat = None
         if ctx.memory.free_layout:
-            off_the_edge(
-                ctx, self.dmps["transport"], kind, float(self.params["safe_height"]), self.params["speed"]
-            )
+            rise = float(self.params["safe_height"])
+            if not pours:
+                rise = way_rise(ctx, kind, goal, quat, rise)
+            off_the_edge(ctx, self.dmps["transport"], kind, rise, self.params["speed"])
         safe = carry_height(
             ctx, kind, goal, quat, float(self.params["safe_height"]), pours and ctx.memory.free_layout
         )
