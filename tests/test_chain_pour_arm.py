@@ -95,7 +95,7 @@ def test_a_known_object_in_the_links_way_moves_the_pour(at_start, monkeypatch) -
     monkeypatch.setattr(
         ctx.goals, "obstacles", lambda c: [there if e.role == "green_bottle" else e for e in known(c)]
     )
-    assert pour_arm.arm_margin(ctx, points, exclude) < 0.0
+    assert pour_arm.arm_margin(ctx, points, exclude) < -pour_arm.ARM_GAP  # they would touch it
 
     steps = ctx.steps
     positions, quats = pour_arm.clear_arm_pour(ctx, BOTTLE, path_of)

@@ -11,11 +11,15 @@ yaw's choice, before the carry, foresees it.
 So at the pour start, before the tilt, the pour's own path is played on a copy of the env's joint reference (its
 IK, its speed and acceleration limits, from its current state: the real arm follows it within its tracking lag)
 and the links from the upper arm to the bracelet, as segments of radius :data:`LINK_RADIUS` between their
-origins, must keep :data:`ARM_GAP` from every known object (its footprint up to its height) and off the table.
-When they do not, the next candidate yaws of the search (:func:`~skills.primitives.pour_pose.pour_yaws`, those
-clear for the bottle and the gripper, at most :data:`MAX_ALTERNATIVES`) are played the same way, each with the
-way to its start (up by :data:`RELOCATE_LIFT`, across, down), and the first whose links stay clear is gone to;
-without one the pour stays as it was. A pour whose links are clear is not changed at all.
+origins, are checked against every known object (its footprint up to its height) and the table. When they would
+touch (closer than zero to a footprint, or 1 cm into the table), other ways are played the same way: the same
+start come back to from each of :data:`RELOCATE_LIFTS` above it, then the next candidate yaws of the search
+(:func:`~skills.primitives.pour_pose.pour_yaws`, those clear for the bottle and the gripper, at most
+:data:`MAX_ALTERNATIVES`), each with the way to its start (up, across, down); the first whose links keep
+:data:`ARM_GAP` and whose reference follows the pour within :data:`MAX_LAG` is gone to. Without one the pour
+stays as it was, and a pour whose links would not touch is not changed at all: chain seed 2020's pour, whose
+links pass 3 mm inside that gap of a known object and which succeeds as it is, was at first moved to the other
+side of the bowl, where the wrist swept an object the camera had not seen.
 """
 
 from __future__ import annotations
@@ -163,7 +167,7 @@ def clear_arm_pour(ctx: ExecutionContext, role: str, path_of: PathOf) -> tuple[N
     here, here_quat = ctx.target_pos.copy(), ctx.target_quat.copy()
     first = path_of(pour.yaw, here_quat)
     exclude = (role, pour.cup.role)
-    if arm_margin(ctx, played_links(ctx, *first)[0], exclude) >= 0.0:
+    if arm_margin(ctx, played_links(ctx, *first)[0], exclude) >= -ARM_GAP:  # the links would not touch
         return first
     dt = float(ctx.env.control_dt)
     for yaw, lift in _ways(ctx, role, pour):
