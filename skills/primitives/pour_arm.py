@@ -11,15 +11,19 @@ yaw's choice, before the carry, foresees it.
 So at the pour start, before the tilt, the pour's own path is played on a copy of the env's joint reference (its
 IK, its speed and acceleration limits, from its current state: the real arm follows it within its tracking lag)
 and the links from the upper arm to the bracelet, as segments of radius :data:`LINK_RADIUS` between their
-origins, are checked against every known object (its footprint up to its height) and the table. When they would
-touch (closer than zero to a footprint, or 1 cm into the table), other ways are played the same way: the same
-start come back to from each of :data:`RELOCATE_LIFTS` above it, then the next candidate yaws of the search
-(:func:`~skills.primitives.pour_pose.pour_yaws`, those clear for the bottle and the gripper, at most
-:data:`MAX_ALTERNATIVES`), each with the way to its start (up, across, down); the first whose links keep
-:data:`ARM_GAP` and whose reference follows the pour within :data:`MAX_LAG` is gone to. Without one the pour
-stays as it was, and a pour whose links would not touch is not changed at all: chain seed 2020's pour, whose
-links pass 3 mm inside that gap of a known object and which succeeds as it is, was at first moved to the other
-side of the bowl, where the wrist swept an object the camera had not seen.
+origins, are checked against every known object (its footprint up to its height). When they would touch one
+(closer than zero to its footprint) while the played reference follows the pour within :data:`MAX_LAG`, other
+ways are played the same way: the same start come back to from each of :data:`RELOCATE_LIFTS` above it, then
+the next candidate yaws of the search (:func:`~skills.primitives.pour_pose.pour_yaws`, those clear for the
+bottle and the gripper, at most :data:`MAX_ALTERNATIVES`), each with the way to its start (up, across, down);
+the first whose links keep :data:`ARM_GAP` from the known objects and stay off the table, and whose reference
+follows the pour within :data:`MAX_LAG`, is gone to. Without one the pour stays as it was, and any other pour is
+not changed at all. What is left alone and why (from-video and rollout episodes on main 19899eb, all
+successes there): chain seed 2020's pour, whose links pass 3 mm inside :data:`ARM_GAP` of a known object, was
+moved to the bowl's other side, where the wrist swept an object the camera had not seen; on execution layout
+1787553869 the played reference lagged the pour by 17 cm and put the forearm 2 cm into the table (the real arm,
+which re-syncs its reference when it lags, poured well), and the way chosen instead put the forearm on a bottle
+the camera had not seen.
 """
 
 from __future__ import annotations
@@ -101,11 +105,11 @@ def played_links(
     return np.vstack(points), lag
 
 
-def arm_margin(ctx: ExecutionContext, points: NDArray, exclude: tuple[str, ...]) -> float:
+def arm_margin(ctx: ExecutionContext, points: NDArray, exclude: tuple[str, ...], table: bool = True) -> float:
     """How far (m) link points keep beyond :data:`ARM_GAP` from the known objects but ``exclude`` (their
     footprints up to their heights) and off the table (a link resting on it, 1 mm above, passes: chain seed 28's
-    pour, a success, comes down that far); negative: too close."""
-    margins = [float(points[:, 2].min()) - LINK_RADIUS]
+    pour, a success, comes down that far; ``table=False``: the objects only); negative: too close."""
+    margins = [float(points[:, 2].min()) - LINK_RADIUS if table else np.inf]
     for est in ctx.goals.obstacles(ctx):
         kind = ctx.env.spec_task.objects.get(est.role)
         if est.role in exclude or kind is None:
@@ -167,7 +171,8 @@ def clear_arm_pour(ctx: ExecutionContext, role: str, path_of: PathOf) -> tuple[N
     here, here_quat = ctx.target_pos.copy(), ctx.target_quat.copy()
     first = path_of(pour.yaw, here_quat)
     exclude = (role, pour.cup.role)
-    if arm_margin(ctx, played_links(ctx, *first)[0], exclude) >= -ARM_GAP:  # the links would not touch
+    points, lag = played_links(ctx, *first)
+    if lag > MAX_LAG or arm_margin(ctx, points, exclude, table=False) >= -ARM_GAP:
         return first
     dt = float(ctx.env.control_dt)
     for yaw, lift in _ways(ctx, role, pour):
