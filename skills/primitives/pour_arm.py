@@ -17,8 +17,10 @@ ways are played the same way: the same start come back to from each of :data:`RE
 the next candidate yaws of the search (:func:`~skills.primitives.pour_pose.pour_yaws`, those clear for the
 bottle and the gripper, at most :data:`MAX_ALTERNATIVES`), each with the way to its start (up, across, down);
 the first whose links keep :data:`ARM_GAP` from the known objects and stay off the table, and whose reference
-follows the pour within :data:`MAX_LAG`, is gone to. Without one the pour stays as it was, and any other pour is
-not changed at all. What is left alone and why (from-video and rollout episodes on main 19899eb, all
+follows the pour within :data:`MAX_LAG`, is gone to, the pour skill's deadline moved on by the way's length (with the
+way counted against it, the pours moved on chain seeds 48 and 2037 ran out of time at the end of the tilt and
+their retries knocked the bowl). Without one the pour stays as it was, and any other pour is not changed at
+all. What is left alone and why (from-video and rollout episodes on main 19899eb, all
 successes there): chain seed 2020's pour, whose links pass 3 mm inside :data:`ARM_GAP` of a known object, was
 moved to the bowl's other side, where the wrist swept an object the camera had not seen; on execution layout
 1787553869 the played reference lagged the pour by 17 cm and put the forearm 2 cm into the table (the real arm,
@@ -70,6 +72,8 @@ SETTLE_STEPS = 10
 #: A way is taken only if the played reference stays within this distance (m) of the pour's path (an IK
 #: pushed to its joint limits lags it by decimetres: the bottle then sweeps the container).
 MAX_LAG = 0.03
+#: The pour's last hold at its start (control periods, at most: :class:`~skills.primitives.tools.Pour`).
+CONVERGE_STEPS = 20
 
 #: A pour's pinch path for a yaw: (yaw, start quaternion) -> (positions (n, 3), quaternions (n, 4)).
 PathOf = Callable[[float, NDArray], tuple[NDArray, NDArray]]
@@ -182,7 +186,12 @@ def clear_arm_pour(ctx: ExecutionContext, role: str, path_of: PathOf) -> tuple[N
         points, lag = played_links(
             ctx, np.vstack([way[0], path[0]]), np.vstack([way[1], path[1]]), len(way[0])
         )
+        if ctx.steps + len(way[0]) + len(path[0]) + CONVERGE_STEPS > ctx.max_steps:
+            break  # no time left in the episode for the way and the pour
         if lag <= MAX_LAG and arm_margin(ctx, points, exclude) >= 0.0:
+            # the way there is a move of its own: the pour keeps the time its skill gives it
+            if ctx.skill_deadline is not None:
+                ctx.skill_deadline += len(way[0])
             follow(ctx, way[0], way[1], gripper=1.0)
             ctx.memory.pour = PourStart(cup=pour.cup, mouth_offset=pour.mouth_offset, yaw=yaw)
             return path
