@@ -17,15 +17,16 @@ ways are played the same way: the same start come back to from each of :data:`RE
 the next candidate yaws of the search (:func:`~skills.primitives.pour_pose.pour_yaws`, those clear for the
 bottle and the gripper, at most :data:`MAX_ALTERNATIVES`), each with the way to its start (up, across, down);
 the first whose links keep :data:`ARM_GAP` from the known objects and stay off the table, and whose reference
-follows the pour within :data:`MAX_LAG`, is gone to, the pour skill's deadline moved on by the way's length (with the
-way counted against it, the pours moved on chain seeds 48 and 2037 ran out of time at the end of the tilt and
-their retries knocked the bowl). Without one the pour stays as it was, and any other pour is not changed at
-all. What is left alone and why (from-video and rollout episodes on main 19899eb, all
-successes there): chain seed 2020's pour, whose links pass 3 mm inside :data:`ARM_GAP` of a known object, was
-moved to the bowl's other side, where the wrist swept an object the camera had not seen; on execution layout
-1787553869 the played reference lagged the pour by 17 cm and put the forearm 2 cm into the table (the real arm,
-which re-syncs its reference when it lags, poured well), and the way chosen instead put the forearm on a bottle
-the camera had not seen.
+follows the pour within :data:`MAX_LAG`, is gone to, the pour skill's deadline moved on by the way's length.
+Without one the pour stays as it was, and any other pour is not changed at all.
+
+What is left alone and why (episodes that succeed on main 19899eb and failed with a first version): chain seed
+2020's pour, whose links pass 3 mm inside :data:`ARM_GAP` of a known object, was moved to the bowl's other side,
+where the wrist hit the syrup; on execution layout 1787553869 the played reference lagged the pour by 17 cm and
+put the forearm 2 cm into the table (the real arm, which re-syncs its reference when it lags, poured well), and
+the way chosen instead put the forearm on the teal bottle; with the way counted against the pour's own time,
+the pours moved on chain seeds 48 and 2037 ran out of it at the end of the tilt and their retries knocked the
+bowl.
 """
 
 from __future__ import annotations
