@@ -14,7 +14,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from robosubtask_env.catalog import get_kind  # noqa: E402
 from robosubtask_env.env import RoboSubtaskEnv  # noqa: E402
-from skills.executor import TRAVEL_MARGIN  # noqa: E402
+from skills.executor import start_memory  # noqa: E402
+from skills.library import default_library  # noqa: E402
 from skills.primitives import ExecutionContext  # noqa: E402
 from skills.primitives import goals as goals_module  # noqa: E402
 from skills.primitives.memory import ObjectEstimate  # noqa: E402
@@ -31,8 +32,7 @@ def ctx():
     env = RoboSubtaskEnv("chain", action_mode="ee_abs")
     obs, info = env.reset(seed=3495426590, options={"chain_length": 1})
     ctx = ExecutionContext(env=env, goals=goals_module.CameraGoals(env), obs=obs, info=info, max_steps=10)
-    ctx.memory.free_layout = True
-    ctx.memory.travel_height = TRAVEL_MARGIN + max(get_kind(k).height for k in env.spec_task.objects.values())
+    start_memory(ctx, default_library(), free_layout=True)
     ctx.memory.held = "teal_bottle"
     ctx.target_pos = np.array(START)
     ctx.target_quat = _gripper_quat(ctx, YAW)
