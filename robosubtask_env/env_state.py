@@ -7,13 +7,10 @@ builds a fresh env from the arguments and puts all of that back (``pickle`` and 
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import mujoco
 import numpy as np
-
-if TYPE_CHECKING:
-    from robosubtask_env.env import RoboSubtaskEnv
 
 #: Controller state beyond MuJoCo's and the joint reference's that a pickled env carries over.
 REFERENCE_ATTRS = ("_target_pos", "_target_quat", "_gripper_cmd", "_hand_start")
@@ -21,8 +18,9 @@ REFERENCE_ATTRS = ("_target_pos", "_target_quat", "_gripper_cmd", "_hand_start")
 STATE_KIND = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
-def env_state(env: RoboSubtaskEnv) -> dict[str, Any]:
-    """The picklable state of ``env`` (its ``__getstate__``)."""
+def env_state(env: Any) -> dict[str, Any]:
+    """The picklable state of ``env``, a ``RoboSubtaskEnv`` (its ``__getstate__``; typed ``Any``: env.py imports
+    this module)."""
     state = np.empty(mujoco.mj_stateSize(env.model, STATE_KIND))
     mujoco.mj_getState(env.model, env.data, state, STATE_KIND)
     return {
@@ -39,7 +37,7 @@ def env_state(env: RoboSubtaskEnv) -> dict[str, Any]:
     }
 
 
-def restore_env(env: RoboSubtaskEnv, state: dict[str, Any]) -> None:
+def restore_env(env: Any, state: dict[str, Any]) -> None:
     """Put ``state`` (from :func:`env_state`) back into ``env``, freshly built from ``state["kwargs"]``."""
     env.model.eq_data[:] = state["eq_data"]
     env.scene_variation = state.get("scene_variation")
