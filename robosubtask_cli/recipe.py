@@ -61,8 +61,8 @@ class Recipe:
     chains_per_length: int = 8
     chain_lengths: tuple[int, ...] = CHAIN_LENGTHS
     #: Training time budget in minutes (``train --budget-minutes``; ``None``: none): for a run that must fit a
-    #: deadline, reported as such. The shipped checkpoint was made with 50, which did not bind: early stopping
-    #: (patience 5) ended training after epoch 32 of 50 (best 29), so the default (none) gives the same weights.
+    #: deadline, reported as such. The shipped checkpoint was trained with 25 on the project's 2-core VM (stopped
+    #: after epoch 30 of 50); without a budget the recipe trains all 50 epochs.
     budget_minutes: float | None = None
 
     def features_dir(self, work: Path) -> Path:

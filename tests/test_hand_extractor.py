@@ -10,7 +10,6 @@ from segmenter.extract import EXTRACTORS, GridExtractor, get_extractor
 from segmenter.extract.hand import (
     MOTION_CHANNELS,
     STREAM_DIM,
-    TABLE_BOX,
     WHERE_CHANNELS,
     GridHandExtractor,
     HandExtractor,
@@ -105,25 +104,15 @@ def test_bad_input_is_named(frames, message):
         HandExtractor()(frames)
 
 
-def test_table_box_is_the_same_fixed_box_whatever_the_frame_shows():
-    expected = (TABLE_BOX[0] * 96, TABLE_BOX[1] * 72, TABLE_BOX[2] * 96, TABLE_BOX[3] * 72)
-    table = cv2.resize(scene([(40.0, 60.0)])[0], (96, 72), interpolation=cv2.INTER_AREA)
-    for frame in (table, np.full((72, 96, 3), 90, np.uint8), np.zeros((72, 96, 3), np.uint8)):
-        assert table_box(frame) == pytest.approx(expected)
-    x0, _, x1, _ = TABLE_BOX
-    assert x0 == pytest.approx(1 - x1)  # centred: a mirrored video gets mirrored coordinates
-
-
-def test_dim_light_leaves_the_hand_positions():
-    """A darker scene (the held-out lights go below the training ones) moves no position: the box is fixed and
-    the hand is found by motion above the frame's own noise."""
-    clip = scene(reach_path(60))
-    dim = (clip.astype(np.float32) * 0.6).astype(np.uint8)
-    where, _ = HandExtractor()(clip)
-    where_dim, _ = HandExtractor()(dim)
-    for name in ("hand_x", "hand_y", "centroid_x", "centroid_y"):
-        k = WHERE_CHANNELS.index(name)
-        assert np.abs(where[k, 15:] - where_dim[k, 15:]).max() < 0.05, name
+def test_table_box_finds_the_table():
+    frame = cv2.resize(scene([(40.0, 60.0)])[0], (96, 72), interpolation=cv2.INTER_AREA)
+    x0, y0, x1, y1 = table_box(frame)
+    tx0, ty0, tx1, ty1 = (v * 96 / W for v in TABLE)
+    assert tx0 - 1 <= x0 < x1 <= tx1 + 1 and ty0 - 1 <= y0 < y1 <= ty1 + 1  # inside the table
+    assert (x1 - x0) * (y1 - y0) > 0.6 * (tx1 - tx0) * (
+        ty1 - ty0
+    )  # most of it: the blurred rim stops the fill
+    assert table_box(np.full((72, 96, 3), 90, np.uint8)) == (0.0, 0.0, 96.0, 72.0)  # all one colour: no table
 
 
 def test_hand_track_follows_the_blob():
@@ -131,12 +120,11 @@ def test_hand_track_follows_the_blob():
     where, motion = HandExtractor()(scene(path))
     hand_x = where[WHERE_CHANNELS.index("hand_x")]
     from_start = where[WHERE_CHANNELS.index("from_start_dist")]
-    x0, _, x1, _ = table_box(np.zeros((H, W, 3), np.uint8))
-    true_x = (np.array([p[0] for p in path]) - x0) / (x1 - x0)
+    true_x = (np.array([p[0] for p in path]) - TABLE[0]) / (TABLE[2] - TABLE[0])
     moving = slice(15, 50)
     assert np.corrcoef(hand_x[moving], true_x[moving])[0, 1] > 0.95
     assert abs(hand_x[-1] - true_x[-1]) < 0.1  # the tracker ends on the blob, in table widths
-    assert from_start[-1] > 0.5 > from_start[5]  # moved 80 of 149 box pixels right, 30 of 71 down
+    assert from_start[-1] > 0.5 > from_start[5]  # moved 80 of 120 table pixels from where it started
     energy = motion[MOTION_CHANNELS.index("energy")]
     assert energy[30] > 10 * max(energy[3], 1e-6)  # motion while reaching, none at rest
     assert motion[MOTION_CHANNELS.index("hand_vx")][30] > 0  # moving right

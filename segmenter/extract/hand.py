@@ -7,11 +7,8 @@ centimetres, a different light or other skin, sleeve and table colours change th
 * the hand is found by what moves, never by its colour: a pixel moves when its colour differs from
   ``LAG`` frames earlier by more than the clip's noise (``MOTION_GREY`` + ``NOISE_GAIN`` x the frame's
   median difference), so pixel noise and light level do not make motion;
-* positions are given in a fixed box of the image (:data:`TABLE_BOX`, the near half of the table as the
-  training camera sees it), velocities in its width: the table's flood fill that drew a box per video
-  (``robosubtask_vision.table_surface``) stopped at clutter and the spotlight's fall-off, so its far edge
-  wandered over a quarter of the image between training videos and, under dim or bright held-out lights,
-  leaked into the walls or found nothing (a whole-frame box: every position off);
+* the table is the first frame's region flood-filled from the image's lower centre (:func:`table_box`);
+  positions are given in its bounding box, velocities in its width;
 * the optical flow (DIS, :class:`~segmenter.extract.flow.FlowEstimator`, reset per clip) inside the moving
   region gives its direction, speed and an affine fit whose divergence and curl mark lifting towards the
   camera and the tilt of a pour;
@@ -32,6 +29,7 @@ from collections.abc import Iterable
 import cv2
 import numpy as np
 
+from robosubtask_vision import table_surface
 from segmenter.extract.default import GridExtractor
 from segmenter.extract.flow import FlowEstimator
 
@@ -56,10 +54,8 @@ VEL_LAG = 4
 CHANGE_GREY = 30.0
 #: A pixel has moved recently when it moved in the last RECENT frames.
 RECENT = 30
-#: The box (x0, y0, x1, y1, fractions of the image) positions are given in: the median over training videos'
-#: first frames of the box the table's flood fill used to give (0.01-0.02, 0.39-0.42, 0.94-0.95, 0.99),
-#: centred in x so a mirrored video gets the mirrored coordinates.
-TABLE_BOX = (0.035, 0.40, 0.965, 0.99)
+#: The table's extent: these percentiles of its pixels' coordinates (robust to stray table-coloured pixels).
+TABLE_PERCENTILES = (2.0, 98.0)
 #: Flows and velocities are reported in hundredths of a table width per frame.
 VELOCITY_UNIT = 100.0
 #: Regularises the affine flow fit (pixels^2 at half FLOW_WIDTH) when the moving region is a line or a point.
@@ -79,11 +75,17 @@ assert len(MOTION_CHANNELS) == STREAM_DIM
 
 
 def table_box(frame: np.ndarray) -> tuple[float, float, float, float]:
-    """(x0, y0, x1, y1) in pixels of the box positions are given in, for a frame of ``frame``'s size:
-    :data:`TABLE_BOX` of the image (the same for every video, whatever its lights and colours)."""
+    """(x0, y0, x1, y1) in pixels of the table's image extent in one RGB frame (the whole frame if not found):
+    percentiles of :func:`robosubtask_vision.table_surface`'s pixels."""
     h, w = frame.shape[:2]
-    x0, y0, x1, y1 = TABLE_BOX
-    return x0 * w, y0 * h, x1 * w, y1 * h
+    surface = table_surface(frame)
+    if surface is None:
+        return 0.0, 0.0, float(w), float(h)  # no table-sized region at any tolerance: the image is the frame
+    ys, xs = np.nonzero(surface)
+    lo, hi = TABLE_PERCENTILES
+    x0, x1 = np.percentile(xs, [lo, hi])
+    y0, y1 = np.percentile(ys, [lo, hi])
+    return float(x0), float(y0), float(max(x1, x0 + 1)), float(max(y1, y0 + 1))
 
 
 def _check_frame(frame: np.ndarray) -> None:

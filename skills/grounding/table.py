@@ -1,12 +1,11 @@
 """The table in a demonstration's first frame, from pixels only: its region, its colour and the frame of
 reference grounding reports positions in.
 
-The table's surface is :func:`robosubtask_vision.table_surface` (the segmenter's hand features used the same
-fill until they moved to a fixed box of the image); objects standing on it are holes in that region, so the
-region's convex hull is the table's outline.
+The table's surface is :func:`robosubtask_vision.table_surface` (the same fill the segmenter's hand features
+use); objects standing on it are holes in that region, so the region's convex hull is the table's outline.
 Under a spotlight on a bright table the fill can stop where the light falls off steeply (the colour steps
 there exceed its tolerance); the outline then also takes the pixels of the table's own hue and saturation
-joined to the fill (:data:`REACH_HUE`), a grounding-only widening.
+joined to the fill (:data:`REACH_HUE`), a grounding-only widening: the segmenter's features keep the fill.
 It is taken only where the fill stopped short of much of the table (:data:`REACH_GAIN`): an ordinary fill ends
 a few rows short of the far edge, and widening it there would make a hand at that edge a thing on the table.
 Positions are given in the outline's bounding box (0-1 across and down): a frame the video itself defines, not
